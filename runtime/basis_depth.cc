@@ -67,6 +67,37 @@ bool BasisDepth::SampleWithGradient(double u, double v, double* values, double* 
   return true;
 }
 
+InterleavedBases::InterleavedBases(const BasisDepth& bd) : num_bases_(bd.num_bases()), size_(bd.size()) {
+  for (const cv::Mat& basis : bd.bases) {
+    BBC_CHECK(basis.type() == CV_32FC1 && basis.size() == size_) << "InterleavedBases: the bases must be CV_32FC1 of one size";
+  }
+  data_.resize(static_cast<size_t>(num_bases_) * size_.area());
+  for (int i = 0; i < num_bases_; ++i) {
+    for (int y = 0; y < size_.height; ++y) {
+      const float* row = bd.bases[i].ptr<float>(y);
+      float* out = data_.data() + (static_cast<size_t>(y) * size_.width) * num_bases_ + i;
+      for (int x = 0; x < size_.width; ++x) out[static_cast<size_t>(x) * num_bases_] = row[x];
+    }
+  }
+}
+
+bool InterleavedBases::SampleWithGradient(double u, double v, double* values, double* d_du, double* d_dv) const {
+  Cell cell;
+  if (!Locate(u, v, &cell)) return false;
+  Bilinear b;
+  b.ax = cell.ax;
+  b.ay = cell.ay;
+  b.x0 = b.y0 = 0;
+  b.x1 = cell.extent_u ? 1 : 0;
+  b.y1 = cell.extent_v ? 1 : 0;
+  for (int i = 0; i < num_bases_; ++i) {
+    const Corners c = {cell.p00[i], cell.p01[i], cell.p10[i], cell.p11[i]};
+    values[i] = Interpolate(c, b);
+    Gradient(c, b, &d_du[i], &d_dv[i]);
+  }
+  return true;
+}
+
 bool BasisDepth::Sample(double u, double v, double* values) const {
   Bilinear b;
   if (bases.empty() || !MakeBilinear(u, v, size(), &b)) return false;

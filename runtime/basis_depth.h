@@ -5,6 +5,8 @@
 // weights w fitted to sparse depths. No LibTorch.
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cstddef>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -40,6 +42,53 @@ struct BasisDepth {
   cv::Mat Depth(const Eigen::VectorXd& weights) const;
   // CV_8UC1, 255 where confidence ≥ threshold (everywhere without a confidence head).
   cv::Mat ConfidenceMask(double threshold) const;
+};
+
+// The N bases of a BasisDepth interleaved per pixel (N floats per pixel, rows top to bottom),
+// so that sampling all of them at one point reads four short runs of memory instead of 4·N
+// scattered values: the SLAM factors' hot path (inline, so that it inlines there). A copy:
+// later changes to the BasisDepth are not seen.
+class InterleavedBases {
+ public:
+  explicit InterleavedBases(const BasisDepth& basis_depth);
+
+  // The bilinear cell of a point, chosen as BasisDepth::SampleWithGradient chooses it: the N
+  // values at its four corners, the point's offsets (ax, ay) in it, and whether the cell has
+  // an extent along u / v (not in a one-pixel-wide / -high image).
+  struct Cell {
+    const float *p00, *p01, *p10, *p11;
+    double ax, ay;
+    bool extent_u, extent_v;
+  };
+  // False when (u, v) is outside [0, W−1] × [0, H−1].
+  bool Locate(double u, double v, Cell* cell) const {
+    const int w = size_.width, h = size_.height;
+    if (!(u >= 0.0 && v >= 0.0 && u <= w - 1 && v <= h - 1) || num_bases_ == 0) return false;
+    const int x0 = std::min(static_cast<int>(u), std::max(w - 2, 0));
+    const int y0 = std::min(static_cast<int>(v), std::max(h - 2, 0));
+    const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+    const size_t n = static_cast<size_t>(num_bases_);
+    const float* base = data_.data();
+    cell->p00 = base + (static_cast<size_t>(y0) * w + x0) * n;
+    cell->p01 = base + (static_cast<size_t>(y0) * w + x1) * n;
+    cell->p10 = base + (static_cast<size_t>(y1) * w + x0) * n;
+    cell->p11 = base + (static_cast<size_t>(y1) * w + x1) * n;
+    cell->ax = u - x0;
+    cell->ay = v - y0;
+    cell->extent_u = x1 > x0;
+    cell->extent_v = y1 > y0;
+    return true;
+  }
+
+  int num_bases() const { return num_bases_; }
+  cv::Size size() const { return size_; }
+  // The same values and derivatives as BasisDepth::SampleWithGradient, bit for bit.
+  bool SampleWithGradient(double u, double v, double* values, double* d_du, double* d_dv) const;
+
+ private:
+  int num_bases_ = 0;
+  cv::Size size_;
+  std::vector<float> data_;
 };
 
 struct WeightFitOptions {

@@ -57,6 +57,97 @@ void SetSwitchedOff(const ceres::CostFunction& f, double* residuals, double** ja
   }
 }
 
+using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
+
+// A relative row's second half: the camera point X of frame j sampled there, the residual
+// r = (z − B_j(π(X))ᵀ w_j) / sigma, d r / d X and (where asked) d r / d w_j.
+RowStatus SampleFrameJ(const InterleavedBases& bases_j, const BasisDepth& basis_depth_j, const PinholeCamera& camera,
+                       const DepthFactorOptions& options, const Eigen::Vector3d& X, const double* weights_j, double* residual,
+                       Eigen::RowVector3d* d_res_d_X, double* d_res_d_wj) {
+  if (!(X.z() >= options.min_depth) || !X.allFinite()) return RowStatus::kInfeasible;
+  const double inv_z = 1.0 / X.z();
+  const double fx_x = camera.fx() * X.x() * inv_z, fy_y = camera.fy() * X.y() * inv_z;
+  const double u = fx_x + camera.cx(), v = fy_y + camera.cy();
+  InterleavedBases::Cell cell;
+  if (!bases_j.Locate(u, v, &cell)) return RowStatus::kOff;
+  if (options.min_confidence > 0 && !(basis_depth_j.SampleConfidence(u, v) >= options.min_confidence)) return RowStatus::kOff;
+  // D_j and its gradient from the weighted corner sums Σ_c w_c B_c(corner): the bilinear
+  // interpolant is linear in the bases.
+  const int nj = bases_j.num_bases();
+  double s00 = 0.0, s01 = 0.0, s10 = 0.0, s11 = 0.0;
+  for (int c = 0; c < nj; ++c) {
+    s00 += weights_j[c] * cell.p00[c];
+    s01 += weights_j[c] * cell.p01[c];
+    s10 += weights_j[c] * cell.p10[c];
+    s11 += weights_j[c] * cell.p11[c];
+  }
+  const double ax = cell.ax, ay = cell.ay;
+  const double depth_j = (1 - ay) * ((1 - ax) * s00 + ax * s01) + ay * ((1 - ax) * s10 + ax * s11);
+  const double gu = cell.extent_u ? (1 - ay) * (s01 - s00) + ay * (s11 - s10) : 0.0;
+  const double gv = cell.extent_v ? (1 - ax) * (s10 - s00) + ax * (s11 - s01) : 0.0;
+  const double r = (X.z() - depth_j) / options.sigma;
+  if (!std::isfinite(r) || !std::isfinite(gu) || !std::isfinite(gv)) return RowStatus::kOff;
+  *residual = r;
+  // (e₃ᵀ − ∇D_j J_π) / sigma.
+  if (d_res_d_X) {
+    *d_res_d_X = Eigen::RowVector3d(-gu * camera.fx() * inv_z, -gv * camera.fy() * inv_z, 1.0 + (gu * fx_x + gv * fy_y) * inv_z) /
+                 options.sigma;
+  }
+  if (d_res_d_wj) {
+    const double k00 = (1 - ax) * (1 - ay), k01 = ax * (1 - ay), k10 = (1 - ax) * ay, k11 = ax * ay;
+    for (int c = 0; c < nj; ++c) {
+      d_res_d_wj[c] = -(k00 * cell.p00[c] + k01 * cell.p01[c] + k10 * cell.p10[c] + k11 * cell.p11[c]) / options.sigma;
+    }
+  }
+  return RowStatus::kValid;
+}
+
+// Row k of a pair factor: rows off are zeroed; false at the first infeasible row. Then the
+// loss per row.
+template <class EvaluateRowFn>
+bool EvaluateRows(const ceres::CostFunction& f, const ceres::LossFunction* loss, double* residuals, double** jacobians,
+                  EvaluateRowFn&& evaluate_row) {
+  const std::vector<int32_t>& sizes = f.parameter_block_sizes();
+  std::vector<double*> row_jacobians(sizes.size(), nullptr);
+  for (int k = 0; k < f.num_residuals(); ++k) {
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      row_jacobians[b] = jacobians && jacobians[b] ? jacobians[b] + static_cast<ptrdiff_t>(k) * sizes[b] : nullptr;
+    }
+    const RowStatus status = evaluate_row(k, &residuals[k], row_jacobians.data());
+    if (status == RowStatus::kInfeasible) return false;
+    if (status == RowStatus::kOff) {
+      residuals[k] = 0.0;
+      for (size_t b = 0; b < sizes.size(); ++b) {
+        if (row_jacobians[b]) std::fill(row_jacobians[b], row_jacobians[b] + sizes[b], 0.0);
+      }
+    }
+  }
+  if (loss) ApplyRobustLossPerRow(*loss, f.num_residuals(), sizes, residuals, jacobians);
+  return true;
+}
+
+// The selected rows of a pair's cached bases and rays.
+void SelectRows(const RowMajorMatrix& bases, const Eigen::Matrix3Xd& rays, const std::vector<int>& rows, RowMajorMatrix* bases_out,
+                Eigen::Matrix3Xd* rays_out, const char* what) {
+  BBC_CHECK(!rows.empty()) << what << "::Select: no row";
+  bases_out->resize(static_cast<Eigen::Index>(rows.size()), bases.cols());
+  rays_out->resize(3, static_cast<Eigen::Index>(rows.size()));
+  for (size_t k = 0; k < rows.size(); ++k) {
+    BBC_CHECK(rows[k] >= 0 && rows[k] < bases.rows()) << what << "::Select: no row " << rows[k];
+    bases_out->row(static_cast<Eigen::Index>(k)) = bases.row(rows[k]);
+    rays_out->col(static_cast<Eigen::Index>(k)) = rays.col(rows[k]);
+  }
+}
+
+void CheckPairRows(const RowMajorMatrix& bases_i, const Eigen::Matrix3Xd& rays_i, const BasisDepth* basis_depth_j,
+                   const std::shared_ptr<const InterleavedBases>& bases_j, const char* what) {
+  BBC_CHECK(bases_j && bases_j->num_bases() == basis_depth_j->num_bases() && bases_j->size() == basis_depth_j->size())
+      << what << ": the interleaved bases of frame j do not match its BasisDepth";
+  BBC_CHECK(bases_i.rows() > 0 && bases_i.cols() > 0 && bases_i.cols() <= kMaxFactorBases)
+      << what << ": " << bases_i.rows() << " rows of " << bases_i.cols() << " bases in frame i";
+  BBC_CHECK_EQ(rays_i.cols(), bases_i.rows()) << what << ": one ray per row";
+}
+
 void CheckBasisDepth(const BasisDepth* basis_depth, const PinholeCamera& camera, const char* what) {
   BBC_CHECK(basis_depth != nullptr) << what << ": no BasisDepth";
   BBC_CHECK(basis_depth->num_bases() > 0 && basis_depth->num_bases() <= kMaxFactorBases)
@@ -189,6 +280,164 @@ bool RelativeDepthWeightFactor::Evaluate(double const* const* parameters, double
 bool RelativeDepthWeightFactor::Valid(double const* const* parameters) const {
   double residual;
   return Compute(parameters, &residual, nullptr);
+}
+
+// ---- FixedPoseRelativeDepthFactor ----
+
+FixedPoseRelativeDepthFactor::FixedPoseRelativeDepthFactor(RowMajorMatrix bases_i, const Eigen::Matrix3Xd& rays_i, const Pose& T_j_i,
+                                                           const BasisDepth* basis_depth_j,
+                                                           std::shared_ptr<const InterleavedBases> bases_j,
+                                                           const PinholeCamera& camera, const DepthFactorOptions& options,
+                                                           std::shared_ptr<const ceres::LossFunction> loss)
+    : bases_i_(std::move(bases_i)),
+      rays_i_(rays_i),
+      T_j_i_(T_j_i),
+      t_j_i_(T_j_i.translation()),
+      basis_depth_j_(basis_depth_j),
+      bases_j_(std::move(bases_j)),
+      camera_(camera),
+      options_(options),
+      loss_(std::move(loss)) {
+  CheckBasisDepth(basis_depth_j, camera, "FixedPoseRelativeDepthFactor (frame j)");
+  CheckOptions(options, "FixedPoseRelativeDepthFactor");
+  CheckPairRows(bases_i_, rays_i_, basis_depth_j, bases_j_, "FixedPoseRelativeDepthFactor");
+  directions_ = T_j_i.rotation().toRotationMatrix() * rays_i;
+  set_num_residuals(static_cast<int>(bases_i_.rows()));
+  *mutable_parameter_block_sizes() = {static_cast<int32_t>(bases_i_.cols()), basis_depth_j->num_bases()};
+}
+
+FixedPoseRelativeDepthFactor::RowStatus FixedPoseRelativeDepthFactor::EvaluateRow(int k, const double* weights_i,
+                                                                                  const double* weights_j, double* residual,
+                                                                                  double* d_res_d_wi, double* d_res_d_wj) const {
+  const int ni = static_cast<int>(bases_i_.cols());
+  const double* b_i = bases_i_.data() + static_cast<Eigen::Index>(k) * ni;
+  double depth_i = 0.0;
+  for (int c = 0; c < ni; ++c) depth_i += b_i[c] * weights_i[c];
+  if (!(depth_i >= options_.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
+  const Eigen::Vector3d direction = directions_.col(k);
+  Eigen::RowVector3d d_res_d_X;
+  const RowStatus status = SampleFrameJ(*bases_j_, *basis_depth_j_, camera_, options_, depth_i * direction + t_j_i_, weights_j,
+                                        residual, d_res_d_wi ? &d_res_d_X : nullptr, d_res_d_wj);
+  if (status == RowStatus::kValid && d_res_d_wi) {
+    const double d_res_d_depth_i = d_res_d_X.dot(direction);
+    for (int c = 0; c < ni; ++c) d_res_d_wi[c] = d_res_d_depth_i * b_i[c];
+  }
+  return status;
+}
+
+bool FixedPoseRelativeDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return EvaluateRows(*this, loss_.get(), residuals, jacobians, [&](int k, double* r, double** J) {
+    return EvaluateRow(k, parameters[0], parameters[1], r, J ? J[0] : nullptr, J ? J[1] : nullptr);
+  });
+}
+
+std::unique_ptr<FixedPoseRelativeDepthFactor> FixedPoseRelativeDepthFactor::Select(const std::vector<int>& rows) const {
+  RowMajorMatrix bases;
+  Eigen::Matrix3Xd rays;
+  SelectRows(bases_i_, rays_i_, rows, &bases, &rays, "FixedPoseRelativeDepthFactor");
+  return std::make_unique<FixedPoseRelativeDepthFactor>(std::move(bases), rays, T_j_i_, basis_depth_j_, bases_j_, camera_, options_, loss_);
+}
+
+// ---- FixedPointsDepthWeightFactor ----
+
+FixedPointsDepthWeightFactor::FixedPointsDepthWeightFactor(Eigen::VectorXd depths, RowMajorMatrix bases, double sigma,
+                                                           std::shared_ptr<const ceres::LossFunction> loss)
+    : depths_(std::move(depths)), bases_(std::move(bases)), sigma_(sigma), loss_(std::move(loss)) {
+  BBC_CHECK(sigma > 0 && std::isfinite(sigma)) << "FixedPointsDepthWeightFactor: sigma = " << sigma << ": must be > 0";
+  BBC_CHECK(bases_.rows() > 0 && bases_.cols() > 0) << "FixedPointsDepthWeightFactor: no rows or no bases";
+  BBC_CHECK_EQ(depths_.size(), bases_.rows()) << "FixedPointsDepthWeightFactor: one depth per row";
+  set_num_residuals(static_cast<int>(bases_.rows()));
+  *mutable_parameter_block_sizes() = {static_cast<int32_t>(bases_.cols())};
+}
+
+bool FixedPointsDepthWeightFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const Eigen::Map<const Eigen::VectorXd> weights(parameters[0], bases_.cols());
+  Eigen::Map<Eigen::VectorXd> r(residuals, num_residuals());
+  r.noalias() = (depths_ - bases_ * weights) / sigma_;
+  if (jacobians && jacobians[0]) Eigen::Map<RowMajorMatrix>(jacobians[0], bases_.rows(), bases_.cols()) = -bases_ / sigma_;
+  if (loss_) ApplyRobustLossPerRow(*loss_, num_residuals(), parameter_block_sizes(), residuals, jacobians);
+  return r.allFinite();
+}
+
+// ---- RelativeDepthPairFactor ----
+
+RelativeDepthPairFactor::RelativeDepthPairFactor(RowMajorMatrix bases_i, Eigen::Matrix3Xd rays_i, const BasisDepth* basis_depth_j,
+                                                 std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
+                                                 const DepthFactorOptions& options, std::shared_ptr<const ceres::LossFunction> loss)
+    : bases_i_(std::move(bases_i)),
+      rays_i_(std::move(rays_i)),
+      basis_depth_j_(basis_depth_j),
+      bases_j_(std::move(bases_j)),
+      camera_(camera),
+      options_(options),
+      loss_(std::move(loss)) {
+  CheckBasisDepth(basis_depth_j, camera, "RelativeDepthPairFactor (frame j)");
+  CheckOptions(options, "RelativeDepthPairFactor");
+  CheckPairRows(bases_i_, rays_i_, basis_depth_j, bases_j_, "RelativeDepthPairFactor");
+  set_num_residuals(static_cast<int>(bases_i_.rows()));
+  *mutable_parameter_block_sizes() = {kPoseSize, kPoseSize, static_cast<int32_t>(bases_i_.cols()), basis_depth_j->num_bases()};
+}
+
+RelativeDepthPairFactor::RowStatus RelativeDepthPairFactor::EvaluateRow(int k, double const* const* parameters, double* residual,
+                                                                        double** J) const {
+  const int ni = static_cast<int>(bases_i_.cols());
+  const double* b_i = bases_i_.data() + static_cast<Eigen::Index>(k) * ni;
+  double depth_i = 0.0;
+  for (int c = 0; c < ni; ++c) depth_i += b_i[c] * parameters[2][c];
+  if (!(depth_i >= options_.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
+  const Eigen::Vector3d ray = rays_i_.col(k);
+  const bool need_pose_i = J && J[0], need_pose_j = J && J[1], need_weights_i = J && J[2];
+  const bool need_world = need_pose_i || need_weights_i;
+  Eigen::Matrix<double, 3, kPoseSize> d_world_d_pose_i, d_cam_j_d_pose_j;
+  Eigen::Matrix3d d_world_d_cam_i, d_cam_j_d_world;
+  const Eigen::Vector3d point_in_world = TransformToWorld(parameters[0], depth_i * ray, need_pose_i ? &d_world_d_pose_i : nullptr,
+                                                          need_weights_i ? &d_world_d_cam_i : nullptr);
+  const Eigen::Vector3d point_in_cam_j = TransformToCamera(parameters[1], point_in_world, need_pose_j ? &d_cam_j_d_pose_j : nullptr,
+                                                           need_world ? &d_cam_j_d_world : nullptr);
+  Eigen::RowVector3d d_res_d_cam_j;
+  const bool need_point = need_world || need_pose_j;
+  const RowStatus status = SampleFrameJ(*bases_j_, *basis_depth_j_, camera_, options_, point_in_cam_j, parameters[3], residual,
+                                        need_point ? &d_res_d_cam_j : nullptr, J ? J[3] : nullptr);
+  if (status != RowStatus::kValid || !J) return status;
+  const Eigen::RowVector3d d_res_d_world = need_world ? Eigen::RowVector3d(d_res_d_cam_j * d_cam_j_d_world) : Eigen::RowVector3d::Zero();
+  if (J[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[0]} = d_res_d_world * d_world_d_pose_i;
+  if (J[1]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[1]} = d_res_d_cam_j * d_cam_j_d_pose_j;
+  if (J[2]) {
+    const double d_res_d_depth_i = d_res_d_world * d_world_d_cam_i * ray;
+    for (int c = 0; c < ni; ++c) J[2][c] = d_res_d_depth_i * b_i[c];
+  }
+  return status;
+}
+
+bool RelativeDepthPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return EvaluateRows(*this, loss_.get(), residuals, jacobians, [&](int k, double* r, double** J) {
+    return EvaluateRow(k, parameters, r, jacobians ? J : nullptr);
+  });
+}
+
+std::unique_ptr<RelativeDepthPairFactor> RelativeDepthPairFactor::Select(const std::vector<int>& rows) const {
+  RowMajorMatrix bases;
+  Eigen::Matrix3Xd rays;
+  SelectRows(bases_i_, rays_i_, rows, &bases, &rays, "RelativeDepthPairFactor");
+  return std::make_unique<RelativeDepthPairFactor>(std::move(bases), std::move(rays), basis_depth_j_, bases_j_, camera_, options_, loss_);
+}
+
+void ApplyRobustLossPerRow(const ceres::LossFunction& loss, int rows, const std::vector<int32_t>& block_sizes, double* residuals,
+                           double** jacobians) {
+  for (int k = 0; k < rows; ++k) {
+    const double r = residuals[k];
+    double rho[3];
+    loss.Evaluate(r * r, rho);
+    const double robust = std::copysign(std::sqrt(std::max(rho[0], 0.0)), r);
+    residuals[k] = robust;
+    if (!jacobians) continue;
+    const double scale = robust != 0 ? rho[1] * r / robust : std::sqrt(std::max(rho[1], 0.0));
+    for (size_t b = 0; b < block_sizes.size(); ++b) {
+      if (!jacobians[b]) continue;
+      double* row = jacobians[b] + static_cast<ptrdiff_t>(k) * block_sizes[b];
+      for (int c = 0; c < block_sizes[b]; ++c) row[c] *= scale;
+    }
+  }
 }
 
 // ---- PriorWeightFactor ----

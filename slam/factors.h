@@ -10,12 +10,15 @@
 // BasisDepth, which must outlive them.
 
 #include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/camera.h"
+#include "common/pose.h"
 #include "runtime/basis_depth.h"
 #include "slam/pose_manifold.h"
 
@@ -82,6 +85,106 @@ class RelativeDepthWeightFactor : public ceres::CostFunction {
   Eigen::VectorXd bases_at_pixel_;
   Eigen::Vector3d ray_;
 };
+
+// The relative depth factors of many pixels p_k of frame i in frame j with both poses held
+// constant (LBA): r_k = (z(X_k) − B_j(π(X_k))ᵀ w_j) / sigma, X_k = R_ji (B_i(p_k)ᵀ w_i) π⁻¹(p_k) + t_ji,
+// the same residuals and weight Jacobians as RelativeDepthWeightFactor at those poses, for a
+// fraction of the work: the relative pose is applied once per pair, not once per row, and
+// frame j's bases are read interleaved. Blocks: w_i [N_i], w_j [N_j]; one residual per row.
+// A row that leaves image j or lands below min_confidence there gives 0 and zero Jacobians;
+// evaluation fails where a row's depth in i or in j is below min_depth, so that a solver
+// rejects such a step (a switched-off row would cost nothing). With a loss, it is applied per
+// row (ApplyRobustLossPerRow).
+class FixedPoseRelativeDepthFactor : public ceres::CostFunction {
+ public:
+  enum class RowStatus { kValid, kOff, kInfeasible };
+
+  // bases_i: B_i(p_k)ᵀ as rows (S × N_i); rays_i: π⁻¹(p_k) = ((u − cx)/fx, (v − cy)/fy, 1)
+  // (3 × S); T_j_i: frame i's camera to frame j's. `bases_j` is the interleaved copy of
+  // `basis_depth_j` (whose confidence is read). Throws bbc::Error on inconsistent sizes.
+  FixedPoseRelativeDepthFactor(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i,
+                               const Eigen::Matrix3Xd& rays_i, const Pose& T_j_i, const BasisDepth* basis_depth_j,
+                               std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
+                               const DepthFactorOptions& options = {},
+                               std::shared_ptr<const ceres::LossFunction> loss = nullptr);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // Row k alone, without the loss; the Jacobian rows may be null.
+  RowStatus EvaluateRow(int k, const double* weights_i, const double* weights_j, double* residual, double* d_res_d_wi,
+                        double* d_res_d_wj) const;
+  // The factor of the given rows only (their order kept), with the same loss.
+  std::unique_ptr<FixedPoseRelativeDepthFactor> Select(const std::vector<int>& rows) const;
+
+ private:
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i_;
+  Eigen::Matrix3Xd rays_i_;
+  Pose T_j_i_;
+  // R_ji π⁻¹(p_k) per column, and t_ji.
+  Eigen::Matrix3Xd directions_;
+  Eigen::Vector3d t_j_i_;
+  const BasisDepth* basis_depth_j_;
+  std::shared_ptr<const InterleavedBases> bases_j_;
+  PinholeCamera camera_;
+  DepthFactorOptions options_;
+  std::shared_ptr<const ceres::LossFunction> loss_;
+};
+
+// The sparse depth factors of one keyframe with its pose and the map points held constant
+// (LBA): r_k = (z_k − B(x_k)ᵀ w) / sigma with the point's depth z_k = z(T X_k) and its pixel
+// x_k = π(T X_k) fixed, so B(x_k) is sampled once: SparseDepthWeightFactor's residuals and
+// weight Jacobians at that pose and those points. One block: w [N]; one residual per row.
+// With a loss, it is applied per row.
+class FixedPointsDepthWeightFactor : public ceres::CostFunction {
+ public:
+  // depths: z_k (size S); bases: B(x_k)ᵀ as rows (S × N). Throws bbc::Error on inconsistent
+  // sizes or a sigma that is not positive.
+  FixedPointsDepthWeightFactor(Eigen::VectorXd depths, Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases,
+                               double sigma, std::shared_ptr<const ceres::LossFunction> loss = nullptr);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::VectorXd depths_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_;
+  double sigma_;
+  std::shared_ptr<const ceres::LossFunction> loss_;
+};
+
+// The relative depth factors of many pixels p_k of frame i in frame j as one residual block,
+// poses variable (GBA, marginalization): row k is RelativeDepthWeightFactor's residual at p_k
+// and its Jacobians, computed from the pixel's cached bases and ray and frame j's interleaved
+// bases. Blocks: T_cam_world of i [7], of j [7], w_i [N_i], w_j [N_j]. Rows switch off and
+// evaluation fails as FixedPoseRelativeDepthFactor's do; with a loss it is applied per row.
+class RelativeDepthPairFactor : public ceres::CostFunction {
+ public:
+  using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
+
+  // As FixedPoseRelativeDepthFactor's constructor, without the relative pose.
+  RelativeDepthPairFactor(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i,
+                          Eigen::Matrix3Xd rays_i, const BasisDepth* basis_depth_j,
+                          std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
+                          const DepthFactorOptions& options = {}, std::shared_ptr<const ceres::LossFunction> loss = nullptr);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // Row k alone, without the loss; `row_jacobians` (4 rows, each may be null) may be null.
+  RowStatus EvaluateRow(int k, double const* const* parameters, double* residual, double** row_jacobians) const;
+  std::unique_ptr<RelativeDepthPairFactor> Select(const std::vector<int>& rows) const;
+
+ private:
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i_;
+  Eigen::Matrix3Xd rays_i_;
+  const BasisDepth* basis_depth_j_;
+  std::shared_ptr<const InterleavedBases> bases_j_;
+  PinholeCamera camera_;
+  DepthFactorOptions options_;
+  std::shared_ptr<const ceres::LossFunction> loss_;
+};
+
+// Applies `loss` to each of `rows` whitened residuals in place as r̃ = sign(r) √ρ(r²), so that
+// ½ Σ r̃² = ½ Σ ρ(r²), scaling the row-major Jacobian rows (blocks of `block_sizes` columns,
+// null blocks skipped) by dr̃/dr = ρ'(r²) r / r̃.
+void ApplyRobustLossPerRow(const ceres::LossFunction& loss, int rows, const std::vector<int32_t>& block_sizes,
+                           double* residuals, double** jacobians);
 
 // Prior weight factor: r = S (ŵ − w) with S the square root information (M × N).
 // One parameter block: w [N].

@@ -24,6 +24,12 @@ struct DepthWeightOptimizer::State {
   // The pose parameter block [t, q] (pose_manifold.h); keyframe.weights is the weight block.
   double pose[kPoseSize];
   int index = 0;
+  // For LBA's relative factors (FixedPoseRelativeDepthFactor), fixed for the keyframe's life:
+  // its bases interleaved, and at its usable samples (inside, finite bases, confident) the
+  // bases as rows and the rays π⁻¹(p).
+  std::shared_ptr<const InterleavedBases> interleaved;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> sample_bases;
+  Eigen::Matrix3Xd sample_rays;
 };
 
 namespace {
@@ -32,8 +38,6 @@ using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eig
 constexpr double kMinDepth = 1e-3;
 
 using Feasibility = std::function<bool(double const* const* parameters)>;
-// The relative rows of ordered keyframe pairs (ids of i, j), one per sample of i.
-using RelativeRowCache = std::map<std::pair<int64_t, int64_t>, std::vector<std::shared_ptr<const RelativeDepthWeightFactor>>>;
 
 // One factor with its parameter blocks, before it is handed to a Problem or linearized.
 struct Factor {
@@ -70,62 +74,6 @@ class FeasibilityGuard : public ceres::CostFunction {
  private:
   std::unique_ptr<ceres::CostFunction> inner_;
   Feasibility feasible_;
-};
-
-// The relative depth factors of one ordered keyframe pair (i, j) as one residual block with a
-// row per sample, so that Ceres handles a few dense blocks instead of thousands of tiny ones.
-// Blocks: T_cam_world of i [7], of j [7], w_i [N_i], w_j [N_j]. The robust loss is applied per
-// row as r̃ = sign(r) √ρ(r²) (so ½ Σ r̃² = ½ Σ ρ(r²)), with dr̃/dr = ρ'(r²) r / r̃. Evaluation
-// fails where a sample's depth in i or its point's depth in j is not positive (see
-// FeasibilityGuard).
-class RelativeDepthPairFactor : public ceres::CostFunction {
- public:
-  RelativeDepthPairFactor(std::vector<std::shared_ptr<const RelativeDepthWeightFactor>> rows, Eigen::MatrixXd bases_at_pixels,
-                          Eigen::Matrix3Xd rays, std::shared_ptr<const ceres::LossFunction> loss)
-      : rows_(std::move(rows)), bases_(std::move(bases_at_pixels)), rays_(std::move(rays)), loss_(std::move(loss)) {
-    set_num_residuals(static_cast<int>(rows_.size()));
-    *mutable_parameter_block_sizes() = rows_.front()->parameter_block_sizes();
-  }
-
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const std::vector<int32_t>& sizes = parameter_block_sizes();
-    const Eigen::Map<const Eigen::VectorXd> weights_i(parameters[2], bases_.cols());
-    for (int k = 0; k < num_residuals(); ++k) {
-      double* row_jacobians[4];
-      for (int b = 0; b < 4; ++b) row_jacobians[b] = jacobians && jacobians[b] ? jacobians[b] + k * sizes[b] : nullptr;
-      double r = 0;
-      if (!rows_[k]->Evaluate(parameters, &r, jacobians ? row_jacobians : nullptr)) return false;
-      // A row that evaluates has both depths above kMinDepth (the factor's min_depth); only a
-      // switched-off row (exactly 0) can be infeasible.
-      if (r == 0.0) {
-        const double depth_i = bases_.row(k).dot(weights_i);
-        if (!(depth_i >= kMinDepth)) return false;
-        if (!(TransformToCamera(parameters[1], TransformToWorld(parameters[0], depth_i * rays_.col(k))).z() >= kMinDepth)) return false;
-      }
-      if (!loss_) {
-        residuals[k] = r;
-        continue;
-      }
-      double rho[3];
-      loss_->Evaluate(r * r, rho);
-      const double robust = std::copysign(std::sqrt(std::max(rho[0], 0.0)), r);
-      residuals[k] = robust;
-      if (!jacobians) continue;
-      const double scale = robust != 0 ? rho[1] * r / robust : std::sqrt(std::max(rho[1], 0.0));
-      for (int b = 0; b < 4; ++b) {
-        if (row_jacobians[b]) {
-          for (int c = 0; c < sizes[b]; ++c) row_jacobians[b][c] *= scale;
-        }
-      }
-    }
-    return true;
-  }
-
- private:
-  std::vector<std::shared_ptr<const RelativeDepthWeightFactor>> rows_;
-  Eigen::MatrixXd bases_;
-  Eigen::Matrix3Xd rays_;
-  std::shared_ptr<const ceres::LossFunction> loss_;
 };
 
 // A camera point of pose block [0] and point block [1] in front of the camera.
@@ -183,9 +131,9 @@ double Overlap(const Keyframe& i, const Keyframe& j, const OptimizerOptions& opt
 bool EvaluateFactor(const Factor& f, Eigen::VectorXd* r, std::vector<RowMajorMatrix>* J) {
   const ceres::CostFunction& c = *f.cost;
   r->resize(c.num_residuals());
-  J->clear();
+  J->resize(f.blocks.size());
   std::vector<double*> J_ptrs;
-  for (size_t k = 0; k < f.blocks.size(); ++k) J->emplace_back(c.num_residuals(), c.parameter_block_sizes()[k]);
+  for (size_t k = 0; k < f.blocks.size(); ++k) (*J)[k].resize(c.num_residuals(), c.parameter_block_sizes()[k]);
   for (RowMajorMatrix& m : *J) J_ptrs.push_back(m.data());
   std::vector<const double*> params(f.blocks.begin(), f.blocks.end());
   return c.Evaluate(params.data(), r->data(), J_ptrs.data()) && r->allFinite();
@@ -361,6 +309,25 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
   state->keyframe = keyframe;
   state->index = static_cast<int>(keyframes_.size());
   PoseToBlock(keyframe.T_cam_world, state->pose);
+  state->interleaved = std::make_shared<const InterleavedBases>(bd);
+  {
+    std::vector<int> usable;
+    Eigen::VectorXd values(bd.num_bases());
+    for (size_t k = 0; k < keyframe.samples.size(); ++k) {
+      const Eigen::Vector2d& p = keyframe.samples[k];
+      if (!bd.Sample(p.x(), p.y(), values.data()) || !values.allFinite()) continue;
+      if (options_.min_confidence > 0 && !(bd.SampleConfidence(p.x(), p.y()) >= options_.min_confidence)) continue;
+      usable.push_back(static_cast<int>(k));
+    }
+    state->sample_bases.resize(static_cast<Eigen::Index>(usable.size()), bd.num_bases());
+    state->sample_rays.resize(3, static_cast<Eigen::Index>(usable.size()));
+    for (size_t r = 0; r < usable.size(); ++r) {
+      const Eigen::Vector2d& p = keyframe.samples[usable[r]];
+      bd.Sample(p.x(), p.y(), values.data());
+      state->sample_bases.row(static_cast<Eigen::Index>(r)) = values.transpose();
+      state->sample_rays.col(static_cast<Eigen::Index>(r)) = keyframe.camera.Ray(p);
+    }
+  }
   by_id_[keyframe.id] = state.get();
   keyframes_.push_back(std::move(state));
   while (keyframes_.size() - window_begin_ > static_cast<size_t>(options_.window)) {
@@ -433,81 +400,134 @@ SolveSummary DepthWeightOptimizer::GlobalBundleAdjust(bool with_points) {
 
 namespace {
 
-// The factors among `solved` keyframes (relative for overlapping ordered pairs, sparse
-// depth and, when asked, reprojection); with `only` set, just those touching that keyframe.
-// With `loss_in_pair_factor` the relative pair factors apply the robust loss per row
-// themselves (for Ceres, whose loss acts on a whole block); else they give the plain rows and
-// are marked robust, for a solver that applies the loss per row (the dense LBA solver).
-// With `row_cache` the relative rows of a pair (one per sample of i, whether used or not) are
-// built once and kept there; which of them are used is decided anew all the same.
+// The partners j of keyframe i among `solved`: overlapping enough (min_overlap), the
+// `max_neighbours` most overlapping ones.
 template <class StatePtr>
-void CollectFactors(const std::vector<StatePtr>& solved, const StatePtr only, std::vector<MapPoint>& points,
-                    bool reprojection, const OptimizerOptions& options, std::vector<Factor>* out,
-                    bool loss_in_pair_factor = true, RelativeRowCache* row_cache = nullptr) {
+std::vector<StatePtr> Partners(const StatePtr& i, const std::vector<StatePtr>& solved, const OptimizerOptions& options) {
+  std::vector<std::pair<double, StatePtr>> partners;
+  for (const StatePtr& j : solved) {
+    if (i == j) continue;
+    const double overlap = Overlap(i->keyframe, j->keyframe, options);
+    if (overlap >= options.min_overlap) partners.emplace_back(overlap, j);
+  }
+  std::stable_sort(partners.begin(), partners.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (options.max_neighbours > 0 && partners.size() > static_cast<size_t>(options.max_neighbours)) {
+    partners.resize(options.max_neighbours);
+  }
+  std::vector<StatePtr> out;
+  for (const auto& partner : partners) out.push_back(partner.second);
+  return out;
+}
+
+// The relative factors among `solved` keyframes: for each overlapping ordered pair (i, j) one
+// residual block with the rows of i's usable samples that are valid at the current estimate
+// and within relative_gate. `fixed_poses` (LBA): FixedPoseRelativeDepthFactor on the weights,
+// else RelativeDepthPairFactor on poses and weights. With `only`, just the pairs touching
+// that keyframe. With `loss` the factors apply it per row themselves (Ceres's loss acts on a
+// whole block); without, they give the plain rows and are marked robust (for the dense solver
+// and marginalization, which apply it per row).
+template <class StatePtr>
+void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr only, bool fixed_poses, const OptimizerOptions& options,
+                            const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
   const DepthFactorOptions relative = DepthOptions(options.relative_sigma, options);
-  const DepthFactorOptions sparse = DepthOptions(options.sparse_sigma, options);
-  const std::shared_ptr<const ceres::LossFunction> loss(loss_in_pair_factor ? MakeLoss(options) : nullptr);
+  using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
+  // The rows worth a factor, given row k's status and residual.
+  const auto select = [&](int rows, const auto& evaluate_row) {
+    std::vector<int> selected;
+    for (int k = 0; k < rows; ++k) {
+      double r = 0.0;
+      if (evaluate_row(k, &r) != RowStatus::kValid) continue;
+      // Occlusions and depth edges: far off at the current estimate, left out.
+      if (options.relative_gate > 0 && std::abs(r) * options.relative_sigma > options.relative_gate) continue;
+      selected.push_back(k);
+    }
+    return selected;
+  };
   for (const StatePtr& i : solved) {
-    if (i->keyframe.samples.empty()) continue;
-    // The partners j of i: overlapping enough, the `max_neighbours` most overlapping ones.
-    std::vector<std::pair<double, StatePtr>> partners;
-    for (const StatePtr& j : solved) {
-      if (i == j) continue;
-      const double overlap = Overlap(i->keyframe, j->keyframe, options);
-      if (overlap >= options.min_overlap) partners.emplace_back(overlap, j);
-    }
-    std::stable_sort(partners.begin(), partners.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    if (options.max_neighbours > 0 && partners.size() > static_cast<size_t>(options.max_neighbours)) {
-      partners.resize(options.max_neighbours);
-    }
-    for (const auto& partner : partners) {
-      const StatePtr j = partner.second;
+    if (i->sample_bases.rows() == 0) continue;
+    const Pose T_world_i = PoseFromBlock(i->pose).Inverse();
+    // With `only` and no neighbour limit, i ≠ only needs its overlap with `only` alone.
+    const bool one_partner = only && i != only && options.max_neighbours == 0;
+    for (const StatePtr& j : Partners(i, one_partner ? std::vector<StatePtr>{i, only} : solved, options)) {
       if (only && i != only && j != only) continue;
-      const Keyframe& ki = i->keyframe;
-      const Keyframe& kj = j->keyframe;
-      const std::array<double*, 4> blocks = {i->pose, j->pose, i->keyframe.weights.data(), j->keyframe.weights.data()};
-      const double* params[4] = {blocks[0], blocks[1], blocks[2], blocks[3]};
-      std::vector<std::shared_ptr<const RelativeDepthWeightFactor>> rows;
-      std::vector<Eigen::Vector2d> pixels;
-      std::vector<std::shared_ptr<const RelativeDepthWeightFactor>>* cached = nullptr;
-      if (row_cache) {
-        cached = &(*row_cache)[{ki.id, kj.id}];
-        if (cached->empty()) {
-          for (const Eigen::Vector2d& p : ki.samples) {
-            cached->push_back(std::make_shared<RelativeDepthWeightFactor>(ki.basis_depth, kj.basis_depth, ki.camera, p, relative));
-          }
-        }
-      }
-      for (size_t k = 0; k < ki.samples.size(); ++k) {
-        const Eigen::Vector2d& p = ki.samples[k];
-        std::shared_ptr<const RelativeDepthWeightFactor> row =
-            cached ? (*cached)[k] : std::make_shared<RelativeDepthWeightFactor>(ki.basis_depth, kj.basis_depth, ki.camera, p, relative);
-        // A switched-off row gives exactly 0; only then is Valid() asked.
-        double residual = 0;
-        row->Evaluate(params, &residual, nullptr);
-        if (residual == 0.0 && !row->Valid(params)) continue;
-        // Occlusions and depth edges: far off at the current estimate, left out.
-        if (options.relative_gate > 0 && std::abs(residual) * options.relative_sigma > options.relative_gate) continue;
-        rows.push_back(std::move(row));
-        pixels.push_back(p);
-      }
-      if (rows.empty()) continue;
-      const int n = ki.basis_depth->num_bases();
-      Eigen::MatrixXd bases(rows.size(), n);
-      Eigen::Matrix3Xd rays(3, rows.size());
-      Eigen::VectorXd values(n);
-      for (size_t k = 0; k < pixels.size(); ++k) {
-        ki.basis_depth->Sample(pixels[k].x(), pixels[k].y(), values.data());
-        bases.row(k) = values.transpose();
-        rays.col(k) = ki.camera.Ray(pixels[k]);
-      }
       Factor f;
-      f.cost = std::make_unique<RelativeDepthPairFactor>(std::move(rows), std::move(bases), std::move(rays), loss);
-      f.robust = !loss_in_pair_factor;
-      f.blocks.assign(blocks.begin(), blocks.end());
+      const double* w_i = i->keyframe.weights.data();
+      const double* w_j = j->keyframe.weights.data();
+      const int samples = static_cast<int>(i->sample_bases.rows());
+      if (fixed_poses) {
+        const FixedPoseRelativeDepthFactor all(i->sample_bases, i->sample_rays, PoseFromBlock(j->pose) * T_world_i,
+                                               j->keyframe.basis_depth, j->interleaved, i->keyframe.camera, relative, loss);
+        const std::vector<int> rows =
+            select(samples, [&](int k, double* r) { return all.EvaluateRow(k, w_i, w_j, r, nullptr, nullptr); });
+        if (rows.empty()) continue;
+        f.cost = all.Select(rows);
+        f.blocks = {i->keyframe.weights.data(), j->keyframe.weights.data()};
+      } else {
+        const RelativeDepthPairFactor all(i->sample_bases, i->sample_rays, j->keyframe.basis_depth, j->interleaved, i->keyframe.camera,
+                                          relative, loss);
+        const double* params[4] = {i->pose, j->pose, w_i, w_j};
+        const std::vector<int> rows = select(samples, [&](int k, double* r) { return all.EvaluateRow(k, params, r, nullptr); });
+        if (rows.empty()) continue;
+        f.cost = all.Select(rows);
+        f.blocks = {i->pose, j->pose, i->keyframe.weights.data(), j->keyframe.weights.data()};
+      }
+      f.robust = !loss;
       out->push_back(std::move(f));
     }
   }
+}
+
+// LBA's sparse depth factors, poses and points constant: one FixedPointsDepthWeightFactor per
+// solved keyframe with a row per observation that SparseDepthWeightFactor would use (in
+// front, inside, confident). `loss` as for CollectRelativeFactors.
+template <class StatePtr>
+void CollectFixedPointFactors(const std::vector<StatePtr>& solved, const std::vector<MapPoint>& points, const OptimizerOptions& options,
+                              const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
+  std::map<int64_t, StatePtr> by_id;
+  for (const StatePtr& s : solved) by_id[s->keyframe.id] = s;
+  std::map<StatePtr, std::pair<std::vector<double>, std::vector<Eigen::VectorXd>>> rows;
+  Eigen::VectorXd values;
+  for (const MapPoint& point : points) {
+    for (const auto& observation : point.observations) {
+      const auto it = by_id.find(observation.first);
+      if (it == by_id.end()) continue;
+      const StatePtr s = it->second;
+      const BasisDepth& bd = *s->keyframe.basis_depth;
+      const PinholeCamera& camera = s->keyframe.camera;
+      const Eigen::Vector3d X = TransformToCamera(s->pose, point.position);
+      if (!X.allFinite() || !(X.z() >= kMinDepth)) continue;
+      const double u = camera.fx() * X.x() / X.z() + camera.cx(), v = camera.fy() * X.y() / X.z() + camera.cy();
+      values.resize(bd.num_bases());
+      if (!bd.Sample(u, v, values.data()) || !values.allFinite()) continue;
+      if (options.min_confidence > 0 && !(bd.SampleConfidence(u, v) >= options.min_confidence)) continue;
+      rows[s].first.push_back(X.z());
+      rows[s].second.push_back(values);
+    }
+  }
+  for (const StatePtr& s : solved) {
+    const auto it = rows.find(s);
+    if (it == rows.end()) continue;
+    const auto& [depths, bases] = it->second;
+    Eigen::VectorXd z(static_cast<Eigen::Index>(depths.size()));
+    RowMajorMatrix B(static_cast<Eigen::Index>(depths.size()), s->keyframe.basis_depth->num_bases());
+    for (size_t k = 0; k < depths.size(); ++k) {
+      z[static_cast<Eigen::Index>(k)] = depths[k];
+      B.row(static_cast<Eigen::Index>(k)) = bases[k].transpose();
+    }
+    Factor f;
+    f.cost = std::make_unique<FixedPointsDepthWeightFactor>(std::move(z), std::move(B), options.sparse_sigma, loss);
+    f.robust = !loss;
+    f.blocks = {s->keyframe.weights.data()};
+    out->push_back(std::move(f));
+  }
+}
+
+// The sparse depth factors of the map points' observations in `solved` keyframes and, when
+// asked, their reprojection factors; with `only`, just those of that keyframe.
+template <class StatePtr>
+void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr only, std::vector<MapPoint>& points, bool reprojection,
+                         const OptimizerOptions& options, std::vector<Factor>* out) {
+  const DepthFactorOptions sparse = DepthOptions(options.sparse_sigma, options);
   std::map<int64_t, StatePtr> by_id;
   for (const StatePtr& s : solved) {
     if (!only || s == only) by_id[s->keyframe.id] = s;
@@ -551,7 +571,7 @@ class DenseNormalEquations {
       layout[block] = {size_, size};
       size_ += size;
     }
-    size_t max_rows = 0, max_jacobian = 0, max_block = 0;
+    size_t max_rows = 0, max_jacobian = 0, max_columns = 0;
     for (const Factor& f : factors) {
       Term t;
       t.factor = &f;
@@ -563,17 +583,20 @@ class DenseNormalEquations {
         t.offsets.push_back(it == layout.end() ? -1 : it->second.first);
         t.sizes.push_back(it == layout.end() ? 0 : it->second.second);
         jacobian += rows * static_cast<size_t>(t.sizes.back());
-        max_block = std::max(max_block, rows * static_cast<size_t>(t.sizes.back()));
+        t.columns += t.sizes.back();
       }
+      max_columns = std::max(max_columns, static_cast<size_t>(t.columns));
       max_rows = std::max(max_rows, rows);
       max_jacobian = std::max(max_jacobian, jacobian);
       terms_.push_back(std::move(t));
     }
     residuals_.resize(max_rows);
     row_weights_.resize(max_rows);
-    weighted_residuals_.resize(max_rows);
     jacobians_.resize(max_jacobian);
-    weighted_jacobian_.resize(max_block);
+    combined_.resize(max_jacobian);
+    weighted_jacobian_.resize(max_jacobian);
+    term_H_.resize(max_columns * max_columns);
+    term_g_.resize(max_columns);
     // Each term's Jacobian pointers: the variable blocks into jacobians_, the others nullptr.
     for (Term& t : terms_) {
       size_t at = 0;
@@ -616,19 +639,30 @@ class DenseNormalEquations {
         w.setOnes();
       }
       if (!H) continue;
-      Eigen::Map<Eigen::VectorXd> wr(weighted_residuals_.data(), m);
-      wr = w.cwiseProduct(r);
-      for (size_t a = 0; a < t.offsets.size(); ++a) {
+      // The variable blocks' Jacobians side by side (m × c), then one product for the term.
+      const int columns = t.columns;
+      Eigen::Map<RowMajorMatrix> J(combined_.data(), m, columns);
+      Eigen::Map<RowMajorMatrix> wJ(weighted_jacobian_.data(), m, columns);
+      for (size_t a = 0, at = 0; a < t.offsets.size(); ++a) {
         if (t.offsets[a] < 0) continue;
-        const Eigen::Map<const RowMajorMatrix> J_a(t.jacobians[a], m, t.sizes[a]);
-        Eigen::Map<RowMajorMatrix> wJ_a(weighted_jacobian_.data(), m, t.sizes[a]);
-        wJ_a = w.asDiagonal() * J_a;
-        g->segment(t.offsets[a], t.sizes[a]).noalias() += J_a.transpose() * wr;
-        for (size_t b = 0; b < t.offsets.size(); ++b) {
+        J.middleCols(static_cast<Eigen::Index>(at), t.sizes[a]) = Eigen::Map<const RowMajorMatrix>(t.jacobians[a], m, t.sizes[a]);
+        at += static_cast<size_t>(t.sizes[a]);
+      }
+      wJ = w.asDiagonal() * J;
+      Eigen::Map<Eigen::MatrixXd> Hc(term_H_.data(), columns, columns);
+      Eigen::Map<Eigen::VectorXd> gc(term_g_.data(), columns);
+      Hc.noalias() = J.transpose() * wJ;
+      gc.noalias() = wJ.transpose() * r;
+      for (size_t a = 0, at_a = 0; a < t.offsets.size(); ++a) {
+        if (t.offsets[a] < 0) continue;
+        g->segment(t.offsets[a], t.sizes[a]) += gc.segment(static_cast<Eigen::Index>(at_a), t.sizes[a]);
+        for (size_t b = 0, at_b = 0; b < t.offsets.size(); ++b) {
           if (t.offsets[b] < 0) continue;
-          const Eigen::Map<const RowMajorMatrix> J_b(t.jacobians[b], m, t.sizes[b]);
-          H->block(t.offsets[b], t.offsets[a], t.sizes[b], t.sizes[a]).noalias() += J_b.transpose() * wJ_a;
+          H->block(t.offsets[a], t.offsets[b], t.sizes[a], t.sizes[b]) +=
+              Hc.block(static_cast<Eigen::Index>(at_a), static_cast<Eigen::Index>(at_b), t.sizes[a], t.sizes[b]);
+          at_b += static_cast<size_t>(t.sizes[b]);
         }
+        at_a += static_cast<size_t>(t.sizes[a]);
       }
     }
     return std::isfinite(*cost);
@@ -641,12 +675,14 @@ class DenseNormalEquations {
     // Per block: the offset among the unknowns (−1: constant), its size, its Jacobian buffer.
     std::vector<int> offsets, sizes;
     std::vector<double*> jacobians;
+    // Σ sizes of the variable blocks.
+    int columns = 0;
   };
 
   const ceres::LossFunction* loss_;
   int size_ = 0;
   std::vector<Term> terms_;
-  std::vector<double> residuals_, row_weights_, weighted_residuals_, jacobians_, weighted_jacobian_;
+  std::vector<double> residuals_, row_weights_, jacobians_, combined_, weighted_jacobian_, term_H_, term_g_;
 };
 
 struct DenseSolveResult {
@@ -766,17 +802,18 @@ SolveSummary DepthWeightOptimizer::Solve(Mode mode) {
   }
 
   const bool dense = mode == Mode::kLocal && options_.lba_solver == "dense";
-  if (mode == Mode::kLocal) {
-    // Rows of pairs with a keyframe that left the window are not needed again.
-    std::set<int64_t> ids;
-    for (const State* s : solved) ids.insert(s->keyframe.id);
-    for (auto it = lba_rows_.begin(); it != lba_rows_.end();) {
-      it = ids.count(it->first.first) && ids.count(it->first.second) ? std::next(it) : lba_rows_.erase(it);
+  std::vector<Factor> factors;
+  {
+    // The dense solver applies the loss per row itself; Ceres's acts on whole blocks, so for
+    // Ceres the relative factors apply it.
+    const std::shared_ptr<const ceres::LossFunction> loss(dense ? nullptr : MakeLoss(options_));
+    CollectRelativeFactors<State*>(solved, nullptr, mode == Mode::kLocal, options_, loss, &factors);
+    if (mode == Mode::kLocal) {
+      CollectFixedPointFactors<State*>(solved, points_, options_, loss, &factors);
+    } else {
+      CollectPointFactors<State*>(solved, nullptr, points_, mode == Mode::kGlobalWithPoints, options_, &factors);
     }
   }
-  std::vector<Factor> factors;
-  CollectFactors<State*>(solved, nullptr, points_, mode == Mode::kGlobalWithPoints, options_, &factors, !dense,
-                         mode == Mode::kLocal ? &lba_rows_ : nullptr);
   const bool with_prior = use_window && prior_.has_value();
   if (factors.empty() && !with_prior) {
     summary.ok = true;
@@ -928,7 +965,9 @@ void DepthWeightOptimizer::MarginalizeOldest() {
 
   // The factors touching the leaving keyframe, map points held constant.
   std::vector<Factor> factors;
-  CollectFactors<State*>(window, leaving, points_, /*reprojection=*/true, options_, &factors);
+  // The relative factors apply the loss per row (a block's squared norm is not one residual's).
+  CollectRelativeFactors<State*>(window, leaving, false, options_, std::shared_ptr<const ceres::LossFunction>(MakeLoss(options_)), &factors);
+  CollectPointFactors<State*>(window, leaving, points_, /*reprojection=*/true, options_, &factors);
   {
     Factor f;
     f.cost = std::make_unique<PriorWeightFactor>(leaving->keyframe.weights, std::sqrt(options_.prior_information));
@@ -980,8 +1019,15 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   for (const auto& [block, slot] : layout) {
     if (slot.pose) manifold.PlusJacobian(block, plus_jacobians[block].data());
   }
-  Eigen::VectorXd r;
+  Eigen::VectorXd r, rs, bc;
   std::vector<RowMajorMatrix> J;
+  // Per factor: its tangent Jacobian columns side by side (Jc), and where they go in H.
+  RowMajorMatrix Jc;
+  Eigen::MatrixXd Hc;
+  struct Span {
+    int offset, column, size;
+  };
+  std::vector<Span> spans;
   for (const Factor& f : factors) {
     if (!EvaluateFactor(f, &r, &J)) continue;
     double scale = 1.0;
@@ -990,18 +1036,34 @@ void DepthWeightOptimizer::MarginalizeOldest() {
       loss->Evaluate(r.squaredNorm(), rho);
       scale = std::sqrt(std::max(rho[1], 0.0));
     }
-    // The factor's tangent Jacobian columns, scattered into the layout.
-    std::vector<std::pair<int, Eigen::MatrixXd>> parts;
+    spans.clear();
+    int columns = 0;
     for (size_t k = 0; k < f.blocks.size(); ++k) {
       const auto it = layout.find(f.blocks[k]);
       if (it == layout.end()) continue;
-      Eigen::MatrixXd Jt = it->second.pose ? Eigen::MatrixXd(J[k] * plus_jacobians[f.blocks[k]]) : Eigen::MatrixXd(J[k]);
-      parts.emplace_back(it->second.offset, scale * Jt);
+      spans.push_back({it->second.offset, columns, it->second.tangent});
+      columns += it->second.tangent;
     }
-    const Eigen::VectorXd rs = scale * r;
-    for (const auto& [oa, Ja] : parts) {
-      b.segment(oa, Ja.cols()) += Ja.transpose() * rs;
-      for (const auto& [ob, Jb] : parts) H.block(oa, ob, Ja.cols(), Jb.cols()) += Ja.transpose() * Jb;
+    if (columns == 0) continue;
+    Jc.resize(r.size(), columns);
+    for (size_t k = 0, s = 0; k < f.blocks.size(); ++k) {
+      const auto it = layout.find(f.blocks[k]);
+      if (it == layout.end()) continue;
+      if (it->second.pose) {
+        Jc.middleCols(spans[s].column, spans[s].size).noalias() = scale * (J[k] * plus_jacobians[f.blocks[k]]);
+      } else {
+        Jc.middleCols(spans[s].column, spans[s].size) = scale * J[k];
+      }
+      ++s;
+    }
+    rs = scale * r;
+    Hc.setZero(columns, columns);
+    Hc.selfadjointView<Eigen::Lower>().rankUpdate(Jc.transpose());
+    Hc.triangularView<Eigen::StrictlyUpper>() = Hc.transpose();
+    bc.noalias() = Jc.transpose() * rs;
+    for (const Span& a : spans) {
+      b.segment(a.offset, a.size) += bc.segment(a.column, a.size);
+      for (const Span& c : spans) H.block(a.offset, c.offset, a.size, c.size) += Hc.block(a.column, c.column, a.size, c.size);
     }
   }
   ++num_marginalized_;

@@ -247,10 +247,6 @@ class DepthWeightOptimizer {
   std::optional<MarginalPrior> prior_;
   std::vector<PriorBlockRef> prior_refs_;
   int num_marginalized_ = 0;
-  // LBA's relative rows per ordered pair of window keyframes (ids of i, j), one per sample of
-  // i: they depend on the bases, camera and pixel only, so LBA builds them once per pair (the
-  // rows used are still chosen at every solve).
-  std::map<std::pair<int64_t, int64_t>, std::vector<std::shared_ptr<const RelativeDepthWeightFactor>>> lba_rows_;
 };
 
 }  // namespace bbc

@@ -357,6 +357,9 @@ int Main(int argc, char** argv) {
   bench_optimizer->add_option("--repeats", bench_optimizer_options.repeats, "Timed repetitions (median)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  bench_optimizer->add_option("--part", bench_optimizer_options.part, "Which measurements: all, lba or gba")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"all", "lba", "gba"}));
   bench_optimizer->add_option("--out", bench_optimizer_out, "Result file")->capture_default_str();
   bench_optimizer->callback([&] {
     run = [&] {

@@ -225,7 +225,7 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   const int repeats = std::max(1, options.repeats);
   Json result;
   Json lba = Json::array();
-  {
+  if (options.part != "gba") {
     const Scene scene = MakeScene(20, 1);
     for (const std::string solver : {"dense", "ceres"}) {
       for (const auto& [window, samples] : std::vector<std::pair<int, int>>{{8, 500}, {8, 1000}, {8, 2000}, {12, 500}, {12, 2000}}) {
@@ -236,7 +236,7 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   }
   Json gba = Json::array();
   double batch_200 = 0, marginalized_200 = 0;
-  {
+  if (options.part != "lba") {
     const Scene scene = MakeScene(200, 2);
     for (int n : {10, 50, 200}) {
       for (bool marginalize : {false, true}) {
@@ -251,8 +251,10 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   result["num_bases"] = 4;
   result["lba"] = lba;
   result["gba"] = gba;
-  result["gba_speedup_at_200"] = marginalized_200 > 0 ? batch_200 / marginalized_200 : 0.0;
-  std::printf("GBA speed-up of the marginalized solve at 200 keyframes: %.1fx\n", result["gba_speedup_at_200"].get<double>());
+  if (marginalized_200 > 0) {
+    result["gba_speedup_at_200"] = batch_200 / marginalized_200;
+    std::printf("GBA speed-up of the marginalized solve at 200 keyframes: %.1fx\n", batch_200 / marginalized_200);
+  }
   return result;
 }
 

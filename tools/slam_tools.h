@@ -3,6 +3,8 @@
 // `bbc bench optimizer`: speed of the depth-weight optimizer (slam/optimizer.h) on one
 // thread, on a cheap analytic scene (a box room, exact depth by ray casting).
 
+#include <string>
+
 #include "common/json_io.h"
 
 namespace bbc {
@@ -10,6 +12,8 @@ namespace bbc {
 struct OptimizerBenchmarkOptions {
   // Timed repetitions per measurement; the median is reported.
   int repeats = 3;
+  // "all", "lba" (the LBA rows only) or "gba".
+  std::string part = "all";
 };
 
 // LBA: a window of W keyframes with S relative-factor samples each, keyframes added one by one

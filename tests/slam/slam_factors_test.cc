@@ -568,6 +568,250 @@ TEST(RelativeDepthWeightFactor, DegenerateCasesAreSwitchedOffAndFinite) {
   EXPECT_TRUE(RelativeDepthWeightFactor(&bd_i, &bd_j, camera, {3.2, 20.5}).Valid(Pointers(ok).data()));
 }
 
+// ---- The block factors of the optimizer: InterleavedBases, FixedPoseRelativeDepthFactor,
+// RelativeDepthPairFactor, FixedPointsDepthWeightFactor ----
+
+TEST(InterleavedBases, SamplesEqualBasisDepthBitForBit) {
+  const BasisDepth bd = MakeBases(0.4, 0.6);
+  const InterleavedBases interleaved(bd);
+  EXPECT_EQ(interleaved.num_bases(), 4);
+  EXPECT_EQ(interleaved.size(), bd.size());
+  std::mt19937_64 rng(31);
+  std::vector<Eigen::Vector2d> points = {{0, 0}, {kWidth - 1, kHeight - 1}, {kWidth - 1, 3.5}, {7.0, kHeight - 1}, {12, 9}};
+  for (int k = 0; k < 200; ++k) points.emplace_back(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
+  for (const Eigen::Vector2d& p : points) {
+    Eigen::Vector4d a, a_du, a_dv, b, b_du, b_dv;
+    ASSERT_TRUE(bd.SampleWithGradient(p.x(), p.y(), a.data(), a_du.data(), a_dv.data()));
+    ASSERT_TRUE(interleaved.SampleWithGradient(p.x(), p.y(), b.data(), b_du.data(), b_dv.data()));
+    EXPECT_TRUE(a == b && a_du == b_du && a_dv == b_dv) << p.transpose();
+  }
+  Eigen::Vector4d v, du, dv;
+  EXPECT_FALSE(interleaved.SampleWithGradient(-0.01, 3, v.data(), du.data(), dv.data()));
+  EXPECT_FALSE(interleaved.SampleWithGradient(3, kHeight - 0.99, v.data(), du.data(), dv.data()));
+  InterleavedBases::Cell cell;
+  EXPECT_FALSE(interleaved.Locate(std::nan(""), 3, &cell));
+}
+
+// Pixels of frame i (some on the unconfident quarter, some landing outside j) with the two
+// poses and weights of one pair: the rows the block factors hold.
+struct PairRows {
+  std::vector<Eigen::Vector2d> pixels;
+  RowMajorMatrix bases;
+  Eigen::Matrix3Xd rays;
+  Blocks blocks;  // pose_i, pose_j, w_i, w_j
+};
+
+PairRows MakePairRows(std::mt19937_64& rng, const BasisDepth& bd_i, int count) {
+  const PinholeCamera camera = MakeCamera();
+  PairRows rows;
+  const Pose T_i_world = RandomPose(rng, 0.5, 0.5), T_j_i = RandomPose(rng, 0.08, 0.3);
+  rows.blocks = {PoseBlock(T_i_world), PoseBlock(T_j_i * T_i_world), RandomWeights(rng), RandomWeights(rng)};
+  rows.bases.resize(count, 4);
+  rows.rays.resize(3, count);
+  for (int k = 0; k < count; ++k) {
+    const Eigen::Vector2d p(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
+    rows.pixels.push_back(p);
+    Eigen::Vector4d b;
+    bd_i.Sample(p.x(), p.y(), b.data());
+    rows.bases.row(k) = b.transpose();
+    rows.rays.col(k) = camera.Ray(p);
+  }
+  return rows;
+}
+
+TEST(RelativeBlockFactors, RowsEqualTheSingleRelativeFactor) {
+  const BasisDepth bd_i = MakeBases(0.3, 0.3, true), bd_j = MakeBases(0.7, 0.6, true);
+  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
+  const PinholeCamera camera = MakeCamera();
+  DepthFactorOptions options;
+  options.min_confidence = 0.5;
+  std::mt19937_64 rng(32);
+  int valid = 0, off = 0;
+  for (int trial = 0; trial < 5; ++trial) {
+    const PairRows rows = MakePairRows(rng, bd_i, 60);
+    const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+    const RelativeDepthPairFactor pair(rows.bases, rows.rays, &bd_j, interleaved_j, camera, options);
+    const FixedPoseRelativeDepthFactor fixed(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera, options);
+    EXPECT_EQ(pair.parameter_block_sizes(), (std::vector<int32_t>{7, 7, 4, 4}));
+    EXPECT_EQ(fixed.parameter_block_sizes(), (std::vector<int32_t>{4, 4}));
+    std::vector<Eigen::MatrixXd> J_pair, J_fixed;
+    const Eigen::VectorXd r_pair = Evaluate(pair, rows.blocks, &J_pair);
+    const Eigen::VectorXd r_fixed = Evaluate(fixed, {rows.blocks[2], rows.blocks[3]}, &J_fixed);
+    for (int k = 0; k < static_cast<int>(rows.pixels.size()); ++k) {
+      // Frame i's confidence gates the rows before they are built (the optimizer's cache).
+      if (bd_i.SampleConfidence(rows.pixels[k].x(), rows.pixels[k].y()) < 0.5) continue;
+      const RelativeDepthWeightFactor single(&bd_i, &bd_j, camera, rows.pixels[k], options);
+      std::vector<Eigen::MatrixXd> J;
+      const Eigen::VectorXd r = Evaluate(single, rows.blocks, &J);
+      const std::string name = "trial " + std::to_string(trial) + " row " + std::to_string(k);
+      if (!single.Valid(Pointers(rows.blocks).data())) {
+        ++off;
+        EXPECT_EQ(r_pair[k], 0.0) << name;
+        EXPECT_EQ(r_fixed[k], 0.0) << name;
+        for (int b = 0; b < 4; ++b) EXPECT_EQ(J_pair[b].row(k).cwiseAbs().maxCoeff(), 0.0) << name;
+        continue;
+      }
+      ++valid;
+      EXPECT_NEAR(r_pair[k], r[0], 1e-12 * std::max(1.0, std::abs(r[0]))) << name;
+      EXPECT_NEAR(r_fixed[k], r[0], 1e-9 * std::max(1.0, std::abs(r[0]))) << name;
+      for (int b = 0; b < 4; ++b) {
+        EXPECT_LE((J_pair[b].row(k) - J[b]).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, J[b].cwiseAbs().maxCoeff())) << name;
+      }
+      for (int b = 0; b < 2; ++b) {
+        EXPECT_LE((J_fixed[b].row(k) - J[b + 2]).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, J[b + 2].cwiseAbs().maxCoeff())) << name;
+      }
+    }
+  }
+  // Both kinds of row were seen.
+  EXPECT_GT(valid, 100);
+  EXPECT_GT(off, 10);
+}
+
+TEST(RelativeBlockFactors, JacobiansMatchNumeric) {
+  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
+  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
+  const PinholeCamera camera = MakeCamera();
+  const PoseManifold pose_manifold;
+  std::mt19937_64 rng(33);
+  for (int trial = 0; trial < 5; ++trial) {
+    // Rows that land in j away from the bilinear kinks, so that central differences hold.
+    const RelativeScene first = MakeRelativeScene(rng, bd_i);
+    RowMajorMatrix bases(8, 4);
+    Eigen::Matrix3Xd rays(3, 8);
+    int n = 0;
+    const Pose T_j_i = PoseFromBlock(first.blocks[1].data()) * PoseFromBlock(first.blocks[0].data()).Inverse();
+    while (n < 8) {
+      const Eigen::Vector2d p(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
+      Eigen::Vector4d b;
+      bd_i.Sample(p.x(), p.y(), b.data());
+      const Eigen::Vector3d X = T_j_i * camera.Unproject(p, b.dot(first.blocks[2]));
+      if (X.z() < 0.5) continue;
+      const Eigen::Vector2d uv = camera.Project(X);
+      if (!AwayFromKinks(uv.x(), uv.y())) continue;
+      bases.row(n) = b.transpose();
+      rays.col(n) = camera.Ray(p);
+      ++n;
+    }
+    const RelativeDepthPairFactor pair(bases, rays, &bd_j, interleaved_j, camera);
+    ExpectAmbientAndTangentJacobians(pair, first.blocks, {&pose_manifold, &pose_manifold, nullptr, nullptr},
+                                     "pair trial " + std::to_string(trial));
+    const FixedPoseRelativeDepthFactor fixed(bases, rays, T_j_i, &bd_j, interleaved_j, camera);
+    ExpectAmbientAndTangentJacobians(fixed, {first.blocks[2], first.blocks[3]}, {nullptr, nullptr},
+                                     "fixed-pose trial " + std::to_string(trial));
+  }
+}
+
+TEST(RelativeBlockFactors, InfeasibleRowsFailTheEvaluationAndSelectKeepsRows) {
+  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
+  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
+  const PinholeCamera camera = MakeCamera();
+  std::mt19937_64 rng(34);
+  const PairRows rows = MakePairRows(rng, bd_i, 20);
+  const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+  const FixedPoseRelativeDepthFactor fixed(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera);
+  const RelativeDepthPairFactor pair(rows.bases, rows.rays, &bd_j, interleaved_j, camera);
+  // Negative depths in i: every row is infeasible, and the evaluation fails.
+  const Eigen::VectorXd w_negative = -rows.blocks[2];
+  Eigen::VectorXd r(20);
+  const double* fixed_params[2] = {w_negative.data(), rows.blocks[3].data()};
+  EXPECT_FALSE(fixed.Evaluate(fixed_params, r.data(), nullptr));
+  const double* pair_params[4] = {rows.blocks[0].data(), rows.blocks[1].data(), w_negative.data(), rows.blocks[3].data()};
+  EXPECT_FALSE(pair.Evaluate(pair_params, r.data(), nullptr));
+  double residual = 0;
+  EXPECT_EQ(fixed.EvaluateRow(0, w_negative.data(), rows.blocks[3].data(), &residual, nullptr, nullptr),
+            FixedPoseRelativeDepthFactor::RowStatus::kInfeasible);
+  // Select: the chosen rows in order.
+  const Eigen::VectorXd all = Evaluate(fixed, {rows.blocks[2], rows.blocks[3]});
+  const std::unique_ptr<FixedPoseRelativeDepthFactor> some = fixed.Select({7, 2, 11});
+  const Eigen::VectorXd picked = Evaluate(*some, {rows.blocks[2], rows.blocks[3]});
+  ASSERT_EQ(picked.size(), 3);
+  EXPECT_EQ(picked[0], all[7]);
+  EXPECT_EQ(picked[1], all[2]);
+  EXPECT_EQ(picked[2], all[11]);
+  const std::unique_ptr<RelativeDepthPairFactor> some_pair = pair.Select({5});
+  EXPECT_EQ(Evaluate(*some_pair, rows.blocks)[0], Evaluate(pair, rows.blocks)[5]);
+  EXPECT_THROW(fixed.Select({}), Error);
+  EXPECT_THROW(fixed.Select({20}), Error);
+  EXPECT_THROW(FixedPoseRelativeDepthFactor(rows.bases, Eigen::Matrix3Xd(3, 3), T_j_i, &bd_j, interleaved_j, camera), Error);
+  // Interleaved bases of another prediction (3 bases, not 4).
+  BasisDepth three = MakeBases();
+  three.bases.pop_back();
+  EXPECT_THROW(RelativeDepthPairFactor(rows.bases, rows.rays, &bd_j, std::make_shared<const InterleavedBases>(three), camera), Error);
+}
+
+TEST(RelativeBlockFactors, LossPerRowGivesHalfTheSumOfRhoAndItsGradient) {
+  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
+  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
+  const PinholeCamera camera = MakeCamera();
+  std::mt19937_64 rng(35);
+  const PairRows rows = MakePairRows(rng, bd_i, 30);
+  const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+  DepthFactorOptions options;
+  options.sigma = 0.01;  // large whitened residuals: most rows beyond the Huber threshold
+  const auto loss = std::make_shared<const ceres::HuberLoss>(1.0);
+  const FixedPoseRelativeDepthFactor plain(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera, options);
+  const FixedPoseRelativeDepthFactor robust(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera, options, loss);
+  const Blocks weights = {rows.blocks[2], rows.blocks[3]};
+  const Eigen::VectorXd r = Evaluate(plain, weights);
+  std::vector<Eigen::MatrixXd> J_plain, J_robust;
+  Evaluate(plain, weights, &J_plain);
+  const Eigen::VectorXd r_robust = Evaluate(robust, weights, &J_robust);
+  double half_rho = 0;
+  int beyond = 0;
+  for (int k = 0; k < r.size(); ++k) {
+    double rho[3];
+    loss->Evaluate(r[k] * r[k], rho);
+    half_rho += 0.5 * rho[0];
+    beyond += std::abs(r[k]) > 1.0;
+  }
+  EXPECT_GT(beyond, 5);
+  EXPECT_NEAR(0.5 * r_robust.squaredNorm(), half_rho, 1e-9 * half_rho);
+  // The gradient of ½ Σ r̃² is that of ½ Σ ρ(r²): J̃ᵀ r̃ = Σ ρ'(r²) r Jᵀ.
+  for (int b = 0; b < 2; ++b) {
+    Eigen::VectorXd expected = Eigen::VectorXd::Zero(4);
+    for (int k = 0; k < r.size(); ++k) {
+      double rho[3];
+      loss->Evaluate(r[k] * r[k], rho);
+      expected += rho[1] * r[k] * J_plain[b].row(k).transpose();
+    }
+    const Eigen::VectorXd got = J_robust[b].transpose() * r_robust;
+    EXPECT_LE((got - expected).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, expected.cwiseAbs().maxCoeff())) << "block " << b;
+  }
+}
+
+TEST(FixedPointsDepthWeightFactor, RowsEqualTheSparseFactor) {
+  const BasisDepth bd = MakeBases(0.4, 0.6);
+  const PinholeCamera camera = MakeCamera();
+  std::mt19937_64 rng(36);
+  const Pose T = RandomPose(rng, 0.3, 0.3);
+  const Eigen::VectorXd w = RandomWeights(rng);
+  const SparseDepthWeightFactor sparse(&bd, camera);
+  Eigen::VectorXd depths(10);
+  RowMajorMatrix bases(10, 4);
+  std::vector<Eigen::VectorXd> points;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::Vector2d p(Uniform(rng, 1, kWidth - 2), Uniform(rng, 1, kHeight - 2));
+    const Eigen::Vector3d X_cam = camera.Unproject(p, Uniform(rng, 1.0, 3.0));
+    points.push_back(T.Inverse() * X_cam);
+    Eigen::Vector4d b;
+    const Eigen::Vector2d uv = camera.Project(X_cam);
+    ASSERT_TRUE(bd.Sample(uv.x(), uv.y(), b.data()));
+    depths[k] = X_cam.z();
+    bases.row(k) = b.transpose();
+  }
+  const FixedPointsDepthWeightFactor fixed(depths, bases, 0.05);
+  std::vector<Eigen::MatrixXd> J_fixed;
+  const Eigen::VectorXd r_fixed = Evaluate(fixed, {w}, &J_fixed);
+  for (int k = 0; k < 10; ++k) {
+    std::vector<Eigen::MatrixXd> J;
+    const Eigen::VectorXd r = Evaluate(sparse, {PoseBlock(T), points[k], w}, &J);
+    EXPECT_NEAR(r_fixed[k], r[0], 1e-9) << k;
+    EXPECT_LE((J_fixed[0].row(k) - J[2]).cwiseAbs().maxCoeff(), 1e-12) << k;
+  }
+  EXPECT_THROW(FixedPointsDepthWeightFactor(depths, bases, 0.0), Error);
+  EXPECT_THROW(FixedPointsDepthWeightFactor(Eigen::VectorXd(3), bases, 0.05), Error);
+}
+
 // ---- PriorWeightFactor ----
 
 TEST(PriorWeightFactor, ResidualAndJacobian) {
