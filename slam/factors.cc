@@ -1,8 +1,10 @@
 #include "slam/factors.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -59,6 +61,25 @@ void SetSwitchedOff(const ceres::CostFunction& f, double* residuals, double** ja
 
 using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
 
+// Whether the bilinear cell of `uv` (inside the image; chosen as BasisDepth::Sample chooses
+// it) spans a depth edge: its largest corner depth above `ratio` times its smallest, or a
+// corner depth not positive (DepthFactorOptions::max_cell_depth_ratio).
+template <class Weights>
+bool SpansDepthEdge(const BasisDepth& bd, const Eigen::Vector2d& uv, const Weights& weights, double ratio) {
+  const int w = bd.size().width, h = bd.size().height;
+  const int x0 = std::min(static_cast<int>(uv.x()), std::max(w - 2, 0)), y0 = std::min(static_cast<int>(uv.y()), std::max(h - 2, 0));
+  const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  BasisVector values(bd.num_bases());
+  for (const auto& [x, y] : {std::pair{x0, y0}, {x1, y0}, {x0, y1}, {x1, y1}}) {
+    bd.Sample(x, y, values.data());
+    const double depth = values.dot(weights);
+    lo = std::min(lo, depth);
+    hi = std::max(hi, depth);
+  }
+  return !(lo > 0) || !(hi <= ratio * lo);
+}
+
 // A relative row's second half: the camera point X of frame j sampled there, the residual
 // r = (z − B_j(π(X))ᵀ w_j) / sigma, d r / d X and (where asked) d r / d w_j.
 RowStatus SampleFrameJ(const InterleavedBases& bases_j, const BasisDepth& basis_depth_j, const PinholeCamera& camera,
@@ -80,6 +101,10 @@ RowStatus SampleFrameJ(const InterleavedBases& bases_j, const BasisDepth& basis_
     s01 += weights_j[c] * cell.p01[c];
     s10 += weights_j[c] * cell.p10[c];
     s11 += weights_j[c] * cell.p11[c];
+  }
+  if (options.max_cell_depth_ratio > 0) {
+    const double lo = std::min(std::min(s00, s01), std::min(s10, s11)), hi = std::max(std::max(s00, s01), std::max(s10, s11));
+    if (!(lo > 0) || !(hi <= options.max_cell_depth_ratio * lo)) return RowStatus::kOff;
   }
   const double ax = cell.ax, ay = cell.ay;
   const double depth_j = (1 - ay) * ((1 - ax) * s00 + ax * s01) + ay * ((1 - ax) * s10 + ax * s11);
@@ -166,11 +191,15 @@ void CheckOptions(const DepthFactorOptions& options, const char* what) {
 
 std::string DepthFactorOptions::Validate() const {
   // Fast path: factors are built by the thousand per solve.
-  if (sigma > 0 && std::isfinite(sigma) && min_confidence >= 0 && min_depth > 0) return std::string();
+  if (sigma > 0 && std::isfinite(sigma) && min_confidence >= 0 && min_depth > 0 &&
+      (max_cell_depth_ratio == 0 || max_cell_depth_ratio >= 1)) {
+    return std::string();
+  }
   std::ostringstream s;
   if (!(sigma > 0) || !std::isfinite(sigma)) s << "sigma = " << sigma << ": must be > 0";
   else if (!(min_confidence >= 0)) s << "min_confidence = " << min_confidence << ": must be >= 0";
   else if (!(min_depth > 0)) s << "min_depth = " << min_depth << ": must be > 0";
+  else s << "max_cell_depth_ratio = " << max_cell_depth_ratio << ": must be 0 or >= 1";
   return s.str();
 }
 
@@ -253,6 +282,9 @@ bool RelativeDepthWeightFactor::Compute(double const* const* parameters, double*
                                                            need_world ? &d_cam_j_d_world : nullptr);
   DepthSample s;
   if (!ProjectAndSample(*basis_depth_j_, camera_, options_, point_in_cam_j, &s)) return false;
+  if (options_.max_cell_depth_ratio > 0 && SpansDepthEdge(*basis_depth_j_, camera_.Project(point_in_cam_j), weights_j, options_.max_cell_depth_ratio)) {
+    return false;
+  }
   residual[0] = (point_in_cam_j.z() - s.bases.dot(weights_j)) / options_.sigma;
   if (!std::isfinite(residual[0])) return false;
   if (!jacobians) return true;
@@ -505,6 +537,14 @@ MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, in
   }
   H_star = 0.5 * (H_star + H_star.transpose()).eval();
 
+  // Well-conditioned positive definite H* (the usual case): H* = L Lᵀ, J₀ = Lᵀ, r₀ = L⁻¹ b*,
+  // several times cheaper than the eigen-decomposition below, which handles the rest.
+  const Eigen::LLT<Eigen::MatrixXd> llt(H_star);
+  if (llt.info() == Eigen::Success && llt.rcond() > options.min_cholesky_rcond) {
+    prior.J0 = llt.matrixU();
+    prior.r0 = llt.matrixL().solve(b_star);
+    if (prior.J0.allFinite() && prior.r0.allFinite()) return prior;
+  }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_star);
   const Eigen::VectorXd& s = eig.eigenvalues();
   int rank = 0;

@@ -35,6 +35,11 @@ struct DepthFactorOptions {
   // Points closer than this along the optical axis (metres), or behind the camera, give no
   // residual; so does a relative factor's back-projected depth below it.
   double min_depth = 1e-3;
+  // Relative factors only: a point whose bilinear cell in frame j spans a depth edge — the
+  // largest of the cell's four corner depths D_j more than this times the smallest, or a
+  // corner depth not positive — gives no residual: interpolating across an occlusion
+  // boundary gives a depth of neither surface, which would pull the poses (0: no test).
+  double max_cell_depth_ratio = 0.0;
   // Returns "" when valid, else e.g. "sigma = 0: must be > 0".
   std::string Validate() const;
 };
@@ -227,13 +232,17 @@ struct MarginalPrior {
 struct MarginalizeOptions {
   // Eigenvalues of H_mm and H* at or below this count as zero (pseudo-inverse, rank of J₀).
   double min_eigenvalue = 1e-8;
+  // H* is factored by Cholesky when that succeeds with a reciprocal condition number above
+  // this, else by eigen-decomposition (rank-revealing).
+  double min_cholesky_rcond = 1e-10;
 };
 
 // DESIGN §9: from the dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr of the factors touching
 // the leaving blocks, linearized at x₀ and ordered marginalized first (`marginalized_size`
 // rows), the Schur complement H* = H_rr − H_rm H_mm⁺ H_mr, b* = b_r − H_rm H_mm⁺ b_m (H_mm⁺ by
-// eigen-decomposition with small or negative eigenvalues dropped), factored as
-// J₀ = S^½ Vᵀ, r₀ = S^-½ Vᵀ b* over the eigenvalues S of H* above the threshold, so
+// eigen-decomposition with small or negative eigenvalues dropped), factored as J₀ = Lᵀ,
+// r₀ = L⁻¹ b* (Cholesky H* = L Lᵀ) when H* is well-conditioned, else J₀ = S^½ Vᵀ,
+// r₀ = S^-½ Vᵀ b* over the eigenvalues S of H* above the threshold; either way
 // J₀ᵀJ₀ = H* and J₀ᵀr₀ = b*. `kept` gives the kept blocks (their tangent sizes must sum to
 // the remaining rows). Throws bbc::Error on inconsistent sizes.
 MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int marginalized_size,

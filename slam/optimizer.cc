@@ -88,9 +88,11 @@ ceres::LossFunction* MakeLoss(const OptimizerOptions& options) {
   return nullptr;
 }
 
-DepthFactorOptions DepthOptions(double sigma, const OptimizerOptions& options) {
+// The factor options of the relative (`relative`) or the sparse depth factors.
+DepthFactorOptions DepthOptions(bool relative, const OptimizerOptions& options) {
   DepthFactorOptions d;
-  d.sigma = sigma;
+  d.sigma = relative ? options.relative_sigma : options.sparse_sigma;
+  d.max_cell_depth_ratio = relative ? options.max_cell_depth_ratio : 0.0;
   d.min_confidence = options.min_confidence;
   d.min_depth = kMinDepth;
   return d;
@@ -156,6 +158,9 @@ std::string OptimizerOptions::Validate() const {
   positive("huber_delta", huber_delta);
   if (s.tellp() == 0 && !(scale_anchor_sigma >= 0)) s << "scale_anchor_sigma = " << scale_anchor_sigma << ": must be >= 0";
   if (s.tellp() == 0 && !(point_prior_sigma >= 0)) s << "point_prior_sigma = " << point_prior_sigma << ": must be >= 0";
+  if (s.tellp() == 0 && !(max_cell_depth_ratio == 0 || max_cell_depth_ratio >= 1)) {
+    s << "max_cell_depth_ratio = " << max_cell_depth_ratio << ": must be 0 or >= 1";
+  }
   if (s.tellp() != 0) return s.str();
   if (robust_loss != "huber" && robust_loss != "cauchy" && robust_loss != "none") {
     s << "robust_loss = \"" << robust_loss << "\": must be huber, cauchy or none";
@@ -165,6 +170,8 @@ std::string OptimizerOptions::Validate() const {
     s << "min_overlap = " << min_overlap << ": must be in [0, 1]";
   } else if (!(relative_gate >= 0)) {
     s << "relative_gate = " << relative_gate << ": must be >= 0";
+  } else if (max_prior_points < 0) {
+    s << "max_prior_points = " << max_prior_points << ": must be >= 0";
   } else if (max_neighbours < 0) {
     s << "max_neighbours = " << max_neighbours << ": must be >= 0";
   } else if (scale_anchor_keyframes < 1) {
@@ -276,6 +283,7 @@ DepthWeightOptimizer::DepthWeightOptimizer(const OptimizerOptions& options) : op
 DepthWeightOptimizer::~DepthWeightOptimizer() = default;
 
 double* DepthWeightOptimizer::PriorBlockData(const PriorBlockRef& ref) {
+  if (ref.point >= 0) return points_.at(static_cast<size_t>(ref.point)).position.data();
   State& s = Find(ref.keyframe_id);
   return ref.pose ? s.pose : s.keyframe.weights.data();
 }
@@ -338,7 +346,14 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
 
 void DepthWeightOptimizer::SetMapPoints(std::vector<MapPoint> points) {
   for (const MapPoint& p : points) BBC_CHECK(p.position.allFinite()) << "SetMapPoints: non-finite point";
+  int needed = 0;
+  for (const PriorBlockRef& ref : prior_refs_) needed = std::max(needed, ref.point + 1);
+  BBC_CHECK(static_cast<int>(points.size()) >= needed)
+      << "SetMapPoints: " << points.size() << " points, but the marginal prior refers to point " << needed - 1
+      << " (keep earlier points at their indices)";
   points_ = std::move(points);
+  point_priors_.clear();
+  for (const MapPoint& p : points_) point_priors_.push_back(p.position);
 }
 
 std::vector<Keyframe> DepthWeightOptimizer::keyframes() const {
@@ -429,7 +444,7 @@ std::vector<StatePtr> Partners(const StatePtr& i, const std::vector<StatePtr>& s
 template <class StatePtr>
 void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr only, bool fixed_poses, const OptimizerOptions& options,
                             const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
-  const DepthFactorOptions relative = DepthOptions(options.relative_sigma, options);
+  const DepthFactorOptions relative = DepthOptions(true, options);
   using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
   // The rows worth a factor, given row k's status and residual.
   const auto select = [&](int rows, const auto& evaluate_row) {
@@ -527,7 +542,7 @@ void CollectFixedPointFactors(const std::vector<StatePtr>& solved, const std::ve
 template <class StatePtr>
 void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr only, std::vector<MapPoint>& points, bool reprojection,
                          const OptimizerOptions& options, std::vector<Factor>* out) {
-  const DepthFactorOptions sparse = DepthOptions(options.sparse_sigma, options);
+  const DepthFactorOptions sparse = DepthOptions(false, options);
   std::map<int64_t, StatePtr> by_id;
   for (const StatePtr& s : solved) {
     if (!only || s == only) by_id[s->keyframe.id] = s;
@@ -864,7 +879,14 @@ SolveSummary DepthWeightOptimizer::Solve(Mode mode) {
     // One loss shared by the robust blocks; the problem owns it once a block uses it.
     std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options_));
     bool loss_used = false;
+    // Reprojection views of each point in the solved keyframes; the marginal prior stands
+    // for the views of keyframes that left, and counts as one.
     std::map<const double*, int> point_views;
+    if (with_prior) {
+      for (const PriorBlockRef& ref : prior_refs_) {
+        if (ref.point >= 0) ++point_views[PriorBlockData(ref)];
+      }
+    }
     for (Factor& f : factors) {
       if (f.cost->parameter_block_sizes().size() == 2) ++point_views[f.blocks[1]];  // reprojection
       loss_used = loss_used || (f.robust && loss);
@@ -904,13 +926,14 @@ SolveSummary DepthWeightOptimizer::Solve(Mode mode) {
       problem.SetManifold(s->pose, new PoseManifold);
       if (mode == Mode::kLocal || PoseFixed(*s)) problem.SetParameterBlockConstant(s->pose);
     }
-    for (MapPoint& p : points_) {
-      double* block = p.position.data();
+    for (size_t k = 0; k < points_.size(); ++k) {
+      double* block = points_[k].position.data();
       if (!problem.HasParameterBlock(block)) continue;
       if (mode != Mode::kGlobalWithPoints || point_views[block] < 2) {
         problem.SetParameterBlockConstant(block);
-      } else if (options_.point_prior_sigma > 0) {
-        problem.AddResidualBlock(new PointPriorFactor(p.position, options_.point_prior_sigma), nullptr, block);
+      } else if (options_.point_prior_sigma > 0 && !marginalized_points_.count(static_cast<int>(k))) {
+        // A marginalized point's prior is in the marginal prior already.
+        problem.AddResidualBlock(new PointPriorFactor(point_priors_[k], options_.point_prior_sigma), nullptr, block);
       }
     }
 
@@ -963,7 +986,7 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   std::vector<State*> window;
   for (size_t k = window_begin_; k < keyframes_.size(); ++k) window.push_back(keyframes_[k].get());
 
-  // The factors touching the leaving keyframe, map points held constant.
+  // The factors touching the leaving keyframe and the old prior.
   std::vector<Factor> factors;
   // The relative factors apply the loss per row (a block's squared norm is not one residual's).
   CollectRelativeFactors<State*>(window, leaving, false, options_, std::shared_ptr<const ceres::LossFunction>(MakeLoss(options_)), &factors);
@@ -976,38 +999,102 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   }
   if (prior_) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
 
-  // Tangent-space layout: the leaving keyframe's blocks first, then every other variable block.
+  // The map points that are variables here, as they are in GBA: those of the old prior, and
+  // those the leaving keyframe observes that have at least two views among the window's
+  // keyframes (GBA holds points with fewer constant). Of these, points that no remaining
+  // window keyframe observes are marginalized with the keyframe; the others are kept.
+  std::set<int> prior_points;
+  for (const PriorBlockRef& ref : prior_refs_) {
+    if (ref.point >= 0) prior_points.insert(ref.point);
+  }
+  std::set<int64_t> remaining;
+  for (State* s : window) {
+    if (s != leaving) remaining.insert(s->keyframe.id);
+  }
+  // Candidates to keep: (remaining views, index), most viewed first; past max_prior_points,
+  // points of the old prior are marginalized and new ones held constant.
+  std::vector<std::pair<int, int>> keep_candidates;
+  std::vector<int> marginalized_points, kept_points;
+  for (int k = 0; k < static_cast<int>(points_.size()); ++k) {
+    int seen_by_leaving = 0, seen_by_remaining = 0;
+    for (const auto& observation : points_[k].observations) {
+      seen_by_leaving += observation.first == leaving->keyframe.id;
+      seen_by_remaining += static_cast<int>(remaining.count(observation.first));
+    }
+    const bool in_prior = prior_points.count(k) > 0;
+    if (!in_prior && !(seen_by_leaving > 0 && seen_by_leaving + seen_by_remaining >= 2)) continue;
+    if (seen_by_remaining == 0) {
+      marginalized_points.push_back(k);
+    } else {
+      keep_candidates.emplace_back(seen_by_remaining, k);
+    }
+  }
+  std::stable_sort(keep_candidates.begin(), keep_candidates.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (size_t c = 0; c < keep_candidates.size(); ++c) {
+    const int k = keep_candidates[c].second;
+    if (static_cast<int>(c) < options_.max_prior_points) {
+      kept_points.push_back(k);
+    } else if (prior_points.count(k)) {
+      marginalized_points.push_back(k);
+    }
+  }
+  std::sort(kept_points.begin(), kept_points.end());
+
+  // Tangent-space layout: the marginalized blocks first (the leaving keyframe's, its points),
+  // then the kept ones.
   struct Slot {
     int offset, tangent;
     bool pose;
-    int64_t id;
   };
   std::map<const double*, Slot> layout;
   int dim = 0;
-  const auto add = [&](State* s, bool pose) {
-    double* block = pose ? s->pose : s->keyframe.weights.data();
-    if (layout.count(block) || (pose && PoseFixed(*s))) return;
-    const int tangent = pose ? kPoseTangentSize : static_cast<int>(s->keyframe.weights.size());
-    layout[block] = {dim, tangent, pose, s->keyframe.id};
+  const auto add_block = [&](double* block, int tangent, bool pose) {
+    if (layout.count(block)) return false;
+    layout[block] = {dim, tangent, pose};
     dim += tangent;
+    return true;
+  };
+  const auto add = [&](State* s, bool pose) {
+    if (pose && PoseFixed(*s)) return false;
+    return add_block(pose ? s->pose : s->keyframe.weights.data(), pose ? kPoseTangentSize : static_cast<int>(s->keyframe.weights.size()), pose);
   };
   add(leaving, false);
   add(leaving, true);
+  for (int k : marginalized_points) {
+    add_block(points_[k].position.data(), 3, false);
+    // Its prior leaves the problem with it (once: a point is marginalized once).
+    if (options_.point_prior_sigma > 0 && marginalized_points_.insert(k).second) {
+      Factor f;
+      f.cost = std::make_unique<PointPriorFactor>(point_priors_[k], options_.point_prior_sigma);
+      f.blocks = {points_[k].position.data()};
+      factors.push_back(std::move(f));
+    }
+  }
   const int marginalized_size = dim;
   std::vector<PriorBlockRef> kept_refs;
   std::vector<PriorBlock> kept;
   for (State* s : window) {
     if (s == leaving) continue;
     for (bool pose : {true, false}) {
-      const int before = dim;
-      add(s, pose);
-      if (dim == before) continue;
-      kept_refs.push_back({s->keyframe.id, pose});
+      if (!add(s, pose)) continue;
+      PriorBlockRef ref;
+      ref.keyframe_id = s->keyframe.id;
+      ref.pose = pose;
+      kept_refs.push_back(ref);
       PriorBlock block;
       block.kind = pose ? PriorBlock::Kind::kPose : PriorBlock::Kind::kEuclidean;
       block.x0 = pose ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(s->pose, kPoseSize)) : s->keyframe.weights;
       kept.push_back(block);
     }
+  }
+  for (int k : kept_points) {
+    if (!add_block(points_[k].position.data(), 3, false)) continue;
+    PriorBlockRef ref;
+    ref.point = k;
+    kept_refs.push_back(ref);
+    PriorBlock block;
+    block.x0 = points_[k].position;
+    kept.push_back(block);
   }
 
   // H = Σ JᵀJ, b = Σ Jᵀr with robust residuals reweighted by √ρ'(|r|²).

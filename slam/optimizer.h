@@ -8,12 +8,18 @@
 // State and its life cycle:
 //  - AddKeyframe appends a keyframe to the window. When the window then holds more than
 //    `window` keyframes, the oldest leaves it: with `marginalize` its pose and weight blocks
-//    are marginalized (every factor touching them linearized at the current estimate, map
-//    points held constant, Schur complement by Marginalize()) into the one MarginalPrior kept
-//    on the remaining window blocks (the previous prior is part of the marginalized factors,
-//    so the prior always stands for every keyframe that has left). Without `marginalize` the
-//    keyframe simply leaves and its factors are dropped. Keyframes that left keep their last
-//    estimate and are never optimized by LBA.
+//    are marginalized (every factor touching them linearized at the current estimate, Schur
+//    complement by Marginalize()) into the one MarginalPrior kept on the remaining window
+//    blocks and on up to max_prior_points map points that the leaving keyframe observed and
+//    the window still observes (the previous prior is part of the marginalized factors, so
+//    the prior always stands for every keyframe that has left; a point of the prior that no
+//    window keyframe observes any more is marginalized with its own prior). Other points are
+//    held constant there. Keeping the shared points in the prior matters: held constant, the
+//    sliding-window GBA's APE was 32 % above the batch's in tests/slam/optimizer_test.cc, with
+//    them 1 % below. Without `marginalize` the keyframe simply leaves and its factors are
+//    dropped. Keyframes that left keep their last estimate and are never optimized again.
+//  - LBA's factors are built for constant poses and points (FixedPoseRelativeDepthFactor,
+//    FixedPointsDepthWeightFactor): the same residuals, a fraction of the work.
 //  - LocalBundleAdjust(): weights of the window keyframes; poses and map points constant.
 //    By default (lba_solver = "dense") a dense Levenberg–Marquardt on the few weights
 //    (window · N unknowns) that accumulates the normal equations straight from the factors,
@@ -33,8 +39,10 @@
 // i that projects into j at the current estimate and is within relative_gate there (all
 // samples of a pair form one Ceres residual block); a prior r = √info (ŵ − w) on each solved
 // weight block from its value before the solve; sparse depth factors z(T_i X_k) − D_i(x_k) for
-// each observation of a map point; in GBA a scale anchor (ScaleAnchorFactor) and, with points,
-// reprojection factors and a prior on each point (PointPriorFactor). Reprojection is not
+// each observation of a map point; in GBA, with points, reprojection factors and a prior on
+// each point at the position SetMapPoints gave it (PointPriorFactor), and optionally a scale
+// anchor (ScaleAnchorFactor, off by default). A relative factor's point whose bilinear cell
+// in j spans a depth edge gives no residual (max_cell_depth_ratio). Reprojection is not
 // robust (the front end rejects outlier tracks; a robust loss would let points slide and the
 // depths shrink); relative and sparse depth factors go through the robust loss. Pixels below
 // min_confidence give no factor. A step that would put a point behind a camera or a depth
@@ -47,6 +55,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -97,6 +106,11 @@ struct OptimizerOptions {
   // A relative factor whose depth residual at the current estimate exceeds this (metres) is
   // not created: occlusions and depth edges (0: keep all). Decided anew at every solve.
   double relative_gate = 0.3;
+  // A relative factor's point whose bilinear cell in j spans a depth edge (corner depths
+  // differing by more than this ratio) gives no residual at that step (DepthFactorOptions;
+  // 0: no test). Without it, samples that land on occlusion boundaries pull the poses by
+  // centimetres even with exact bases.
+  double max_cell_depth_ratio = 1.05;
   // Least share of i's samples landing inside j with positive depth for the pair (i, j) to
   // get relative factors; estimated from at most `overlap_probes` evenly spread samples.
   double min_overlap = 0.2;
@@ -104,14 +118,19 @@ struct OptimizerOptions {
   // Relative factors from each keyframe i go to its `max_neighbours` most overlapping solved
   // keyframes only (0: to every overlapping one).
   int max_neighbours = 0;
-  // Standard deviation (metres) of GBA's scale anchor (0: none): the distances from the first
-  // solved keyframe of `scale_anchor_keyframes` others, spread evenly and ending with the last,
-  // stay as they were before the solve. Each anchored keyframe keeps its radial pose error.
-  double scale_anchor_sigma = 1e-3;
+  // Standard deviation (metres) of GBA's scale anchor (0: none, the default): the distances
+  // from the first solved keyframe of `scale_anchor_keyframes` others, spread evenly and
+  // ending with the last, stay as they were before the solve. Each anchored keyframe keeps
+  // its radial pose error (with 8 cm pose errors the anchor doubles GBA's APE in
+  // tests/slam/optimizer_test.cc), and the anchor is not marginalized; the map points' priors
+  // hold the scale instead. For GBA without map points (none observed).
+  double scale_anchor_sigma = 0.0;
   int scale_anchor_keyframes = 2;
-  // Standard deviation (metres) of the prior that keeps each map point near its position
-  // before GBA (the front end's metric triangulation; 0: none). Without it the points follow
-  // the depth maps along their rays and the scene can shrink (see ScaleAnchorFactor).
+  // Standard deviation (metres) of the prior that keeps each map point near the position it
+  // was given by SetMapPoints (the front end's metric triangulation; 0: none). Without it the
+  // points follow the depth maps along their rays and the scene can shrink (see
+  // ScaleAnchorFactor). A point's prior is a factor like any other: marginalized with the
+  // point when the point leaves with the keyframes that observed it.
   double point_prior_sigma = 0.05;
   // Iterations per solve (Ceres's, or the dense LBA solver's), and Ceres's thread count.
   int max_iterations = 10;
@@ -124,6 +143,11 @@ struct OptimizerOptions {
   std::string lba_solver = "dense";
   // Marginalize keyframes leaving the window (see the file comment); else drop them.
   bool marginalize = true;
+  // Most map points the marginal prior keeps (those the leaving keyframe observed that the
+  // window still observes, most observed first; 0: none, map points held constant when a
+  // keyframe is marginalized). Each costs 3 dense columns of the prior; points past the cap
+  // are held constant (new ones) or marginalized with the keyframe (ones the prior kept).
+  int max_prior_points = 48;
   // Returns "" when valid, else e.g. "window = 1: must be >= 2".
   std::string Validate() const;
 };
@@ -199,7 +223,11 @@ class DepthWeightOptimizer {
   // overflows. Throws bbc::Error on a duplicate id, a missing BasisDepth, a camera or weight
   // size that does not match the bases, or non-finite weights.
   void AddKeyframe(const Keyframe& keyframe);
-  // Map points (replacing any earlier ones); GBA with points refines their positions.
+  // Map points (replacing any earlier ones); GBA with points refines their positions. Points
+  // are known by their index: the marginal prior may refer to points that the marginalized
+  // keyframes observed, so a later call must keep every earlier point at its index (it may
+  // move points, change their observations and append new ones); a call with fewer points
+  // than the prior refers to throws bbc::Error.
   void SetMapPoints(std::vector<MapPoint> points);
 
   // The single-frame least-squares fit of one keyframe's weights to the depths z(T X) of the
@@ -223,17 +251,19 @@ class DepthWeightOptimizer {
 
  private:
   struct State;
-  // A block of the marginal prior: keyframe id and whether it is the pose (else the weights).
+  // A block of the marginal prior: a keyframe's pose or weights, or (point ≥ 0) the position
+  // of points_[point].
   struct PriorBlockRef {
-    int64_t keyframe_id;
-    bool pose;
+    int64_t keyframe_id = 0;
+    bool pose = false;
+    int point = -1;
   };
   enum class Mode { kLocal, kGlobal, kGlobalWithPoints };
 
   SolveSummary Solve(Mode mode);
   void MarginalizeOldest();
   State& Find(int64_t id);
-  // The data of one marginal-prior block (the keyframe's pose or weights).
+  // The data of one marginal-prior block.
   double* PriorBlockData(const PriorBlockRef& ref);
   const State& Find(int64_t id) const;
   bool PoseFixed(const State& s) const;
@@ -244,6 +274,10 @@ class DepthWeightOptimizer {
   // Index into keyframes_ of the oldest window keyframe.
   size_t window_begin_ = 0;
   std::vector<MapPoint> points_;
+  // The positions given to SetMapPoints: the points' priors (point_prior_sigma).
+  std::vector<Eigen::Vector3d> point_priors_;
+  // Points marginalized so far (their priors are in the marginal prior).
+  std::set<int> marginalized_points_;
   std::optional<MarginalPrior> prior_;
   std::vector<PriorBlockRef> prior_refs_;
   int num_marginalized_ = 0;

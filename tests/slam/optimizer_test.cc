@@ -330,20 +330,25 @@ TEST(DepthWeightOptimizer, GbaLowersThePoseError) {
   EXPECT_TRUE(optimizer.keyframe(0).T_cam_world.IsApprox(world.views[0].T_cam_world_gt, 1e-9));
 }
 
-// Keyframes added one by one (new ones with perturbed poses when `with_gba`), each fitted to
-// its points, then GBA (with points, when asked) and LBA; window 4, so 6 of 10 leave it.
+// Keyframes added one by one (new ones with poses perturbed by 8 cm / 1.1° when `with_gba`),
+// each fitted to its points, then GBA (with points, when asked) and LBA; window 4, so 6 of 10
+// leave it.
 struct IncrementalResult {
-  double rmse = 0, ape = 0;
+  double rmse = 0, ape = 0, ape_before = 0;
 };
 
-IncrementalResult RunIncremental(const World& world, const std::vector<MapPoint>& points, bool marginalize, bool with_gba) {
+IncrementalResult RunIncremental(const World& world, const std::vector<MapPoint>& points, bool marginalize, bool with_gba,
+                                 uint64_t seed = 4) {
   DepthWeightOptimizer optimizer(TestOptions(4, marginalize));
   optimizer.SetMapPoints(points);
-  std::mt19937_64 rng(4);
+  std::mt19937_64 rng(seed);
+  double before = 0;
   for (size_t k = 0; k < world.views.size(); ++k) {
     const int id = static_cast<int>(k);
     const Pose& T_gt = world.views[k].T_cam_world_gt;
-    optimizer.AddKeyframe(MakeKeyframe(world, id, k == 0 || !with_gba ? T_gt : Perturb(T_gt, rng, 0.005, 0.02)));
+    const Pose T = k == 0 || !with_gba ? T_gt : Perturb(T_gt, rng, 0.02, 0.08);
+    before += (T.Inverse().translation() - T_gt.Inverse().translation()).squaredNorm();
+    optimizer.AddKeyframe(MakeKeyframe(world, id, T));
     EXPECT_TRUE(optimizer.FitWeightsToPoints(id).ok);
     if (with_gba) {
       const SolveSummary gba = optimizer.GlobalBundleAdjust(true);
@@ -354,7 +359,7 @@ IncrementalResult RunIncremental(const World& world, const std::vector<MapPoint>
   }
   EXPECT_EQ(optimizer.num_marginalized(), marginalize ? static_cast<int>(world.views.size()) - 4 : 0);
   EXPECT_TRUE(optimizer.marginal_prior().has_value() == marginalize);
-  return {DepthRmse(world, optimizer), Ape(world, optimizer)};
+  return {DepthRmse(world, optimizer), Ape(world, optimizer), std::sqrt(before / world.views.size())};
 }
 
 TEST(DepthWeightOptimizer, MarginalizationChangesTheLbaResultByUnderFivePercent) {
@@ -366,32 +371,135 @@ TEST(DepthWeightOptimizer, MarginalizationChangesTheLbaResultByUnderFivePercent)
   EXPECT_LE(std::abs(on.rmse - off.rmse), 0.05 * off.rmse);
 }
 
-// The sliding-window GBA (marginalization on) against the full batch GBA after every keyframe.
-// Weak: the batch keeps refining old poses that the window has frozen, and the relative
-// factors bias the poses by about a centimetre, so only a factor 2 is asserted.
-TEST(DepthWeightOptimizer, SlidingWindowGbaStaysNearTheBatchGba) {
+// The sliding-window GBA (marginalization on: window 4, the marginal prior standing in for
+// the keyframes that left, including the map points they observed) against the full batch
+// GBA over every keyframe after every insertion, over 8 draws of the pose perturbations and
+// the points: the final depth RMSE and APE (every keyframe) are within 5 % of the batch's
+// on average, and both lower the APE. Single draws differ by up to ±30 % either way (the
+// estimate's own noise at 80×60 with 6 points per view); the mean is what the test holds.
+TEST(DepthWeightOptimizer, SlidingWindowGbaStaysWithinFivePercentOfTheBatchGba) {
+  const World world = MakeWorld(10, 0.02);
+  double rmse_on = 0, rmse_off = 0, ape_on = 0, ape_off = 0, ape_before = 0;
+  constexpr int kDraws = 8;
+  for (int draw = 1; draw <= kDraws; ++draw) {
+    const std::vector<MapPoint> points = MakePoints(world, 6, 0.02, true, 0.3, 10 + draw);
+    const IncrementalResult on = RunIncremental(world, points, true, true, draw);
+    const IncrementalResult off = RunIncremental(world, points, false, true, draw);
+    std::printf("draw %d: APE before %.4f m; marginalized RMSE %.4f m, APE %.4f m; batch RMSE %.4f m, APE %.4f m\n", draw,
+                on.ape_before, on.rmse, on.ape, off.rmse, off.ape);
+    rmse_on += on.rmse / kDraws;
+    rmse_off += off.rmse / kDraws;
+    ape_on += on.ape / kDraws;
+    ape_off += off.ape / kDraws;
+    ape_before += on.ape_before / kDraws;
+  }
+  std::printf("mean: APE before %.4f m; marginalized RMSE %.4f m, APE %.4f m; batch RMSE %.4f m, APE %.4f m\n", ape_before, rmse_on,
+              ape_on, rmse_off, ape_off);
+  EXPECT_LE(std::abs(rmse_on - rmse_off), 0.05 * rmse_off);
+  EXPECT_LE(std::abs(ape_on - ape_off), 0.05 * ape_off);
+  EXPECT_LT(ape_on, 0.75 * ape_before);
+  EXPECT_LT(ape_off, 0.75 * ape_before);
+}
+
+// RMS camera-centre error over the given keyframes.
+double Ape(const World& world, const DepthWeightOptimizer& optimizer, const std::vector<int64_t>& ids) {
+  double sum = 0;
+  for (int64_t id : ids) {
+    const Eigen::Vector3d c = optimizer.keyframe(id).T_cam_world.Inverse().translation();
+    sum += (c - world.views[id].T_cam_world_gt.Inverse().translation()).squaredNorm();
+  }
+  return std::sqrt(sum / ids.size());
+}
+
+// What marginalization promises: the marginal prior carries the information of the keyframes
+// that left, so one GBA over the window with the prior gives the window's keyframes what the
+// batch GBA over all keyframes gives them. Both start from the same perturbed poses (the
+// prior is linearized there); the remaining difference is the prior's linearization. A GBA
+// over the window's keyframes alone (no prior: the old keyframes' information dropped, the
+// window's first pose fixed where it was) shows what the prior is worth.
+TEST(DepthWeightOptimizer, MarginalizedGbaMatchesTheBatchOnTheWindow) {
   const World world = MakeWorld(10, 0.02);
   const std::vector<MapPoint> points = MakePoints(world, 6, 0.02, true, 0.3, 5);
-  const IncrementalResult on = RunIncremental(world, points, true, true);
-  const IncrementalResult off = RunIncremental(world, points, false, true);
-  std::printf("GBA, marginalization on: RMSE %.4f m, APE %.4f m; off (batch): RMSE %.4f m, APE %.4f m\n", on.rmse, on.ape, off.rmse,
-              off.ape);
-  EXPECT_LE(on.rmse, 1.5 * off.rmse);
-  EXPECT_LE(on.ape, 2.0 * off.ape);
+  double marginalized_sum = 0, batch_sum = 0, alone_sum = 0, before_sum = 0;
+  for (int seed = 0; seed < 4; ++seed) {
+    std::vector<Pose> poses;
+    std::mt19937_64 rng(40 + seed);
+    for (size_t k = 0; k < world.views.size(); ++k) {
+      poses.push_back(k == 0 ? world.views[k].T_cam_world_gt : Perturb(world.views[k].T_cam_world_gt, rng, 0.02, 0.08));
+    }
+    // Keyframes `first` … 9 added (each fitted to its points), then one GBA with points.
+    const auto run = [&](bool marginalize, int first) {
+      auto optimizer = std::make_unique<DepthWeightOptimizer>(TestOptions(4, marginalize));
+      optimizer->SetMapPoints(points);
+      for (int k = first; k < static_cast<int>(world.views.size()); ++k) {
+        optimizer->AddKeyframe(MakeKeyframe(world, k, poses[k]));
+        EXPECT_TRUE(optimizer->FitWeightsToPoints(k).ok);
+      }
+      const SolveSummary s = optimizer->GlobalBundleAdjust(true);
+      EXPECT_TRUE(s.ok) << s.message;
+      return optimizer;
+    };
+    const auto marginalized = run(true, 0), batch = run(false, 0), alone = run(false, 6);
+    const std::vector<int64_t> window = marginalized->window_ids();
+    ASSERT_EQ(window, (std::vector<int64_t>{6, 7, 8, 9}));
+    double before = 0;
+    for (int64_t id : window) {
+      before += (poses[id].Inverse().translation() - world.views[id].T_cam_world_gt.Inverse().translation()).squaredNorm();
+    }
+    before = std::sqrt(before / window.size());
+    const double m = Ape(world, *marginalized, window), b = Ape(world, *batch, window), a = Ape(world, *alone, window);
+    std::printf("seed %d: window APE before %.4f m; marginalized %.4f m, batch %.4f m, window alone %.4f m\n", seed, before, m, b, a);
+    marginalized_sum += m;
+    batch_sum += b;
+    alone_sum += a;
+    before_sum += before;
+  }
+  std::printf("mean window APE: before %.4f m; marginalized %.4f m, batch %.4f m, window alone %.4f m\n", before_sum / 4,
+              marginalized_sum / 4, batch_sum / 4, alone_sum / 4);
+  // No worse than the batch by more than 5 % (it comes out better: the batch also forms
+  // relative factors between keyframes that were never in one window, whose bases' 2 %
+  // structured errors pull the poses), and clearly better than dropping the old keyframes.
+  EXPECT_LE(marginalized_sum, 1.05 * batch_sum);
+  EXPECT_LT(marginalized_sum, 0.8 * alone_sum);
+  EXPECT_LT(marginalized_sum, 0.75 * before_sum);
 }
 
 TEST(DepthWeightOptimizer, MarginalPriorCoversTheWindow) {
   const World world = MakeWorld(6);
   DepthWeightOptimizer optimizer(TestOptions(4, true));
-  optimizer.SetMapPoints(MakePoints(world, 6, 0.0, true, 0.0, 6));
+  const std::vector<MapPoint> points = MakePoints(world, 6, 0.0, true, 0.0, 6);
+  optimizer.SetMapPoints(points);
   for (int k = 0; k < 6; ++k) optimizer.AddKeyframe(MakeKeyframe(world, k, world.views[k].T_cam_world_gt));
   EXPECT_EQ(optimizer.num_marginalized(), 2);
   EXPECT_EQ(optimizer.window_ids(), (std::vector<int64_t>{2, 3, 4, 5}));
   ASSERT_TRUE(optimizer.marginal_prior().has_value());
   const MarginalPrior& prior = *optimizer.marginal_prior();
   // Poses (6) and weights (4) of the window's four keyframes (keyframe 5 was added before
-  // keyframe 1 left).
-  EXPECT_EQ(prior.tangent_size(), 4 * (kPoseTangentSize + 4));
+  // keyframe 1 left), and the points that keyframes 0 and 1 observed and the window still
+  // observes (3 each).
+  int poses = 0, weights = 0, point_blocks = 0;
+  for (const PriorBlock& block : prior.blocks) {
+    poses += block.kind == PriorBlock::Kind::kPose;
+    weights += block.kind == PriorBlock::Kind::kEuclidean && block.ambient_size() == 4;
+    point_blocks += block.kind == PriorBlock::Kind::kEuclidean && block.ambient_size() == 3;
+  }
+  int shared_points = 0;
+  for (const MapPoint& p : points) {
+    bool left = false, window = false;
+    for (const auto& observation : p.observations) (observation.first < 2 ? left : window) = true;
+    shared_points += left && window;
+  }
+  EXPECT_EQ(poses, 4);
+  EXPECT_EQ(weights, 4);
+  EXPECT_GT(point_blocks, 0);
+  EXPECT_LE(point_blocks, shared_points);
+  EXPECT_EQ(prior.tangent_size(), 4 * (kPoseTangentSize + 4) + 3 * point_blocks);
+  // The prior knows points by their index: a point list that drops them is refused, one that
+  // keeps them (and adds more) is taken.
+  EXPECT_THROW(optimizer.SetMapPoints({}), Error);
+  std::vector<MapPoint> more = points;
+  more.push_back(points.front());
+  EXPECT_NO_THROW(optimizer.SetMapPoints(more));
   EXPECT_GT(prior.J0.rows(), 0);
   EXPECT_TRUE(prior.J0.allFinite() && prior.r0.allFinite());
   // Linearized at the current estimate, which is a minimum of nothing yet: r₀ is finite and

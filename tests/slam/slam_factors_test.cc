@@ -619,12 +619,17 @@ PairRows MakePairRows(std::mt19937_64& rng, const BasisDepth& bd_i, int count) {
   return rows;
 }
 
-TEST(RelativeBlockFactors, RowsEqualTheSingleRelativeFactor) {
+// Without and with the depth-edge test (a ratio of 1.01 catches the bases' own gradient in
+// part of the cells, so both decisions are exercised).
+class RelativeBlockFactorRows : public ::testing::TestWithParam<double> {};
+
+TEST_P(RelativeBlockFactorRows, EqualTheSingleRelativeFactor) {
   const BasisDepth bd_i = MakeBases(0.3, 0.3, true), bd_j = MakeBases(0.7, 0.6, true);
   const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
   const PinholeCamera camera = MakeCamera();
   DepthFactorOptions options;
   options.min_confidence = 0.5;
+  options.max_cell_depth_ratio = GetParam();
   std::mt19937_64 rng(32);
   int valid = 0, off = 0;
   for (int trial = 0; trial < 5; ++trial) {
@@ -663,8 +668,36 @@ TEST(RelativeBlockFactors, RowsEqualTheSingleRelativeFactor) {
     }
   }
   // Both kinds of row were seen.
-  EXPECT_GT(valid, 100);
-  EXPECT_GT(off, 10);
+  EXPECT_GT(valid, 50);
+  EXPECT_GT(off, GetParam() > 0 ? 50 : 10);
+}
+
+INSTANTIATE_TEST_SUITE_P(DepthEdgeTest, RelativeBlockFactorRows, ::testing::Values(0.0, 1.01));
+
+TEST(RelativeDepthWeightFactor, DepthEdgeInFrameJSwitchesTheRowOff) {
+  // Frame j: a step from 2 m to 3 m at column 32; a point landing in the cell across it is off.
+  BasisDepth bd_j;
+  bd_j.bases.emplace_back(kHeight, kWidth, CV_32FC1, cv::Scalar(2.0f));
+  bd_j.bases[0](cv::Rect(33, 0, kWidth - 33, kHeight)).setTo(3.0f);
+  const BasisDepth bd_i = bd_j;
+  DepthFactorOptions options;
+  options.max_cell_depth_ratio = 1.05;
+  const PinholeCamera camera = MakeCamera();
+  const Eigen::VectorXd identity = PoseBlock(Pose::Identity()), w = Eigen::VectorXd::Ones(1);
+  const Blocks blocks = {identity, identity, w, w};
+  for (const auto& [u, off] : std::vector<std::pair<double, bool>>{{32.5, true}, {20.5, false}, {40.5, false}}) {
+    const RelativeDepthWeightFactor factor(&bd_i, &bd_j, camera, Eigen::Vector2d(u, 20.5), options);
+    EXPECT_EQ(factor.Valid(Pointers(blocks).data()), !off) << u;
+    RowMajorMatrix bases(1, 1);
+    bd_i.Sample(u, 20.5, bases.data());
+    Eigen::Matrix3Xd rays(3, 1);
+    rays.col(0) = camera.Ray(Eigen::Vector2d(u, 20.5));
+    const FixedPoseRelativeDepthFactor fixed(bases, rays, Pose::Identity(), &bd_j, std::make_shared<const InterleavedBases>(bd_j), camera, options);
+    double r = 0;
+    EXPECT_EQ(fixed.EvaluateRow(0, w.data(), w.data(), &r, nullptr, nullptr) == FixedPoseRelativeDepthFactor::RowStatus::kOff, off) << u;
+  }
+  options.max_cell_depth_ratio = 0.5;
+  EXPECT_NE(options.Validate(), "");
 }
 
 TEST(RelativeBlockFactors, JacobiansMatchNumeric) {
