@@ -151,28 +151,6 @@ bool EvaluateRows(const ceres::CostFunction& f, const ceres::LossFunction* loss,
   return true;
 }
 
-// The selected rows of a pair's cached bases and rays.
-void SelectRows(const RowMajorMatrix& bases, const Eigen::Matrix3Xd& rays, const std::vector<int>& rows, RowMajorMatrix* bases_out,
-                Eigen::Matrix3Xd* rays_out, const char* what) {
-  BBC_CHECK(!rows.empty()) << what << "::Select: no row";
-  bases_out->resize(static_cast<Eigen::Index>(rows.size()), bases.cols());
-  rays_out->resize(3, static_cast<Eigen::Index>(rows.size()));
-  for (size_t k = 0; k < rows.size(); ++k) {
-    BBC_CHECK(rows[k] >= 0 && rows[k] < bases.rows()) << what << "::Select: no row " << rows[k];
-    bases_out->row(static_cast<Eigen::Index>(k)) = bases.row(rows[k]);
-    rays_out->col(static_cast<Eigen::Index>(k)) = rays.col(rows[k]);
-  }
-}
-
-void CheckPairRows(const RowMajorMatrix& bases_i, const Eigen::Matrix3Xd& rays_i, const BasisDepth* basis_depth_j,
-                   const std::shared_ptr<const InterleavedBases>& bases_j, const char* what) {
-  BBC_CHECK(bases_j && bases_j->num_bases() == basis_depth_j->num_bases() && bases_j->size() == basis_depth_j->size())
-      << what << ": the interleaved bases of frame j do not match its BasisDepth";
-  BBC_CHECK(bases_i.rows() > 0 && bases_i.cols() > 0 && bases_i.cols() <= kMaxFactorBases)
-      << what << ": " << bases_i.rows() << " rows of " << bases_i.cols() << " bases in frame i";
-  BBC_CHECK_EQ(rays_i.cols(), bases_i.rows()) << what << ": one ray per row";
-}
-
 void CheckBasisDepth(const BasisDepth* basis_depth, const PinholeCamera& camera, const char* what) {
   BBC_CHECK(basis_depth != nullptr) << what << ": no BasisDepth";
   BBC_CHECK(basis_depth->num_bases() > 0 && basis_depth->num_bases() <= kMaxFactorBases)
@@ -314,6 +292,31 @@ bool RelativeDepthWeightFactor::Valid(double const* const* parameters) const {
   return Compute(parameters, &residual, nullptr);
 }
 
+// ---- RelativeRows ----
+
+void RelativeRows::Check(const char* what) const {
+  CheckBasisDepth(basis_depth_j, camera, what);
+  CheckOptions(options, what);
+  BBC_CHECK(bases_j && bases_j->num_bases() == basis_depth_j->num_bases() && bases_j->size() == basis_depth_j->size())
+      << what << ": the interleaved bases of frame j do not match its BasisDepth";
+  BBC_CHECK(bases_i.rows() > 0 && bases_i.cols() > 0 && bases_i.cols() <= kMaxFactorBases)
+      << what << ": " << bases_i.rows() << " rows of " << bases_i.cols() << " bases in frame i";
+  BBC_CHECK_EQ(rays_i.cols(), bases_i.rows()) << what << ": one ray per row";
+}
+
+RelativeRows RelativeRows::Select(const std::vector<int>& rows, const char* what) const {
+  BBC_CHECK(!rows.empty()) << what << "::Select: no row";
+  RelativeRows out = *this;
+  out.bases_i.resize(static_cast<Eigen::Index>(rows.size()), bases_i.cols());
+  out.rays_i.resize(3, static_cast<Eigen::Index>(rows.size()));
+  for (size_t k = 0; k < rows.size(); ++k) {
+    BBC_CHECK(rows[k] >= 0 && rows[k] < bases_i.rows()) << what << "::Select: no row " << rows[k];
+    out.bases_i.row(static_cast<Eigen::Index>(k)) = bases_i.row(rows[k]);
+    out.rays_i.col(static_cast<Eigen::Index>(k)) = rays_i.col(rows[k]);
+  }
+  return out;
+}
+
 // ---- FixedPoseRelativeDepthFactor ----
 
 FixedPoseRelativeDepthFactor::FixedPoseRelativeDepthFactor(RowMajorMatrix bases_i, const Eigen::Matrix3Xd& rays_i, const Pose& T_j_i,
@@ -321,35 +324,29 @@ FixedPoseRelativeDepthFactor::FixedPoseRelativeDepthFactor(RowMajorMatrix bases_
                                                            std::shared_ptr<const InterleavedBases> bases_j,
                                                            const PinholeCamera& camera, const DepthFactorOptions& options,
                                                            std::shared_ptr<const ceres::LossFunction> loss)
-    : bases_i_(std::move(bases_i)),
-      rays_i_(rays_i),
-      T_j_i_(T_j_i),
-      t_j_i_(T_j_i.translation()),
-      basis_depth_j_(basis_depth_j),
-      bases_j_(std::move(bases_j)),
-      camera_(camera),
-      options_(options),
-      loss_(std::move(loss)) {
-  CheckBasisDepth(basis_depth_j, camera, "FixedPoseRelativeDepthFactor (frame j)");
-  CheckOptions(options, "FixedPoseRelativeDepthFactor");
-  CheckPairRows(bases_i_, rays_i_, basis_depth_j, bases_j_, "FixedPoseRelativeDepthFactor");
-  directions_ = T_j_i.rotation().toRotationMatrix() * rays_i;
-  set_num_residuals(static_cast<int>(bases_i_.rows()));
-  *mutable_parameter_block_sizes() = {static_cast<int32_t>(bases_i_.cols()), basis_depth_j->num_bases()};
+    : FixedPoseRelativeDepthFactor(RelativeRows{std::move(bases_i), rays_i, basis_depth_j, std::move(bases_j), camera, options, std::move(loss)},
+                                   T_j_i) {}
+
+FixedPoseRelativeDepthFactor::FixedPoseRelativeDepthFactor(RelativeRows rows, const Pose& T_j_i)
+    : rows_(std::move(rows)), T_j_i_(T_j_i), t_j_i_(T_j_i.translation()) {
+  rows_.Check("FixedPoseRelativeDepthFactor");
+  directions_ = T_j_i.rotation().toRotationMatrix() * rows_.rays_i;
+  set_num_residuals(static_cast<int>(rows_.bases_i.rows()));
+  *mutable_parameter_block_sizes() = {static_cast<int32_t>(rows_.bases_i.cols()), rows_.basis_depth_j->num_bases()};
 }
 
 FixedPoseRelativeDepthFactor::RowStatus FixedPoseRelativeDepthFactor::EvaluateRow(int k, const double* weights_i,
                                                                                   const double* weights_j, double* residual,
                                                                                   double* d_res_d_wi, double* d_res_d_wj) const {
-  const int ni = static_cast<int>(bases_i_.cols());
-  const double* b_i = bases_i_.data() + static_cast<Eigen::Index>(k) * ni;
+  const int ni = static_cast<int>(rows_.bases_i.cols());
+  const double* b_i = rows_.bases_i.data() + static_cast<Eigen::Index>(k) * ni;
   double depth_i = 0.0;
   for (int c = 0; c < ni; ++c) depth_i += b_i[c] * weights_i[c];
-  if (!(depth_i >= options_.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
+  if (!(depth_i >= rows_.options.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
   const Eigen::Vector3d direction = directions_.col(k);
   Eigen::RowVector3d d_res_d_X;
-  const RowStatus status = SampleFrameJ(*bases_j_, *basis_depth_j_, camera_, options_, depth_i * direction + t_j_i_, weights_j,
-                                        residual, d_res_d_wi ? &d_res_d_X : nullptr, d_res_d_wj);
+  const RowStatus status = SampleFrameJ(*rows_.bases_j, *rows_.basis_depth_j, rows_.camera, rows_.options, depth_i * direction + t_j_i_,
+                                        weights_j, residual, d_res_d_wi ? &d_res_d_X : nullptr, d_res_d_wj);
   if (status == RowStatus::kValid && d_res_d_wi) {
     const double d_res_d_depth_i = d_res_d_X.dot(direction);
     for (int c = 0; c < ni; ++c) d_res_d_wi[c] = d_res_d_depth_i * b_i[c];
@@ -358,16 +355,13 @@ FixedPoseRelativeDepthFactor::RowStatus FixedPoseRelativeDepthFactor::EvaluateRo
 }
 
 bool FixedPoseRelativeDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  return EvaluateRows(*this, loss_.get(), residuals, jacobians, [&](int k, double* r, double** J) {
+  return EvaluateRows(*this, rows_.loss.get(), residuals, jacobians, [&](int k, double* r, double** J) {
     return EvaluateRow(k, parameters[0], parameters[1], r, J ? J[0] : nullptr, J ? J[1] : nullptr);
   });
 }
 
 std::unique_ptr<FixedPoseRelativeDepthFactor> FixedPoseRelativeDepthFactor::Select(const std::vector<int>& rows) const {
-  RowMajorMatrix bases;
-  Eigen::Matrix3Xd rays;
-  SelectRows(bases_i_, rays_i_, rows, &bases, &rays, "FixedPoseRelativeDepthFactor");
-  return std::make_unique<FixedPoseRelativeDepthFactor>(std::move(bases), rays, T_j_i_, basis_depth_j_, bases_j_, camera_, options_, loss_);
+  return std::make_unique<FixedPoseRelativeDepthFactor>(rows_.Select(rows, "FixedPoseRelativeDepthFactor"), T_j_i_);
 }
 
 // ---- FixedPointsDepthWeightFactor ----
@@ -396,28 +390,23 @@ bool FixedPointsDepthWeightFactor::Evaluate(double const* const* parameters, dou
 RelativeDepthPairFactor::RelativeDepthPairFactor(RowMajorMatrix bases_i, Eigen::Matrix3Xd rays_i, const BasisDepth* basis_depth_j,
                                                  std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
                                                  const DepthFactorOptions& options, std::shared_ptr<const ceres::LossFunction> loss)
-    : bases_i_(std::move(bases_i)),
-      rays_i_(std::move(rays_i)),
-      basis_depth_j_(basis_depth_j),
-      bases_j_(std::move(bases_j)),
-      camera_(camera),
-      options_(options),
-      loss_(std::move(loss)) {
-  CheckBasisDepth(basis_depth_j, camera, "RelativeDepthPairFactor (frame j)");
-  CheckOptions(options, "RelativeDepthPairFactor");
-  CheckPairRows(bases_i_, rays_i_, basis_depth_j, bases_j_, "RelativeDepthPairFactor");
-  set_num_residuals(static_cast<int>(bases_i_.rows()));
-  *mutable_parameter_block_sizes() = {kPoseSize, kPoseSize, static_cast<int32_t>(bases_i_.cols()), basis_depth_j->num_bases()};
+    : RelativeDepthPairFactor(
+          RelativeRows{std::move(bases_i), std::move(rays_i), basis_depth_j, std::move(bases_j), camera, options, std::move(loss)}) {}
+
+RelativeDepthPairFactor::RelativeDepthPairFactor(RelativeRows rows) : rows_(std::move(rows)) {
+  rows_.Check("RelativeDepthPairFactor");
+  set_num_residuals(static_cast<int>(rows_.bases_i.rows()));
+  *mutable_parameter_block_sizes() = {kPoseSize, kPoseSize, static_cast<int32_t>(rows_.bases_i.cols()), rows_.basis_depth_j->num_bases()};
 }
 
 RelativeDepthPairFactor::RowStatus RelativeDepthPairFactor::EvaluateRow(int k, double const* const* parameters, double* residual,
                                                                         double** J) const {
-  const int ni = static_cast<int>(bases_i_.cols());
-  const double* b_i = bases_i_.data() + static_cast<Eigen::Index>(k) * ni;
+  const int ni = static_cast<int>(rows_.bases_i.cols());
+  const double* b_i = rows_.bases_i.data() + static_cast<Eigen::Index>(k) * ni;
   double depth_i = 0.0;
   for (int c = 0; c < ni; ++c) depth_i += b_i[c] * parameters[2][c];
-  if (!(depth_i >= options_.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
-  const Eigen::Vector3d ray = rays_i_.col(k);
+  if (!(depth_i >= rows_.options.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
+  const Eigen::Vector3d ray = rows_.rays_i.col(k);
   const bool need_pose_i = J && J[0], need_pose_j = J && J[1], need_weights_i = J && J[2];
   const bool need_world = need_pose_i || need_weights_i;
   Eigen::Matrix<double, 3, kPoseSize> d_world_d_pose_i, d_cam_j_d_pose_j;
@@ -428,7 +417,7 @@ RelativeDepthPairFactor::RowStatus RelativeDepthPairFactor::EvaluateRow(int k, d
                                                            need_world ? &d_cam_j_d_world : nullptr);
   Eigen::RowVector3d d_res_d_cam_j;
   const bool need_point = need_world || need_pose_j;
-  const RowStatus status = SampleFrameJ(*bases_j_, *basis_depth_j_, camera_, options_, point_in_cam_j, parameters[3], residual,
+  const RowStatus status = SampleFrameJ(*rows_.bases_j, *rows_.basis_depth_j, rows_.camera, rows_.options, point_in_cam_j, parameters[3], residual,
                                         need_point ? &d_res_d_cam_j : nullptr, J ? J[3] : nullptr);
   if (status != RowStatus::kValid || !J) return status;
   const Eigen::RowVector3d d_res_d_world = need_world ? Eigen::RowVector3d(d_res_d_cam_j * d_cam_j_d_world) : Eigen::RowVector3d::Zero();
@@ -442,16 +431,13 @@ RelativeDepthPairFactor::RowStatus RelativeDepthPairFactor::EvaluateRow(int k, d
 }
 
 bool RelativeDepthPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  return EvaluateRows(*this, loss_.get(), residuals, jacobians, [&](int k, double* r, double** J) {
+  return EvaluateRows(*this, rows_.loss.get(), residuals, jacobians, [&](int k, double* r, double** J) {
     return EvaluateRow(k, parameters, r, jacobians ? J : nullptr);
   });
 }
 
 std::unique_ptr<RelativeDepthPairFactor> RelativeDepthPairFactor::Select(const std::vector<int>& rows) const {
-  RowMajorMatrix bases;
-  Eigen::Matrix3Xd rays;
-  SelectRows(bases_i_, rays_i_, rows, &bases, &rays, "RelativeDepthPairFactor");
-  return std::make_unique<RelativeDepthPairFactor>(std::move(bases), std::move(rays), basis_depth_j_, bases_j_, camera_, options_, loss_);
+  return std::make_unique<RelativeDepthPairFactor>(rows_.Select(rows, "RelativeDepthPairFactor"));
 }
 
 void ApplyRobustLossPerRow(const ceres::LossFunction& loss, int rows, const std::vector<int32_t>& block_sizes, double* residuals,

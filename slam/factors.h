@@ -91,6 +91,24 @@ class RelativeDepthWeightFactor : public ceres::CostFunction {
   Eigen::Vector3d ray_;
 };
 
+// The state the relative block factors share: frame i's bases B_i(p_k)ᵀ as rows (S × N_i)
+// and rays π⁻¹(p_k) (3 × S) at its pixels, and frame j's prediction (its interleaved bases for
+// sampling, its BasisDepth for the confidence).
+struct RelativeRows {
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i;
+  Eigen::Matrix3Xd rays_i;
+  const BasisDepth* basis_depth_j = nullptr;
+  std::shared_ptr<const InterleavedBases> bases_j;
+  PinholeCamera camera;
+  DepthFactorOptions options;
+  std::shared_ptr<const ceres::LossFunction> loss;
+
+  // Throws bbc::Error (naming `what`) on inconsistent sizes or invalid options.
+  void Check(const char* what) const;
+  // The same state with the given rows only, in that order.
+  RelativeRows Select(const std::vector<int>& rows, const char* what) const;
+};
+
 // The relative depth factors of many pixels p_k of frame i in frame j with both poses held
 // constant (LBA): r_k = (z(X_k) − B_j(π(X_k))ᵀ w_j) / sigma, X_k = R_ji (B_i(p_k)ᵀ w_i) π⁻¹(p_k) + t_ji,
 // the same residuals and weight Jacobians as RelativeDepthWeightFactor at those poses, for a
@@ -112,6 +130,7 @@ class FixedPoseRelativeDepthFactor : public ceres::CostFunction {
                                std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
                                const DepthFactorOptions& options = {},
                                std::shared_ptr<const ceres::LossFunction> loss = nullptr);
+  FixedPoseRelativeDepthFactor(RelativeRows rows, const Pose& T_j_i);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   // Row k alone, without the loss; the Jacobian rows may be null.
@@ -121,17 +140,11 @@ class FixedPoseRelativeDepthFactor : public ceres::CostFunction {
   std::unique_ptr<FixedPoseRelativeDepthFactor> Select(const std::vector<int>& rows) const;
 
  private:
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i_;
-  Eigen::Matrix3Xd rays_i_;
+  RelativeRows rows_;
   Pose T_j_i_;
   // R_ji π⁻¹(p_k) per column, and t_ji.
   Eigen::Matrix3Xd directions_;
   Eigen::Vector3d t_j_i_;
-  const BasisDepth* basis_depth_j_;
-  std::shared_ptr<const InterleavedBases> bases_j_;
-  PinholeCamera camera_;
-  DepthFactorOptions options_;
-  std::shared_ptr<const ceres::LossFunction> loss_;
 };
 
 // The sparse depth factors of one keyframe with its pose and the map points held constant
@@ -169,6 +182,7 @@ class RelativeDepthPairFactor : public ceres::CostFunction {
                           Eigen::Matrix3Xd rays_i, const BasisDepth* basis_depth_j,
                           std::shared_ptr<const InterleavedBases> bases_j, const PinholeCamera& camera,
                           const DepthFactorOptions& options = {}, std::shared_ptr<const ceres::LossFunction> loss = nullptr);
+  explicit RelativeDepthPairFactor(RelativeRows rows);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   // Row k alone, without the loss; `row_jacobians` (4 rows, each may be null) may be null.
@@ -176,13 +190,7 @@ class RelativeDepthPairFactor : public ceres::CostFunction {
   std::unique_ptr<RelativeDepthPairFactor> Select(const std::vector<int>& rows) const;
 
  private:
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bases_i_;
-  Eigen::Matrix3Xd rays_i_;
-  const BasisDepth* basis_depth_j_;
-  std::shared_ptr<const InterleavedBases> bases_j_;
-  PinholeCamera camera_;
-  DepthFactorOptions options_;
-  std::shared_ptr<const ceres::LossFunction> loss_;
+  RelativeRows rows_;
 };
 
 // Applies `loss` to each of `rows` whitened residuals in place as r̃ = sign(r) √ρ(r²), so that

@@ -601,6 +601,18 @@ struct PairRows {
   Blocks blocks;  // pose_i, pose_j, w_i, w_j
 };
 
+// The two predictions of the block-factor tests, frame j's interleaved, and the camera.
+struct PairSetup {
+  explicit PairSetup(bool confidence = false)
+      : bd_i(MakeBases(0.3, 0.3, confidence)), bd_j(MakeBases(0.7, 0.6, confidence)), interleaved_j(std::make_shared<const InterleavedBases>(bd_j)) {}
+  BasisDepth bd_i, bd_j;
+  std::shared_ptr<const InterleavedBases> interleaved_j;
+  PinholeCamera camera = MakeCamera();
+};
+
+// T_j_i of the pose blocks [pose_i, pose_j, …].
+Pose RelativePose(const Blocks& blocks) { return PoseFromBlock(blocks[1].data()) * PoseFromBlock(blocks[0].data()).Inverse(); }
+
 PairRows MakePairRows(std::mt19937_64& rng, const BasisDepth& bd_i, int count) {
   const PinholeCamera camera = MakeCamera();
   PairRows rows;
@@ -624,9 +636,8 @@ PairRows MakePairRows(std::mt19937_64& rng, const BasisDepth& bd_i, int count) {
 class RelativeBlockFactorRows : public ::testing::TestWithParam<double> {};
 
 TEST_P(RelativeBlockFactorRows, EqualTheSingleRelativeFactor) {
-  const BasisDepth bd_i = MakeBases(0.3, 0.3, true), bd_j = MakeBases(0.7, 0.6, true);
-  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
-  const PinholeCamera camera = MakeCamera();
+  const PairSetup setup(/*confidence=*/true);
+  const auto& [bd_i, bd_j, interleaved_j, camera] = setup;
   DepthFactorOptions options;
   options.min_confidence = 0.5;
   options.max_cell_depth_ratio = GetParam();
@@ -634,7 +645,7 @@ TEST_P(RelativeBlockFactorRows, EqualTheSingleRelativeFactor) {
   int valid = 0, off = 0;
   for (int trial = 0; trial < 5; ++trial) {
     const PairRows rows = MakePairRows(rng, bd_i, 60);
-    const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+    const Pose T_j_i = RelativePose(rows.blocks);
     const RelativeDepthPairFactor pair(rows.bases, rows.rays, &bd_j, interleaved_j, camera, options);
     const FixedPoseRelativeDepthFactor fixed(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera, options);
     EXPECT_EQ(pair.parameter_block_sizes(), (std::vector<int32_t>{7, 7, 4, 4}));
@@ -701,9 +712,8 @@ TEST(RelativeDepthWeightFactor, DepthEdgeInFrameJSwitchesTheRowOff) {
 }
 
 TEST(RelativeBlockFactors, JacobiansMatchNumeric) {
-  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
-  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
-  const PinholeCamera camera = MakeCamera();
+  const PairSetup setup;
+  const auto& [bd_i, bd_j, interleaved_j, camera] = setup;
   const PoseManifold pose_manifold;
   std::mt19937_64 rng(33);
   for (int trial = 0; trial < 5; ++trial) {
@@ -712,7 +722,7 @@ TEST(RelativeBlockFactors, JacobiansMatchNumeric) {
     RowMajorMatrix bases(8, 4);
     Eigen::Matrix3Xd rays(3, 8);
     int n = 0;
-    const Pose T_j_i = PoseFromBlock(first.blocks[1].data()) * PoseFromBlock(first.blocks[0].data()).Inverse();
+    const Pose T_j_i = RelativePose(first.blocks);
     while (n < 8) {
       const Eigen::Vector2d p(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
       Eigen::Vector4d b;
@@ -735,12 +745,11 @@ TEST(RelativeBlockFactors, JacobiansMatchNumeric) {
 }
 
 TEST(RelativeBlockFactors, InfeasibleRowsFailTheEvaluationAndSelectKeepsRows) {
-  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
-  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
-  const PinholeCamera camera = MakeCamera();
+  const PairSetup setup;
+  const auto& [bd_i, bd_j, interleaved_j, camera] = setup;
   std::mt19937_64 rng(34);
   const PairRows rows = MakePairRows(rng, bd_i, 20);
-  const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+  const Pose T_j_i = RelativePose(rows.blocks);
   const FixedPoseRelativeDepthFactor fixed(rows.bases, rows.rays, T_j_i, &bd_j, interleaved_j, camera);
   const RelativeDepthPairFactor pair(rows.bases, rows.rays, &bd_j, interleaved_j, camera);
   // Negative depths in i: every row is infeasible, and the evaluation fails.
@@ -773,12 +782,11 @@ TEST(RelativeBlockFactors, InfeasibleRowsFailTheEvaluationAndSelectKeepsRows) {
 }
 
 TEST(RelativeBlockFactors, LossPerRowGivesHalfTheSumOfRhoAndItsGradient) {
-  const BasisDepth bd_i = MakeBases(0.3, 0.3), bd_j = MakeBases(0.7, 0.6);
-  const auto interleaved_j = std::make_shared<const InterleavedBases>(bd_j);
-  const PinholeCamera camera = MakeCamera();
+  const PairSetup setup;
+  const auto& [bd_i, bd_j, interleaved_j, camera] = setup;
   std::mt19937_64 rng(35);
   const PairRows rows = MakePairRows(rng, bd_i, 30);
-  const Pose T_j_i = PoseFromBlock(rows.blocks[1].data()) * PoseFromBlock(rows.blocks[0].data()).Inverse();
+  const Pose T_j_i = RelativePose(rows.blocks);
   DepthFactorOptions options;
   options.sigma = 0.01;  // large whitened residuals: most rows beyond the Huber threshold
   const auto loss = std::make_shared<const ceres::HuberLoss>(1.0);
