@@ -414,7 +414,9 @@ double Ape(const World& world, const DepthWeightOptimizer& optimizer, const std:
 // What marginalization promises: the marginal prior carries the information of the keyframes
 // that left, so one GBA over the window with the prior gives the window's keyframes what the
 // batch GBA over all keyframes gives them. Both start from the same perturbed poses (the
-// prior is linearized there); the remaining difference is the prior's linearization. A GBA
+// prior is linearized there); what still differs: the prior's fixed linearization point, its
+// cap on map points, and the relative factors between keyframes that were never in one
+// window, which the batch forms and the sliding window never does. A GBA
 // over the window's keyframes alone (no prior: the old keyframes' information dropped, the
 // window's first pose fixed where it was) shows what the prior is worth.
 TEST(DepthWeightOptimizer, MarginalizedGbaMatchesTheBatchOnTheWindow) {
@@ -456,9 +458,10 @@ TEST(DepthWeightOptimizer, MarginalizedGbaMatchesTheBatchOnTheWindow) {
   }
   std::printf("mean window APE: before %.4f m; marginalized %.4f m, batch %.4f m, window alone %.4f m\n", before_sum / 4,
               marginalized_sum / 4, batch_sum / 4, alone_sum / 4);
-  // No worse than the batch by more than 5 % (it comes out better: the batch also forms
-  // relative factors between keyframes that were never in one window, whose bases' 2 %
-  // structured errors pull the poses), and clearly better than dropping the old keyframes.
+  // No worse than the batch by more than 5 % (it comes out 34 % better here; the likeliest
+  // reason, not proven: the batch also forms relative factors between keyframes that were
+  // never in one window, and the bases' 2 % structured errors make those pull the poses), and
+  // clearly better than dropping the old keyframes.
   EXPECT_LE(marginalized_sum, 1.05 * batch_sum);
   EXPECT_LT(marginalized_sum, 0.8 * alone_sum);
   EXPECT_LT(marginalized_sum, 0.75 * before_sum);
