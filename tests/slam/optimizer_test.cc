@@ -503,6 +503,15 @@ TEST(DepthWeightOptimizer, MarginalPriorCoversTheWindow) {
   std::vector<MapPoint> more = points;
   more.push_back(points.front());
   EXPECT_NO_THROW(optimizer.SetMapPoints(more));
+  // max_prior_points = 0: the points are held constant, the prior is on the window alone.
+  OptimizerOptions no_points = TestOptions(4, true);
+  no_points.max_prior_points = 0;
+  DepthWeightOptimizer without(no_points);
+  without.SetMapPoints(points);
+  for (int k = 0; k < 6; ++k) without.AddKeyframe(MakeKeyframe(world, k, world.views[k].T_cam_world_gt));
+  ASSERT_TRUE(without.marginal_prior().has_value());
+  EXPECT_EQ(without.marginal_prior()->tangent_size(), 4 * (kPoseTangentSize + 4));
+  EXPECT_NO_THROW(without.SetMapPoints({}));
   EXPECT_GT(prior.J0.rows(), 0);
   EXPECT_TRUE(prior.J0.allFinite() && prior.r0.allFinite());
   // Linearized at the current estimate, which is a minimum of nothing yet: r₀ is finite and
@@ -627,6 +636,13 @@ TEST(DepthWeightOptimizerDegenerate, BadOptionsAndKeyframesThrow) {
   EXPECT_EQ(options.Validate(), "lba_solver = \"sparse\": must be dense or ceres");
   options.lba_solver = "ceres";
   EXPECT_EQ(options.Validate(), "");
+  options = OptimizerOptions();
+  options.max_cell_depth_ratio = 0.5;
+  EXPECT_EQ(options.Validate(), "max_cell_depth_ratio = 0.5: must be 0 or >= 1");
+  options.max_cell_depth_ratio = 0;
+  EXPECT_EQ(options.Validate(), "");
+  options.max_prior_points = -1;
+  EXPECT_EQ(options.Validate(), "max_prior_points = -1: must be >= 0");
   const World world = MakeWorld(1);
   DepthWeightOptimizer optimizer{OptimizerOptions()};
   Keyframe kf = MakeKeyframe(world, 0, world.views[0].T_cam_world_gt);
