@@ -339,7 +339,14 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
   by_id_[keyframe.id] = state.get();
   keyframes_.push_back(std::move(state));
   while (keyframes_.size() - window_begin_ > static_cast<size_t>(options_.window)) {
-    if (options_.marginalize) MarginalizeOldest();
+    if (options_.marginalize) {
+      MarginalizeOldest();
+      // Never solved again: its factor caches (an interleaved copy of the bases) go.
+      State& left = *keyframes_[window_begin_];
+      left.interleaved.reset();
+      left.sample_bases.resize(0, left.sample_bases.cols());
+      left.sample_rays.resize(3, 0);
+    }
     ++window_begin_;
   }
 }

@@ -20,6 +20,9 @@
 //    dropped. Keyframes that left keep their last estimate and are never optimized again.
 //  - LBA's factors are built for constant poses and points (FixedPoseRelativeDepthFactor,
 //    FixedPointsDepthWeightFactor): the same residuals, a fraction of the work.
+//  - Memory: each keyframe keeps an interleaved copy of its bases (W·H·N floats) and its
+//    samples' bases and rays for the factors; with `marginalize` they are freed when the
+//    keyframe is marginalized, without it (batch GBA solves every keyframe) they stay.
 //  - LocalBundleAdjust(): weights of the window keyframes; poses and map points constant.
 //    By default (lba_solver = "dense") a dense Levenberg–Marquardt on the few weights
 //    (window · N unknowns) that accumulates the normal equations straight from the factors,
