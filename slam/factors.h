@@ -114,7 +114,8 @@ struct RelativeRows {
 // the same residuals and weight Jacobians as RelativeDepthWeightFactor at those poses, for a
 // fraction of the work: the relative pose is applied once per pair, not once per row, and
 // frame j's bases are read interleaved. Blocks: w_i [N_i], w_j [N_j]; one residual per row.
-// A row that leaves image j or lands below min_confidence there gives 0 and zero Jacobians;
+// A row that leaves image j, lands below min_confidence there or in a cell across a depth
+// edge (max_cell_depth_ratio) gives 0 and zero Jacobians;
 // evaluation fails where a row's depth in i or in j is below min_depth, so that a solver
 // rejects such a step (a switched-off row would cost nothing). With a loss, it is applied per
 // row (ApplyRobustLossPerRow).
