@@ -441,62 +441,71 @@ std::vector<StatePtr> Partners(const StatePtr& i, const std::vector<StatePtr>& s
   return out;
 }
 
-// The relative factors among `solved` keyframes: for each overlapping ordered pair (i, j) one
-// residual block with the rows of i's usable samples that are valid at the current estimate
-// and within relative_gate. `fixed_poses` (LBA): FixedPoseRelativeDepthFactor on the weights,
-// else RelativeDepthPairFactor on poses and weights. With `only`, just the pairs touching
-// that keyframe. With `loss` the factors apply it per row themselves (Ceres's loss acts on a
-// whole block); without, they give the plain rows and are marked robust (for the dense solver
-// and marginalization, which apply it per row).
-template <class StatePtr>
-void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr only, bool fixed_poses, const OptimizerOptions& options,
-                            const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
-  const DepthFactorOptions relative = DepthOptions(true, options);
-  using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
-  // The rows worth a factor, given row k's status and residual.
-  const auto select = [&](int rows, const auto& evaluate_row) {
-    std::vector<int> selected;
-    for (int k = 0; k < rows; ++k) {
-      double r = 0.0;
-      if (evaluate_row(k, &r) != RowStatus::kValid) continue;
-      // Occlusions and depth edges: far off at the current estimate, left out.
-      if (options.relative_gate > 0 && std::abs(r) * options.relative_sigma > options.relative_gate) continue;
-      selected.push_back(k);
-    }
-    return selected;
-  };
+// Calls visit(i, j) for each overlapping ordered pair of `solved` keyframes (Partners) that
+// has samples in i; with `only`, just the pairs touching that keyframe.
+template <class StatePtr, class Visit>
+void ForEachRelativePair(const std::vector<StatePtr>& solved, const StatePtr only, const OptimizerOptions& options, Visit&& visit) {
   for (const StatePtr& i : solved) {
     if (i->sample_bases.rows() == 0) continue;
-    const Pose T_world_i = PoseFromBlock(i->pose).Inverse();
     // With `only` and no neighbour limit, i ≠ only needs its overlap with `only` alone.
     const bool one_partner = only && i != only && options.max_neighbours == 0;
     for (const StatePtr& j : Partners(i, one_partner ? std::vector<StatePtr>{i, only} : solved, options)) {
       if (only && i != only && j != only) continue;
-      Factor f;
-      const double* w_i = i->keyframe.weights.data();
-      const double* w_j = j->keyframe.weights.data();
-      const int samples = static_cast<int>(i->sample_bases.rows());
-      if (fixed_poses) {
-        const FixedPoseRelativeDepthFactor all(i->sample_bases, i->sample_rays, PoseFromBlock(j->pose) * T_world_i,
-                                               j->keyframe.basis_depth, j->interleaved, i->keyframe.camera, relative, loss);
-        const std::vector<int> rows =
-            select(samples, [&](int k, double* r) { return all.EvaluateRow(k, w_i, w_j, r, nullptr, nullptr); });
-        if (rows.empty()) continue;
-        f.cost = all.Select(rows);
-        f.blocks = {i->keyframe.weights.data(), j->keyframe.weights.data()};
-      } else {
-        const RelativeDepthPairFactor all(i->sample_bases, i->sample_rays, j->keyframe.basis_depth, j->interleaved, i->keyframe.camera,
-                                          relative, loss);
-        const double* params[4] = {i->pose, j->pose, w_i, w_j};
-        const std::vector<int> rows = select(samples, [&](int k, double* r) { return all.EvaluateRow(k, params, r, nullptr); });
-        if (rows.empty()) continue;
-        f.cost = all.Select(rows);
-        f.blocks = {i->pose, j->pose, i->keyframe.weights.data(), j->keyframe.weights.data()};
-      }
-      f.robust = !loss;
-      out->push_back(std::move(f));
+      visit(i, j);
     }
   }
+}
+
+// Whether a relative row gets a residual: valid at the current estimate, and not far off
+// there (occlusions and depth edges; relative_gate).
+bool RowSelected(FixedPoseRelativeDepthFactor::RowStatus status, double residual, const OptimizerOptions& options) {
+  if (status != FixedPoseRelativeDepthFactor::RowStatus::kValid) return false;
+  return !(options.relative_gate > 0 && std::abs(residual) * options.relative_sigma > options.relative_gate);
+}
+
+// The relative factors among `solved` keyframes: for each overlapping ordered pair (i, j) one
+// residual block with the rows of i's usable samples that RowSelected keeps at the current
+// estimate. `fixed_poses` (LBA): FixedPoseRelativeDepthFactor on the weights, else
+// RelativeDepthPairFactor on poses and weights. With `only`, just the pairs touching that
+// keyframe. With `loss` the factors apply it per row themselves (Ceres's loss acts on a
+// whole block); without, they give the plain rows and are marked robust (for the dense
+// solver, which applies it per row).
+template <class StatePtr>
+void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr only, bool fixed_poses, const OptimizerOptions& options,
+                            const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
+  const DepthFactorOptions relative = DepthOptions(true, options);
+  ForEachRelativePair(solved, only, options, [&](const StatePtr& i, const StatePtr& j) {
+    Factor f;
+    const double* w_i = i->keyframe.weights.data();
+    const double* w_j = j->keyframe.weights.data();
+    std::vector<int> rows;
+    double r = 0.0;
+    if (fixed_poses) {
+      const Pose T_j_i = PoseFromBlock(j->pose) * PoseFromBlock(i->pose).Inverse();
+      const FixedPoseRelativeDepthFactor all(i->sample_bases, i->sample_rays, T_j_i, j->keyframe.basis_depth, j->interleaved,
+                                             i->keyframe.camera, relative, loss);
+      for (int k = 0; k < all.num_residuals(); ++k) {
+        const auto status = all.EvaluateRow(k, w_i, w_j, &r, nullptr, nullptr);
+        if (RowSelected(status, r, options)) rows.push_back(k);
+      }
+      if (rows.empty()) return;
+      f.cost = all.Select(rows);
+      f.blocks = {i->keyframe.weights.data(), j->keyframe.weights.data()};
+    } else {
+      const RelativeDepthPairFactor all(i->sample_bases, i->sample_rays, j->keyframe.basis_depth, j->interleaved, i->keyframe.camera,
+                                        relative, loss);
+      const double* params[4] = {i->pose, j->pose, w_i, w_j};
+      for (int k = 0; k < all.num_residuals(); ++k) {
+        const auto status = all.EvaluateRow(k, params, &r, nullptr);
+        if (RowSelected(status, r, options)) rows.push_back(k);
+      }
+      if (rows.empty()) return;
+      f.cost = all.Select(rows);
+      f.blocks = {i->pose, j->pose, i->keyframe.weights.data(), j->keyframe.weights.data()};
+    }
+    f.robust = !loss;
+    out->push_back(std::move(f));
+  });
 }
 
 // LBA's sparse depth factors, poses and points constant: one FixedPointsDepthWeightFactor per
@@ -993,10 +1002,9 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   std::vector<State*> window;
   for (size_t k = window_begin_; k < keyframes_.size(); ++k) window.push_back(keyframes_[k].get());
 
-  // The factors touching the leaving keyframe and the old prior.
+  // The factors touching the leaving keyframe and the old prior (the relative rows are
+  // linearized straight into H below).
   std::vector<Factor> factors;
-  // The relative factors apply the loss per row (a block's squared norm is not one residual's).
-  CollectRelativeFactors<State*>(window, leaving, false, options_, std::shared_ptr<const ceres::LossFunction>(MakeLoss(options_)), &factors);
   CollectPointFactors<State*>(window, leaving, points_, /*reprojection=*/true, options_, &factors);
   {
     Factor f;
@@ -1122,6 +1130,69 @@ void DepthWeightOptimizer::MarginalizeOldest() {
     int offset, column, size;
   };
   std::vector<Span> spans;
+  // The spans of the blocks that are in the layout; returns the number of columns.
+  const auto make_spans = [&](const std::vector<double*>& blocks) {
+    spans.clear();
+    int columns = 0;
+    for (double* block : blocks) {
+      const auto it = layout.find(block);
+      if (it == layout.end()) continue;
+      spans.push_back({it->second.offset, columns, it->second.tangent});
+      columns += it->second.tangent;
+    }
+    return columns;
+  };
+  // H += JcᵀJc, b += Jcᵀ rs over the first `rows` rows.
+  const auto accumulate = [&](int rows) {
+    const auto Jr = Jc.topRows(rows);
+    Hc.setZero(Jc.cols(), Jc.cols());
+    Hc.selfadjointView<Eigen::Lower>().rankUpdate(Jr.transpose());
+    Hc.triangularView<Eigen::StrictlyUpper>() = Hc.transpose();
+    bc.noalias() = Jr.transpose() * rs.head(rows);
+    for (const Span& a : spans) {
+      b.segment(a.offset, a.size) += bc.segment(a.column, a.size);
+      for (const Span& c : spans) H.block(a.offset, c.offset, a.size, c.size) += Hc.block(a.column, c.column, a.size, c.size);
+    }
+  };
+
+  // The relative rows of the pairs with the leaving keyframe, each evaluated once with its
+  // Jacobians: the rows RowSelected keeps, the loss per row (ApplyRobustLossPerRow), as the
+  // pair factors of GBA apply it.
+  const DepthFactorOptions relative = DepthOptions(true, options_);
+  ForEachRelativePair(window, leaving, options_, [&](State* i, State* j) {
+    const RelativeDepthPairFactor all(i->sample_bases, i->sample_rays, j->keyframe.basis_depth, j->interleaved, i->keyframe.camera,
+                                      relative);
+    const std::vector<double*> blocks = {i->pose, j->pose, i->keyframe.weights.data(), j->keyframe.weights.data()};
+    const double* params[4] = {blocks[0], blocks[1], blocks[2], blocks[3]};
+    const std::vector<int32_t>& sizes = all.parameter_block_sizes();
+    const int columns = make_spans(blocks);
+    if (columns == 0) return;
+    Jc.resize(all.num_residuals(), columns);
+    rs.resize(all.num_residuals());
+    double row_buffer[4][std::max(kPoseSize, kMaxFactorBases)];
+    double* row_jacobians[4] = {row_buffer[0], row_buffer[1], row_buffer[2], row_buffer[3]};
+    int rows = 0;
+    for (int k = 0; k < all.num_residuals(); ++k) {
+      double residual = 0.0;
+      const auto status = all.EvaluateRow(k, params, &residual, row_jacobians);  // before reading `residual`
+      if (!RowSelected(status, residual, options_)) continue;
+      if (loss) ApplyRobustLossPerRow(*loss, 1, sizes, &residual, row_jacobians);
+      for (size_t blk = 0, s = 0; blk < blocks.size(); ++blk) {
+        const auto it = layout.find(blocks[blk]);
+        if (it == layout.end()) continue;
+        if (it->second.pose) {
+          Jc.row(rows).segment(spans[s].column, spans[s].size).noalias() =
+              Eigen::Map<const Eigen::Matrix<double, 1, kPoseSize>>(row_jacobians[blk]) * plus_jacobians[blocks[blk]];
+        } else {
+          Jc.row(rows).segment(spans[s].column, spans[s].size) = Eigen::Map<const Eigen::RowVectorXd>(row_jacobians[blk], sizes[blk]);
+        }
+        ++s;
+      }
+      rs[rows++] = residual;
+    }
+    if (rows > 0) accumulate(rows);
+  });
+
   for (const Factor& f : factors) {
     if (!EvaluateFactor(f, &r, &J)) continue;
     double scale = 1.0;
@@ -1130,14 +1201,7 @@ void DepthWeightOptimizer::MarginalizeOldest() {
       loss->Evaluate(r.squaredNorm(), rho);
       scale = std::sqrt(std::max(rho[1], 0.0));
     }
-    spans.clear();
-    int columns = 0;
-    for (size_t k = 0; k < f.blocks.size(); ++k) {
-      const auto it = layout.find(f.blocks[k]);
-      if (it == layout.end()) continue;
-      spans.push_back({it->second.offset, columns, it->second.tangent});
-      columns += it->second.tangent;
-    }
+    const int columns = make_spans(f.blocks);
     if (columns == 0) continue;
     Jc.resize(r.size(), columns);
     for (size_t k = 0, s = 0; k < f.blocks.size(); ++k) {
@@ -1151,14 +1215,7 @@ void DepthWeightOptimizer::MarginalizeOldest() {
       ++s;
     }
     rs = scale * r;
-    Hc.setZero(columns, columns);
-    Hc.selfadjointView<Eigen::Lower>().rankUpdate(Jc.transpose());
-    Hc.triangularView<Eigen::StrictlyUpper>() = Hc.transpose();
-    bc.noalias() = Jc.transpose() * rs;
-    for (const Span& a : spans) {
-      b.segment(a.offset, a.size) += bc.segment(a.column, a.size);
-      for (const Span& c : spans) H.block(a.offset, c.offset, a.size, c.size) += Hc.block(a.column, c.column, a.size, c.size);
-    }
+    accumulate(static_cast<int>(r.size()));
   }
   ++num_marginalized_;
   if (kept.empty()) {
