@@ -4,7 +4,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -64,20 +63,23 @@ using RowStatus = FixedPoseRelativeDepthFactor::RowStatus;
 // Whether the bilinear cell of `uv` (inside the image; chosen as BasisDepth::Sample chooses
 // it) spans a depth edge: its largest corner depth above `ratio` times its smallest, or a
 // corner depth not positive (DepthFactorOptions::max_cell_depth_ratio).
+// The depth-edge rule on a cell's four corner depths.
+bool CornersSpanDepthEdge(double d00, double d01, double d10, double d11, double ratio) {
+  const double lo = std::min(std::min(d00, d01), std::min(d10, d11)), hi = std::max(std::max(d00, d01), std::max(d10, d11));
+  return !(lo > 0) || !(hi <= ratio * lo);
+}
+
 template <class Weights>
 bool SpansDepthEdge(const BasisDepth& bd, const Eigen::Vector2d& uv, const Weights& weights, double ratio) {
   const int w = bd.size().width, h = bd.size().height;
   const int x0 = std::min(static_cast<int>(uv.x()), std::max(w - 2, 0)), y0 = std::min(static_cast<int>(uv.y()), std::max(h - 2, 0));
   const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   BasisVector values(bd.num_bases());
-  for (const auto& [x, y] : {std::pair{x0, y0}, {x1, y0}, {x0, y1}, {x1, y1}}) {
+  const auto depth = [&](int x, int y) {
     bd.Sample(x, y, values.data());
-    const double depth = values.dot(weights);
-    lo = std::min(lo, depth);
-    hi = std::max(hi, depth);
-  }
-  return !(lo > 0) || !(hi <= ratio * lo);
+    return values.dot(weights);
+  };
+  return CornersSpanDepthEdge(depth(x0, y0), depth(x1, y0), depth(x0, y1), depth(x1, y1), ratio);
 }
 
 // A relative row's second half: the camera point X of frame j sampled there, the residual
@@ -102,10 +104,7 @@ RowStatus SampleFrameJ(const InterleavedBases& bases_j, const BasisDepth& basis_
     s10 += weights_j[c] * cell.p10[c];
     s11 += weights_j[c] * cell.p11[c];
   }
-  if (options.max_cell_depth_ratio > 0) {
-    const double lo = std::min(std::min(s00, s01), std::min(s10, s11)), hi = std::max(std::max(s00, s01), std::max(s10, s11));
-    if (!(lo > 0) || !(hi <= options.max_cell_depth_ratio * lo)) return RowStatus::kOff;
-  }
+  if (options.max_cell_depth_ratio > 0 && CornersSpanDepthEdge(s00, s01, s10, s11, options.max_cell_depth_ratio)) return RowStatus::kOff;
   const double ax = cell.ax, ay = cell.ay;
   const double depth_j = (1 - ay) * ((1 - ax) * s00 + ax * s01) + ay * ((1 - ax) * s10 + ax * s11);
   const double gu = cell.extent_u ? (1 - ay) * (s01 - s00) + ay * (s11 - s10) : 0.0;
@@ -125,6 +124,41 @@ RowStatus SampleFrameJ(const InterleavedBases& bases_j, const BasisDepth& basis_
     }
   }
   return RowStatus::kValid;
+}
+
+// A relative row with both poses variable, shared by RelativeDepthWeightFactor and
+// RelativeDepthPairFactor: pixel p of frame i (its bases b_i, N_i of them, and its ray) at
+// depth b_iᵀ w_i, moved to frame j's camera and sampled there by
+// sample_j(X_cj, residual, d r / d X_cj or null, d r / d w_j or null) → RowStatus; then the
+// chain rule into the Jacobian rows J[0 … 3] (pose_i, pose_j, w_i, w_j; J and each row may
+// be null). Parameters: pose_i [7], pose_j [7], w_i, w_j.
+template <class SampleJ>
+RowStatus PosedRelativeRow(double const* const* parameters, const double* b_i, int ni, const Eigen::Vector3d& ray, double min_depth,
+                           SampleJ&& sample_j, double* residual, double** J) {
+  double depth_i = 0.0;
+  for (int c = 0; c < ni; ++c) depth_i += b_i[c] * parameters[2][c];
+  if (!(depth_i >= min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
+  // Only the Jacobians asked for are formed.
+  const bool need_pose_i = J && J[0], need_pose_j = J && J[1], need_weights_i = J && J[2];
+  const bool need_world = need_pose_i || need_weights_i;
+  Eigen::Matrix<double, 3, kPoseSize> d_world_d_pose_i, d_cam_j_d_pose_j;
+  Eigen::Matrix3d d_world_d_cam_i, d_cam_j_d_world;
+  const Eigen::Vector3d point_in_world = TransformToWorld(parameters[0], depth_i * ray, need_pose_i ? &d_world_d_pose_i : nullptr,
+                                                          need_weights_i ? &d_world_d_cam_i : nullptr);
+  const Eigen::Vector3d point_in_cam_j = TransformToCamera(parameters[1], point_in_world, need_pose_j ? &d_cam_j_d_pose_j : nullptr,
+                                                           need_world ? &d_cam_j_d_world : nullptr);
+  Eigen::RowVector3d d_res_d_cam_j;
+  const RowStatus status = sample_j(point_in_cam_j, residual, need_world || need_pose_j ? &d_res_d_cam_j : nullptr, J ? J[3] : nullptr);
+  if (status != RowStatus::kValid || !J) return status;
+  const Eigen::RowVector3d d_res_d_world = need_world ? Eigen::RowVector3d(d_res_d_cam_j * d_cam_j_d_world) : Eigen::RowVector3d::Zero();
+  if (J[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[0]} = d_res_d_world * d_world_d_pose_i;
+  if (J[1]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[1]} = d_res_d_cam_j * d_cam_j_d_pose_j;
+  if (J[2]) {
+    // ∂r/∂w_i = (e₃ᵀ − ∇D_j J_π) R_ji π⁻¹(p) B_i(p)ᵀ / sigma (DESIGN §9).
+    const double d_res_d_depth_i = d_res_d_world * d_world_d_cam_i * ray;
+    for (int c = 0; c < ni; ++c) J[2][c] = d_res_d_depth_i * b_i[c];
+  }
+  return status;
 }
 
 // Row k of a pair factor: rows off are zeroed; false at the first infeasible row. Then the
@@ -244,42 +278,23 @@ RelativeDepthWeightFactor::RelativeDepthWeightFactor(const BasisDepth* basis_dep
 
 bool RelativeDepthWeightFactor::Compute(double const* const* parameters, double* residual, double** jacobians) const {
   if (!pixel_valid_) return false;
-  const Eigen::Map<const Eigen::VectorXd> weights_i(parameters[2], bases_at_pixel_.size());
   const Eigen::Map<const Eigen::VectorXd> weights_j(parameters[3], basis_depth_j_->num_bases());
-  const double depth_in_cam_i = bases_at_pixel_.dot(weights_i);
-  if (!std::isfinite(depth_in_cam_i) || !(depth_in_cam_i >= options_.min_depth)) return false;
-  const Eigen::Vector3d point_in_cam_i = depth_in_cam_i * ray_;
-  // Only the Jacobians asked for are formed (LBA asks for the weight blocks alone).
-  const bool need_pose_i = jacobians && jacobians[0], need_pose_j = jacobians && jacobians[1];
-  const bool need_weights_i = jacobians && jacobians[2], need_world = need_pose_i || need_weights_i;
-  Eigen::Matrix<double, 3, kPoseSize> d_world_d_pose_i, d_cam_j_d_pose_j;
-  Eigen::Matrix3d d_world_d_cam_i, d_cam_j_d_world;
-  const Eigen::Vector3d point_in_world = TransformToWorld(parameters[0], point_in_cam_i, need_pose_i ? &d_world_d_pose_i : nullptr,
-                                                          need_weights_i ? &d_world_d_cam_i : nullptr);
-  const Eigen::Vector3d point_in_cam_j = TransformToCamera(parameters[1], point_in_world, need_pose_j ? &d_cam_j_d_pose_j : nullptr,
-                                                           need_world ? &d_cam_j_d_world : nullptr);
-  DepthSample s;
-  if (!ProjectAndSample(*basis_depth_j_, camera_, options_, point_in_cam_j, &s)) return false;
-  if (options_.max_cell_depth_ratio > 0 && SpansDepthEdge(*basis_depth_j_, camera_.Project(point_in_cam_j), weights_j, options_.max_cell_depth_ratio)) {
-    return false;
-  }
-  residual[0] = (point_in_cam_j.z() - s.bases.dot(weights_j)) / options_.sigma;
-  if (!std::isfinite(residual[0])) return false;
-  if (!jacobians) return true;
-  const Eigen::RowVector3d d_res_d_cam_j = ResidualByCameraPoint(s, weights_j, options_.sigma);
-  const Eigen::RowVector3d d_res_d_world = need_world ? Eigen::RowVector3d(d_res_d_cam_j * d_cam_j_d_world)
-                                                      : Eigen::RowVector3d::Zero();
-  if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{jacobians[0]} = d_res_d_world * d_world_d_pose_i;
-  if (jacobians[1]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{jacobians[1]} = d_res_d_cam_j * d_cam_j_d_pose_j;
-  if (jacobians[2]) {
-    // ∂r/∂w_i = (e₃ᵀ − ∇D_j J_π) R_ji π⁻¹(p) B_i(p)ᵀ / sigma (DESIGN §9).
-    const double d_res_d_depth_i = d_res_d_world * d_world_d_cam_i * ray_;
-    Eigen::Map<Eigen::RowVectorXd>(jacobians[2], bases_at_pixel_.size()) = d_res_d_depth_i * bases_at_pixel_.transpose();
-  }
-  if (jacobians[3]) {
-    Eigen::Map<Eigen::RowVectorXd>(jacobians[3], basis_depth_j_->num_bases()) = -s.bases.transpose() / options_.sigma;
-  }
-  return true;
+  // Frame j sampled through its BasisDepth (RelativeDepthPairFactor reads it interleaved).
+  const auto sample_j = [&](const Eigen::Vector3d& X, double* r, Eigen::RowVector3d* d_res_d_X, double* d_res_d_wj) {
+    if (!X.allFinite() || !(X.z() >= options_.min_depth)) return RowStatus::kInfeasible;
+    DepthSample s;
+    if (!ProjectAndSample(*basis_depth_j_, camera_, options_, X, &s)) return RowStatus::kOff;
+    if (options_.max_cell_depth_ratio > 0 && SpansDepthEdge(*basis_depth_j_, camera_.Project(X), weights_j, options_.max_cell_depth_ratio)) {
+      return RowStatus::kOff;
+    }
+    *r = (X.z() - s.bases.dot(weights_j)) / options_.sigma;
+    if (!std::isfinite(*r)) return RowStatus::kOff;
+    if (d_res_d_X) *d_res_d_X = ResidualByCameraPoint(s, weights_j, options_.sigma);
+    if (d_res_d_wj) Eigen::Map<Eigen::RowVectorXd>(d_res_d_wj, s.bases.size()) = -s.bases.transpose() / options_.sigma;
+    return RowStatus::kValid;
+  };
+  return PosedRelativeRow(parameters, bases_at_pixel_.data(), static_cast<int>(bases_at_pixel_.size()), ray_, options_.min_depth,
+                          sample_j, residual, jacobians) == RowStatus::kValid;
 }
 
 bool RelativeDepthWeightFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
@@ -402,32 +417,11 @@ RelativeDepthPairFactor::RelativeDepthPairFactor(RelativeRows rows) : rows_(std:
 RelativeDepthPairFactor::RowStatus RelativeDepthPairFactor::EvaluateRow(int k, double const* const* parameters, double* residual,
                                                                         double** J) const {
   const int ni = static_cast<int>(rows_.bases_i.cols());
-  const double* b_i = rows_.bases_i.data() + static_cast<Eigen::Index>(k) * ni;
-  double depth_i = 0.0;
-  for (int c = 0; c < ni; ++c) depth_i += b_i[c] * parameters[2][c];
-  if (!(depth_i >= rows_.options.min_depth) || !std::isfinite(depth_i)) return RowStatus::kInfeasible;
-  const Eigen::Vector3d ray = rows_.rays_i.col(k);
-  const bool need_pose_i = J && J[0], need_pose_j = J && J[1], need_weights_i = J && J[2];
-  const bool need_world = need_pose_i || need_weights_i;
-  Eigen::Matrix<double, 3, kPoseSize> d_world_d_pose_i, d_cam_j_d_pose_j;
-  Eigen::Matrix3d d_world_d_cam_i, d_cam_j_d_world;
-  const Eigen::Vector3d point_in_world = TransformToWorld(parameters[0], depth_i * ray, need_pose_i ? &d_world_d_pose_i : nullptr,
-                                                          need_weights_i ? &d_world_d_cam_i : nullptr);
-  const Eigen::Vector3d point_in_cam_j = TransformToCamera(parameters[1], point_in_world, need_pose_j ? &d_cam_j_d_pose_j : nullptr,
-                                                           need_world ? &d_cam_j_d_world : nullptr);
-  Eigen::RowVector3d d_res_d_cam_j;
-  const bool need_point = need_world || need_pose_j;
-  const RowStatus status = SampleFrameJ(*rows_.bases_j, *rows_.basis_depth_j, rows_.camera, rows_.options, point_in_cam_j, parameters[3], residual,
-                                        need_point ? &d_res_d_cam_j : nullptr, J ? J[3] : nullptr);
-  if (status != RowStatus::kValid || !J) return status;
-  const Eigen::RowVector3d d_res_d_world = need_world ? Eigen::RowVector3d(d_res_d_cam_j * d_cam_j_d_world) : Eigen::RowVector3d::Zero();
-  if (J[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[0]} = d_res_d_world * d_world_d_pose_i;
-  if (J[1]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[1]} = d_res_d_cam_j * d_cam_j_d_pose_j;
-  if (J[2]) {
-    const double d_res_d_depth_i = d_res_d_world * d_world_d_cam_i * ray;
-    for (int c = 0; c < ni; ++c) J[2][c] = d_res_d_depth_i * b_i[c];
-  }
-  return status;
+  const auto sample_j = [&](const Eigen::Vector3d& X, double* r, Eigen::RowVector3d* d_res_d_X, double* d_res_d_wj) {
+    return SampleFrameJ(*rows_.bases_j, *rows_.basis_depth_j, rows_.camera, rows_.options, X, parameters[3], r, d_res_d_X, d_res_d_wj);
+  };
+  return PosedRelativeRow(parameters, rows_.bases_i.data() + static_cast<Eigen::Index>(k) * ni, ni, rows_.rays_i.col(k),
+                          rows_.options.min_depth, sample_j, residual, J);
 }
 
 bool RelativeDepthPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
