@@ -8,15 +8,10 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
+#include "runtime/backends.h"
 
 namespace bbc {
 
-#ifdef BBC_RUNTIME_TORCHSCRIPT
-// runtime/torchscript_backend.cc
-std::unique_ptr<Predictor> OpenTorchScriptPredictor(const std::string& path);
-#endif
-
-// Shared by both backends: the bbc.* metadata → ModelInfo fields.
 void FillModelInfo(ModelInfo* info) {
   const auto get = [&](const char* key) {
     auto it = info->metadata.find(key);

@@ -6,12 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/check.h"
+#include "runtime/backends.h"
 #include "runtime/predictor.h"
 
 namespace bbc {
-
-void FillModelInfo(ModelInfo* info);
-
 namespace {
 
 class TorchScriptPredictor : public Predictor {

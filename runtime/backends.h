@@ -1,0 +1,22 @@
+#pragma once
+
+// Internal to bbc_runtime (not installed): what predictor.cc and the TorchScript backend
+// share. No LibTorch here either.
+
+#include <memory>
+#include <string>
+
+#include "runtime/predictor.h"
+
+namespace bbc {
+
+// The bbc.* metadata of info->metadata → ModelInfo's fields; throws bbc::Error naming
+// info->path when a key is missing or invalid (predictor.cc).
+void FillModelInfo(ModelInfo* info);
+
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+// A TorchScript export (model.pt); throws bbc::Error naming the file (torchscript_backend.cc).
+std::unique_ptr<Predictor> OpenTorchScriptPredictor(const std::string& path);
+#endif
+
+}  // namespace bbc
