@@ -330,6 +330,44 @@ TEST(DepthWeightOptimizer, GbaLowersThePoseError) {
   EXPECT_TRUE(optimizer.keyframe(0).T_cam_world.IsApprox(world.views[0].T_cam_world_gt, 1e-9));
 }
 
+// The point priors sit where SetMapPoints put the points, for every solve: a second GBA from
+// the first one's result starts at the first one's final cost. (A prior re-anchored at the
+// pre-solve positions would start the second solve with those residuals at zero, lower.)
+// No relative samples and negligible weight priors, so that nothing else is re-decided.
+TEST(DepthWeightOptimizer, PointPriorsStayAtTheGivenPositions) {
+  const World world = MakeWorld(6, 0.02);
+  OptimizerOptions options = TestOptions(6, true);
+  options.prior_information = 1e-12;
+  options.max_iterations = 100;
+  options.function_tolerance = 1e-14;
+  DepthWeightOptimizer optimizer(options);
+  optimizer.SetMapPoints(MakePoints(world, 8, 0.05, true, 0.3, 2));
+  std::mt19937_64 rng(3);
+  for (int k = 0; k < 6; ++k) {
+    Keyframe kf = MakeKeyframe(world, k, k == 0 ? world.views[k].T_cam_world_gt : Perturb(world.views[k].T_cam_world_gt, rng, 0.02, 0.08));
+    kf.samples.clear();
+    optimizer.AddKeyframe(kf);
+    ASSERT_TRUE(optimizer.FitWeightsToPoints(k).ok);
+  }
+  const SolveSummary first = optimizer.GlobalBundleAdjust(true);
+  ASSERT_TRUE(first.ok) << first.message;
+  // The point priors' cost at the first result: what a re-anchored prior would drop.
+  const std::vector<MapPoint> given = MakePoints(world, 8, 0.05, true, 0.3, 2);
+  double prior_cost = 0;
+  for (size_t k = 0; k < given.size(); ++k) {
+    prior_cost += 0.5 * (optimizer.map_points()[k].position - given[k].position).squaredNorm() / std::pow(options.point_prior_sigma, 2);
+  }
+  const SolveSummary second = optimizer.GlobalBundleAdjust(true);
+  ASSERT_TRUE(second.ok) << second.message;
+  std::printf("first GBA cost %.3f -> %.3f (point priors %.3f of it); second from %.3f\n", first.initial_cost, first.final_cost,
+              prior_cost, second.initial_cost);
+  // The second solve may take in an observation or two that now projects inside an image
+  // (a few tenths here); a re-anchored prior would start it lower by all of prior_cost.
+  EXPECT_GT(prior_cost, 5.0);
+  EXPECT_LT(std::abs(second.initial_cost - first.final_cost), 0.1 * prior_cost);
+  EXPECT_LE(second.final_cost, second.initial_cost + 1e-9);
+}
+
 // Keyframes added one by one (new ones with poses perturbed by 8 cm / 1.1° when `with_gba`),
 // each fitted to its points, then GBA (with points, when asked) and LBA; window 4, so 6 of 10
 // leave it.
