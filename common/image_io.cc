@@ -19,7 +19,8 @@ std::string Extension(const std::string& path) {
   return path.substr(dot);
 }
 
-// Percentile of the finite positive values of a CV_32F map (0 when there are none).
+}  // namespace
+
 double Percentile(const cv::Mat& values, double q, bool positive_only) {
   std::vector<float> v;
   v.reserve(values.total());
@@ -34,6 +35,8 @@ double Percentile(const cv::Mat& values, double q, bool positive_only) {
   std::nth_element(v.begin(), v.begin() + k, v.end());
   return v[k];
 }
+
+namespace {
 
 cv::Mat ApplyMap(const cv::Mat& values, double lo, double hi, int colormap, bool invalid_black) {
   BBC_CHECK_EQ(values.type(), CV_32FC1) << "colourize expects CV_32F";
@@ -161,6 +164,60 @@ cv::Mat MakeMontage(const std::vector<cv::Mat>& images, int columns) {
     tile.copyTo(montage(cv::Rect(c * size.width, r * size.height, size.width, size.height)));
   }
   return montage;
+}
+
+namespace {
+
+int ColorMapOf(ColorScale scale) {
+  switch (scale) {
+    case ColorScale::kDepth: return cv::COLORMAP_TURBO;
+    case ColorScale::kConfidence: return cv::COLORMAP_MAGMA;
+    default: return cv::COLORMAP_JET;
+  }
+}
+
+void PutText(cv::Mat& image, const std::string& text, cv::Point at, double scale) {
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
+int TextWidth(const std::string& text, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width;
+}
+
+}  // namespace
+
+cv::Mat LabelledTile(const cv::Mat& picture, const std::string& caption, ColorScale scale, double lo, double hi,
+                     const std::string& unit, int min_width) {
+  BBC_CHECK(picture.depth() == CV_8U && (picture.channels() == 1 || picture.channels() == 3)) << "tile " << caption;
+  cv::Mat tile = picture;
+  if (tile.channels() == 1) cv::cvtColor(tile, tile, cv::COLOR_GRAY2BGR);
+  if (tile.cols < min_width) {
+    const double f = std::ceil(static_cast<double>(min_width) / tile.cols);
+    cv::resize(tile, tile, cv::Size(), f, f, cv::INTER_NEAREST);
+  }
+  const int w = tile.cols, caption_h = 22, bar_h = scale == ColorScale::kNone ? 0 : 38;
+  cv::Mat out(caption_h + tile.rows + bar_h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  PutText(out, caption, {4, 16}, 0.45);
+  tile.copyTo(out(cv::Rect(0, caption_h, w, tile.rows)));
+  if (scale == ColorScale::kNone) return out;
+  // The bar: 12 px of the colour map from lo to hi, ticks and labels below.
+  const int margin = 24, y = caption_h + tile.rows + 4, bar_w = w - 2 * margin;
+  cv::Mat ramp(1, bar_w, CV_32F);
+  for (int x = 0; x < bar_w; ++x) ramp.at<float>(0, x) = static_cast<float>(lo + (hi - lo) * x / std::max(1, bar_w - 1));
+  cv::Mat bar = ApplyMap(ramp, lo, hi, ColorMapOf(scale), false);
+  cv::resize(bar, bar, cv::Size(bar_w, 12), 0, 0, cv::INTER_NEAREST);
+  bar.copyTo(out(cv::Rect(margin, y, bar_w, 12)));
+  for (int k = 0; k <= 4; ++k) {
+    const double v = lo + (hi - lo) * k / 4.0;
+    const int x = margin + (bar_w - 1) * k / 4;
+    cv::line(out, {x, y + 12}, {x, y + 16}, cv::Scalar(0, 0, 0), 1);
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.3g%s", v, k == 4 ? unit.c_str() : "");
+    const int tw = TextWidth(text, 0.38);
+    PutText(out, text, {std::clamp(x - tw / 2, 0, w - tw), y + 30}, 0.38);
+  }
+  return out;
 }
 
 }  // namespace bbc

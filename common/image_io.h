@@ -34,6 +34,19 @@ cv::Mat ColorizeConfidence(const cv::Mat& confidence, double max_value = 0.0);
 // Colourizes a signed map (e.g. a depth basis) symmetric around 0, blue < 0 < red.
 cv::Mat ColorizeSigned(const cv::Mat& values, double max_abs = 0.0);
 
+// Percentile q ∈ [0, 1] of the finite (and, with positive_only, positive) values of a CV_32F
+// map; 0 when there are none.
+double Percentile(const cv::Mat& values, double q, bool positive_only);
+
+// The colour maps above, for colour bars.
+enum class ColorScale { kNone, kDepth, kConfidence, kSigned };
+
+// A picture tile a person can read: scaled up to at least `min_width` pixels (nearest
+// neighbour), a caption above and, unless scale is kNone, a colour bar below running from lo
+// to hi with tick labels in `unit`.
+cv::Mat LabelledTile(const cv::Mat& picture, const std::string& caption, ColorScale scale = ColorScale::kNone,
+                     double lo = 0, double hi = 1, const std::string& unit = "", int min_width = 320);
+
 // Tiles images (all CV_8UC3 or CV_8UC1, converted to BGR) into a grid with `columns`,
 // each resized to the first image's size.
 cv::Mat MakeMontage(const std::vector<cv::Mat>& images, int columns);

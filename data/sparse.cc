@@ -25,6 +25,7 @@ void SparseOptions::Visit(OptionsVisitor& v) {
   v.Field("noise_pixel_sigma", noise_pixel_sigma);
   v.Field("split", split);
   v.Field("fit_points", fit_points);
+  v.Field("fit_includes_input", fit_includes_input);
 }
 
 std::string SparseOptions::Validate() const {
@@ -264,6 +265,14 @@ SparseSample SampleSparse(const cv::Mat& gray, const cv::Mat& depth, const Spars
       options.min_points, pixels.size() - options.min_points);
   sample.input = MakePoints({pixels.begin(), pixels.begin() + n_input}, depth, options, rng);
   sample.fit = MakePoints({pixels.begin() + n_input, pixels.end()}, depth, options, rng);
+  if (options.fit_includes_input) {
+    SparsePoints both = sample.input;
+    both.uv.insert(both.uv.end(), sample.fit.uv.begin(), sample.fit.uv.end());
+    both.depth.insert(both.depth.end(), sample.fit.depth.begin(), sample.fit.depth.end());
+    both.pixel.insert(both.pixel.end(), sample.fit.pixel.begin(), sample.fit.pixel.end());
+    both.perturbed.insert(both.perturbed.end(), sample.fit.perturbed.begin(), sample.fit.perturbed.end());
+    sample.fit = std::move(both);
+  }
   return sample;
 }
 

@@ -39,6 +39,10 @@ struct SparseOptions {
   // network's input, for the least-squares fit. Off: the fit uses the input points.
   bool split = false;
   int fit_points = 125;
+  // With split: the fit set also holds the input points (input ∪ the disjoint fit points), so
+  // the bases must fit well at the pixels the network was given too — where the fit takes
+  // place at inference (docs/design.md, "Balanced training"; not in the paper).
+  bool fit_includes_input = false;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;
@@ -72,7 +76,8 @@ cv::Mat RasterizeSparse(const SparsePoints& points, cv::Size size);
 
 struct SparseSample {
   SparsePoints input;
-  // Disjoint from `input` when options.split; otherwise equal to it.
+  // Disjoint from `input` when options.split (plus the input points first with
+  // fit_includes_input); otherwise equal to it.
   SparsePoints fit;
 };
 

@@ -99,6 +99,7 @@ std::string FormatDouble(double v) {
 ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
   const NetOptions& o = model->options();
   ExportGraph graph;
+  graph.input_fill = o.input_fill;
   graph.num_bases = o.num_bases;
   graph.stride = o.Stride();
   graph.has_confidence = o.confidence_head;
@@ -107,6 +108,7 @@ ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
   const std::string image = b.Affine("image", 1.0 / (255.0 * o.image_std), -o.image_mean / o.image_std);
   std::string depth = b.Affine("sparse_depth", 1.0 / o.depth_norm, 0.0);
   if (o.mask_channel) depth = b.Simple(GraphOpKind::kConcat, {depth, b.Simple(GraphOpKind::kMask, {"sparse_depth"})});
+  if (o.input_fill != "none") depth = b.Simple(GraphOpKind::kConcat, {depth, b.Affine("fill_depth", 1.0 / o.depth_norm, 0.0)});
   std::string x = b.Simple(GraphOpKind::kConcat, {b.ConvBnOp(model->image_stem, image), b.ConvBnOp(model->depth_stem, depth)});
   std::vector<std::string> skips = {x};
   for (size_t s = 0; s < model->encoder->size(); ++s) {
@@ -141,9 +143,14 @@ ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
   graph.metadata[k::kImageMean] = FormatDouble(o.image_mean);
   graph.metadata[k::kImageStd] = FormatDouble(o.image_std);
   graph.metadata[k::kDepthNorm] = FormatDouble(o.depth_norm);
+  graph.metadata[k::kInputFill] = o.input_fill;
   graph.metadata[k::kInputs] =
-      "image: float (B, 1, H, W) grey levels 0-255; sparse_depth: float (B, 1, H, W) metres, 0 = no point; "
-      "H and W multiples of bbc.stride; normalization ((grey/255 - image_mean)/image_std, depth/depth_norm) "
+      "image: float (B, 1, H, W) grey levels 0-255; sparse_depth: float (B, 1, H, W) metres, 0 = no point" +
+      std::string(o.input_fill != "none" ? "; fill_depth: float (B, 1, H, W) metres, the " + o.input_fill +
+                                               " fill of sparse_depth (bbc.input_fill) computed before padding, "
+                                               "padded by replication"
+                                         : "") +
+      "; H and W multiples of bbc.stride; normalization ((grey/255 - image_mean)/image_std, depth/depth_norm) "
       "is inside the model";
   graph.metadata[k::kConfig] = config_yaml;
   return graph;
@@ -152,7 +159,7 @@ ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
 std::string TorchScriptSource(const ExportGraph& graph) {
   std::ostringstream s;
   s.precision(9);
-  s << "def forward(self, image: Tensor, sparse_depth: Tensor) -> "
+  s << "def forward(self, image: Tensor, sparse_depth: Tensor" << (graph.input_fill != "none" ? ", fill_depth: Tensor" : "") << ") -> "
     << (graph.has_confidence ? "Tuple[Tensor, Tensor]" : "Tensor") << ":\n";
   int index = 0;
   for (const GraphOp& op : graph.ops) {

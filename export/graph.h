@@ -36,8 +36,10 @@ struct GraphOp {
 
 struct ExportGraph {
   // Inputs "image" (B, 1, H, W) grey 0–255 and "sparse_depth" (B, 1, H, W) metres, 0 = none;
-  // H and W multiples of `stride`.
+  // H and W multiples of `stride`; with input_fill != "none" also "fill_depth" (B, 1, H, W),
+  // the densified sparse depth (common/depth_fill.h), computed by the caller.
   std::vector<GraphOp> ops;
+  std::string input_fill = "none";
   // Outputs "bases" (B, N, H, W) and, with the confidence head, "confidence" (B, 1, H, W).
   bool has_confidence = true;
   int num_bases = 0;
@@ -57,6 +59,7 @@ inline constexpr const char* kConfidence = "bbc.confidence";    // "1" / "0"
 inline constexpr const char* kImageMean = "bbc.image_mean";     // normalization done inside
 inline constexpr const char* kImageStd = "bbc.image_std";
 inline constexpr const char* kDepthNorm = "bbc.depth_norm";
+inline constexpr const char* kInputFill = "bbc.input_fill";     // none / nearest / linear
 inline constexpr const char* kInputs = "bbc.inputs";            // human-readable description
 inline constexpr const char* kConfig = "bbc.config";            // resolved YAML config
 }  // namespace metadata_keys

@@ -99,6 +99,7 @@ void WriteOnnx(const ExportGraph& graph, const std::string& path) {
   OnnxBuilder b(g);
   OnnxBuilder::ImageValue(g->add_input(), "image", 1);
   OnnxBuilder::ImageValue(g->add_input(), "sparse_depth", 1);
+  if (graph.input_fill != "none") OnnxBuilder::ImageValue(g->add_input(), "fill_depth", 1);
   OnnxBuilder::ImageValue(g->add_output(), "bases", graph.num_bases);
   if (graph.has_confidence) OnnxBuilder::ImageValue(g->add_output(), "confidence", 1);
 

@@ -1,9 +1,12 @@
 #include "net/bbcnet.h"
 
+#include <cstring>
 #include <numeric>
+#include <opencv2/core.hpp>
 #include <sstream>
 
 #include "common/check.h"
+#include "common/depth_fill.h"
 
 namespace bbc {
 namespace {
@@ -84,7 +87,7 @@ BBCNetImpl::BBCNetImpl(const NetOptions& options) : options_(options) {
   if (!invalid.empty()) throw Error(invalid);
   const std::string& norm = options.norm;
   image_stem = register_module("image_stem", ConvBn(1, options.image_stem, 3, 1, true, norm));
-  depth_stem = register_module("depth_stem", ConvBn(options.mask_channel ? 2 : 1, options.depth_stem, 3, 1, true, norm));
+  depth_stem = register_module("depth_stem", ConvBn(options.DepthChannels(), options.depth_stem, 3, 1, true, norm));
   const int stem = options.image_stem + options.depth_stem;
   encoder = register_module("encoder", torch::nn::ModuleList());
   int in = stem;
@@ -119,10 +122,27 @@ int64_t BBCNetImpl::NumParameters() const {
   return n;
 }
 
-BBCNetOutput BBCNetImpl::ForwardAligned(const torch::Tensor& gray, const torch::Tensor& sparse) {
+torch::Tensor InputFill(const torch::Tensor& sparse, const std::string& kind) {
+  const FillKind fill_kind = ParseFillKind(kind, "net.input_fill");
+  const torch::Tensor cpu = sparse.detach().to(torch::kCPU, torch::kFloat).contiguous();
+  torch::Tensor out = torch::zeros_like(cpu);
+  for (int64_t b = 0; b < cpu.size(0); ++b) {
+    const cv::Mat map(static_cast<int>(cpu.size(2)), static_cast<int>(cpu.size(3)), CV_32F, cpu[b][0].data_ptr<float>());
+    if (cv::countNonZero(map > 0) == 0) continue;
+    const cv::Mat fill = FillSparseDepth(map, fill_kind);
+    std::memcpy(out[b][0].data_ptr<float>(), fill.ptr<float>(), fill.total() * sizeof(float));
+  }
+  return out.to(sparse.device(), sparse.scalar_type());
+}
+
+BBCNetOutput BBCNetImpl::ForwardAligned(const torch::Tensor& gray, const torch::Tensor& sparse, const torch::Tensor& fill) {
   const torch::Tensor image = (gray / 255.0 - options_.image_mean) / options_.image_std;
   torch::Tensor depth = sparse / options_.depth_norm;
   if (options_.mask_channel) depth = torch::cat({depth, (sparse > 0).to(sparse.dtype())}, 1);
+  if (options_.input_fill != "none") {
+    BBC_CHECK(fill.defined()) << "net.input_fill = " << options_.input_fill << ": ForwardAligned needs the fill";
+    depth = torch::cat({depth, fill / options_.depth_norm}, 1);
+  }
   torch::Tensor x = torch::cat({image_stem(image), depth_stem(depth)}, 1);
   std::vector<torch::Tensor> skips = {x};
   for (size_t s = 0; s < encoder->size(); ++s) {
@@ -150,11 +170,14 @@ BBCNetOutput BBCNetImpl::forward(const torch::Tensor& gray, const torch::Tensor&
   const int64_t stride = options_.Stride();
   const int64_t h = gray.size(2), w = gray.size(3);
   const int64_t pad_h = (stride - h % stride) % stride, pad_w = (stride - w % stride) % stride;
-  if (pad_h == 0 && pad_w == 0) return ForwardAligned(gray, sparse);
-  // Replicate the image into the padding; the padded sparse depth is empty.
+  torch::Tensor fill;
+  if (options_.input_fill != "none") fill = InputFill(sparse, options_.input_fill);
+  if (pad_h == 0 && pad_w == 0) return ForwardAligned(gray, sparse, fill);
+  // Replicate the image and the fill into the padding; the padded sparse depth is empty.
   const torch::Tensor g = torch::replication_pad2d(gray, {0, pad_w, 0, pad_h});
   const torch::Tensor d = torch::constant_pad_nd(sparse, {0, pad_w, 0, pad_h}, 0.0);
-  BBCNetOutput out = ForwardAligned(g, d);
+  if (fill.defined()) fill = torch::replication_pad2d(fill, {0, pad_w, 0, pad_h});
+  BBCNetOutput out = ForwardAligned(g, d, fill);
   using torch::indexing::Slice;
   out.bases = out.bases.index({Slice(), Slice(), Slice(0, h), Slice(0, w)});
   if (out.confidence.defined()) out.confidence = out.confidence.index({Slice(), Slice(), Slice(0, h), Slice(0, w)});

@@ -57,10 +57,12 @@ struct BBCNetOutput {
 struct BBCNetImpl : torch::nn::Module {
   explicit BBCNetImpl(const NetOptions& options);
   // gray: (B, 1, H, W) grey levels 0–255; sparse: (B, 1, H, W) metres, 0 = none. Any H, W:
-  // inputs are padded to a multiple of the stride and the outputs cropped back.
+  // inputs are padded to a multiple of the stride and the outputs cropped back. With
+  // net.input_fill the densified input is computed here (InputFill) before the padding.
   BBCNetOutput forward(const torch::Tensor& gray, const torch::Tensor& sparse);
-  // The network proper on normalized, stride-aligned inputs (what export traces).
-  BBCNetOutput ForwardAligned(const torch::Tensor& gray, const torch::Tensor& sparse);
+  // The network proper on stride-aligned inputs (what export writes out); `fill` is the
+  // padded InputFill (undefined with input_fill = none).
+  BBCNetOutput ForwardAligned(const torch::Tensor& gray, const torch::Tensor& sparse, const torch::Tensor& fill);
   const NetOptions& options() const { return options_; }
   int64_t NumParameters() const;
 
@@ -72,6 +74,10 @@ struct BBCNetImpl : torch::nn::Module {
   torch::nn::Conv2d bases_out{nullptr}, confidence_out{nullptr};
 };
 TORCH_MODULE(BBCNet);
+
+// The densified input of net.input_fill for sparse (B, 1, H, W): FillSparseDepth of each
+// map, zeros for a map without points. On the CPU, in float; returned on sparse's device.
+torch::Tensor InputFill(const torch::Tensor& sparse, const std::string& kind);
 
 // Throws bbc::Error with the expected and actual shapes; -1 matches any size.
 void CheckShape(const torch::Tensor& t, std::vector<int64_t> expected, const char* what);

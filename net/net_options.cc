@@ -7,6 +7,7 @@ void NetOptions::Visit(OptionsVisitor& v) {
   v.Field("image_stem", image_stem);
   v.Field("depth_stem", depth_stem);
   v.Field("mask_channel", mask_channel);
+  v.Field("input_fill", input_fill);
   v.Field("encoder_blocks", encoder_blocks);
   v.Field("encoder_channels", encoder_channels);
   v.Field("decoder_channels", decoder_channels);
@@ -36,6 +37,7 @@ std::string NetOptions::Validate() const {
       .Require(positive, "encoder_channels", "…", "widths and block counts must be > 0")
       .InRange("head_channels", head_channels, 1, 4096)
       .OneOf("norm", norm, {"batch", "group"})
+      .OneOf("input_fill", input_fill, {"none", "nearest", "linear"})
       .Positive("image_std", image_std)
       .Positive("depth_norm", depth_norm)
       .message();

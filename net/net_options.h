@@ -19,6 +19,11 @@ struct NetOptions {
   int depth_stem = 16;
   // Add the validity mask (sparse depth > 0) as a second depth-stem channel.
   bool mask_channel = true;
+  // A densified copy of the sparse input as one more depth-stem channel (docs/design.md,
+  // "Baselines and the densified input"; not in the paper): "none" (the paper's input),
+  // "nearest" or "linear" (common/depth_fill.h). Computed from the sparse map, outside the
+  // exported graph: the runtime computes it the same way and passes it as `fill_depth`.
+  std::string input_fill = "none";
   // ResNet-34-style encoder: basic blocks per stage and their widths; every stage halves
   // the resolution, so the network stride is 2^stages.
   std::vector<int> encoder_blocks = {3, 4, 6, 3};
@@ -44,6 +49,8 @@ struct NetOptions {
   std::string Validate() const;
   // 2^(number of encoder stages).
   int Stride() const;
+  // Channels of the depth stem's input: sparse depth, the mask, the fill.
+  int DepthChannels() const { return 1 + (mask_channel ? 1 : 0) + (input_fill != "none" ? 1 : 0); }
 };
 
 struct FitOptions {

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
+#include "common/depth_fill.h"
 #include "common/file_util.h"
 #include "runtime/backends.h"
 
@@ -29,6 +30,12 @@ void FillModelInfo(ModelInfo* info) {
   }
   if (info->num_bases < 1 || info->stride < 1) throw Error(info->path + ": metadata bbc.num_bases / bbc.stride must be >= 1");
   info->has_confidence = get("bbc.confidence") == "1";
+  // Models exported before bbc.input_fill existed take no fill.
+  const auto fill = info->metadata.find("bbc.input_fill");
+  info->input_fill = fill == info->metadata.end() ? "none" : fill->second;
+  if (info->input_fill != "none" && info->input_fill != "nearest" && info->input_fill != "linear") {
+    throw Error(info->path + ": unknown bbc.input_fill '" + info->input_fill + "'");
+  }
 }
 
 namespace {
@@ -60,12 +67,13 @@ class OnnxPredictor : public Predictor {
   }
 
  protected:
-  void Run(const cv::Mat& image, const cv::Mat& sparse, BasisDepth* out) override {
+  void Run(const cv::Mat& image, const cv::Mat& sparse, const cv::Mat& fill, BasisDepth* out) override {
     const int shape[] = {1, 1, image.rows, image.cols};
     std::vector<cv::Mat> results;
     try {
       net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<uchar*>(image.data)), "image");
       net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<uchar*>(sparse.data)), "sparse_depth");
+      if (!fill.empty()) net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<uchar*>(fill.data)), "fill_depth");
       net_.forward(results, outputs_);
     } catch (const cv::Exception& e) {
       throw Error(info_.path + ": OpenCV DNN inference failed at " + std::to_string(image.cols) + "x" +
@@ -124,11 +132,16 @@ BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {
   gray.convertTo(image, CV_32F);
   const int s = info_.stride;
   const int pad_h = (s - gray.rows % s) % s, pad_w = (s - gray.cols % s) % s;
-  cv::Mat image_p, sparse_p;
+  cv::Mat image_p, sparse_p, fill_p;
   cv::copyMakeBorder(image, image_p, 0, pad_h, 0, pad_w, cv::BORDER_REPLICATE);
   cv::copyMakeBorder(sparse, sparse_p, 0, pad_h, 0, pad_w, cv::BORDER_CONSTANT, cv::Scalar(0));
+  if (info_.input_fill != "none") {
+    // As the eager network (BBCNetImpl::forward): the fill of the unpadded map, replicated.
+    const cv::Mat fill = FillSparseDepth(sparse, ParseFillKind(info_.input_fill, info_.path + ": bbc.input_fill"));
+    cv::copyMakeBorder(fill, fill_p, 0, pad_h, 0, pad_w, cv::BORDER_REPLICATE);
+  }
   BasisDepth padded;
-  Run(image_p, sparse_p, &padded);
+  Run(image_p, sparse_p, fill_p, &padded);
   if (pad_h == 0 && pad_w == 0) return padded;
   const cv::Rect roi(0, 0, gray.cols, gray.rows);
   BasisDepth out;

@@ -19,6 +19,9 @@ struct ModelInfo {
   // Input sizes are padded to a multiple of this inside Predict.
   int stride = 1;
   bool has_confidence = false;
+  // The densified input the model takes besides the sparse depth (bbc.input_fill): "none",
+  // "nearest" or "linear"; Predict computes it (common/depth_fill.h).
+  std::string input_fill = "none";
   // Everything the export wrote (bbc.* keys, the resolved config under bbc.config).
   std::map<std::string, std::string> metadata;
 };
@@ -34,14 +37,16 @@ class Predictor {
   const ModelInfo& info() const { return info_; }
 
   // gray: CV_8UC1 (or CV_32FC1 grey levels 0–255); sparse: CV_32FC1 metres, 0 = none, same
-  // size. Pads to the stride (image replicated, sparse depth empty) and crops back. Throws
+  // size. Pads to the stride (image replicated, sparse depth empty) and crops back; a model
+  // with an input fill gets it computed from `sparse` before the padding. Throws
   // bbc::Error on empty or mismatched inputs, non-finite or negative depths, or no point.
   BasisDepth Predict(const cv::Mat& gray, const cv::Mat& sparse);
   BasisDepth Predict(const cv::Mat& gray, const std::vector<SparseDepthPoint>& points);
 
  protected:
-  // image, sparse: CV_32FC1 of a stride-aligned size. Fills bases (and confidence).
-  virtual void Run(const cv::Mat& image, const cv::Mat& sparse, BasisDepth* out) = 0;
+  // image, sparse, fill: CV_32FC1 of a stride-aligned size (fill empty without an input
+  // fill). Fills bases (and confidence).
+  virtual void Run(const cv::Mat& image, const cv::Mat& sparse, const cv::Mat& fill, BasisDepth* out) = 0;
   ModelInfo info_;
 };
 

@@ -34,14 +34,16 @@ class TorchScriptPredictor : public Predictor {
   }
 
  protected:
-  void Run(const cv::Mat& image, const cv::Mat& sparse, BasisDepth* out) override {
+  void Run(const cv::Mat& image, const cv::Mat& sparse, const cv::Mat& fill, BasisDepth* out) override {
     torch::NoGradGuard no_grad;
     const auto wrap = [](const cv::Mat& m) {
       return torch::from_blob(const_cast<uchar*>(m.data), {1, 1, m.rows, m.cols}, torch::kFloat);
     };
     torch::IValue result;
     try {
-      result = module_.forward({wrap(image), wrap(sparse)});
+      std::vector<torch::IValue> inputs = {wrap(image), wrap(sparse)};
+      if (!fill.empty()) inputs.push_back(wrap(fill));
+      result = module_.forward(inputs);
     } catch (const c10::Error& e) {
       throw Error(info_.path + ": TorchScript inference failed: " + e.what_without_backtrace());
     }

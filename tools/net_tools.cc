@@ -105,10 +105,13 @@ void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, 
     forward = [&](const torch::Tensor& gray, const torch::Tensor& sparse) { return model->forward(gray, sparse); };
   }
   // The network, fit and loss settings come from the model; data, sparse and eval from here.
+  // The geometry (augment.resize_height) too: the frames are evaluated at the scale the
+  // network was trained at (EvalGeometry).
   ProjectConfig used = config;
   used.net = trained.net;
   used.fit = trained.fit;
   used.loss = trained.loss;
+  used.augment = trained.augment;
   const auto dataset = OpenDataset(used.data);
   const auto settings = EvalSettings(used.eval);
   const int images = used.eval.max_images > 0 ? std::min<int>(used.eval.max_images, dataset->size())

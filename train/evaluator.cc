@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "common/depth_fill.h"
 #include "common/image_io.h"
 #include "data/sample.h"
 #include "data/synth_scene.h"
@@ -53,6 +54,51 @@ std::vector<EvalRow> Evaluate(BBCNet& model, const Dataset& dataset, const Proje
   return rows;
 }
 
+std::unique_ptr<AugmentOptions> EvalGeometry(const ProjectConfig& config) {
+  const bool nyu = config.data.kind.rfind("nyu", 0) == 0;  // eval_crop is a NYUv2 reader option
+  if (config.data.eval_crop && nyu) return nullptr;
+  auto geometry = std::make_unique<AugmentOptions>(config.augment);
+  geometry->enabled = false;  // base resize only: no zoom, rotation, flip, jitter
+  geometry->crop_width = 0;   // the whole resized frame
+  geometry->crop_height = 0;
+  return geometry;
+}
+
+namespace {
+
+// The network's sparse input for eval.input: the real map, an empty one, or the same pixels
+// with their depths permuted (deterministic by seed).
+torch::Tensor AblateInput(const torch::Tensor& sparse, const std::string& input, uint64_t seed) {
+  if (input == "real") return sparse;
+  if (input == "zero") return torch::zeros_like(sparse);
+  torch::Tensor out = sparse.clone().contiguous();
+  float* d = out.data_ptr<float>();
+  std::vector<int64_t> at;
+  for (int64_t k = 0; k < out.numel(); ++k) {
+    if (d[k] > 0) at.push_back(k);
+  }
+  std::vector<float> depths;
+  for (int64_t k : at) depths.push_back(d[k]);
+  synth::Rng rng(seed);
+  for (size_t i = depths.size(); i > 1; --i) std::swap(depths[i - 1], depths[rng.Next() % i]);
+  for (size_t i = 0; i < at.size(); ++i) d[at[i]] = depths[i];
+  return out;
+}
+
+struct RowAccumulator {
+  std::vector<DepthMetrics> all, confident;
+  double confident_pixels = 0, valid_pixels = 0, log_condition = 0;
+  EvalRow Finish(EvalRow row) const {
+    row.all = AverageMetrics(all);
+    row.confident = AverageMetrics(confident);
+    row.confident_share = valid_pixels > 0 ? confident_pixels / valid_pixels : 0.0;
+    row.log_condition = row.images > 0 ? log_condition / row.images : 0.0;
+    return row;
+  }
+};
+
+}  // namespace
+
 std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, const ProjectConfig& config,
                               const std::vector<std::pair<std::string, bool>>& settings,
                               int max_images, ProgressBar* progress, int pictures,
@@ -60,6 +106,9 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
   torch::NoGradGuard no_grad;
   const torch::Device device = torch::kCPU;
   const size_t count = max_images > 0 ? std::min<size_t>(max_images, dataset.size()) : dataset.size();
+  if (count == 0) BBC_THROW() << "evaluation: the dataset split has no images";
+  const std::unique_ptr<AugmentOptions> geometry = EvalGeometry(config);
+  const FillKind fills[] = {FillKind::kNearest, FillKind::kLinear};
   std::vector<EvalRow> rows;
   for (size_t s = 0; s < settings.size(); ++s) {
     EvalRow row;
@@ -69,13 +118,15 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
     sparse.protocol = row.protocol;
     sparse.noise = row.noise;
     sparse.split = false;  // inference: the input points are the fit points
-    std::vector<DepthMetrics> all, confident;
-    double confident_pixels = 0, valid_pixels = 0, log_condition = 0;
+    RowAccumulator net, fill[2];
     for (size_t i = 0; i < count; ++i) {
+      // max_images spread evenly over the split (every room, not the first one only); an
+      // image's points depend on its index, not on how many are evaluated.
+      const size_t index = i * dataset.size() / count;
+      const uint64_t seed = synth::HashCombine(config.eval.seed, index * 2 + row.noise);
       Sample sample;
       try {
-        sample = MakeSample(dataset, i, nullptr, nullptr, sparse,
-                            synth::HashCombine(config.eval.seed, i * 2 + row.noise));
+        sample = MakeSample(dataset, index, nullptr, geometry.get(), sparse, seed);
       } catch (const Error&) {
         ++row.rejected;  // e.g. fewer valid pixels than the random protocol needs
         if (progress != nullptr) progress->Advance();
@@ -84,64 +135,87 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       std::vector<Sample> one;
       one.push_back(sample);
       Batch batch = Collate(std::move(one));
-      const BBCNetOutput out = forward(batch.gray, batch.sparse);
+      const BBCNetOutput out = forward(batch.gray, AblateInput(batch.sparse, config.eval.input, synth::HashCombine(seed, 3)));
       FitPoints fit = {batch.fit.indices.to(device), batch.fit.depths.to(device), batch.fit.mask.to(device)};
       const FitResult result = FitWeights(GatherBases(out.bases, fit.indices), fit, config.fit);
       const torch::Tensor depth = CombineBases(out.bases, result.weights);
-      log_condition += LogCondition(result.gram, config.loss).sum().item<double>();
+      net.log_condition += LogCondition(result.gram, config.loss).sum().item<double>();
       const cv::Mat pred = ToMat(depth[0][0]);
-      all.push_back(ComputeDepthMetrics(pred, sample.frame.depth));
+      net.all.push_back(ComputeDepthMetrics(pred, sample.frame.depth));
       if (out.confidence.defined()) {
         const cv::Mat conf = ToMat(out.confidence[0][0]);
         const cv::Mat mask = conf > config.eval.confidence_threshold;
-        confident.push_back(ComputeDepthMetrics(pred, sample.frame.depth, mask));
-        confident_pixels += confident.back().pixels;
-        valid_pixels += all.back().pixels;
+        net.confident.push_back(ComputeDepthMetrics(pred, sample.frame.depth, mask));
+        net.confident_pixels += net.confident.back().pixels;
+        net.valid_pixels += net.all.back().pixels;
       }
+      // The non-learned fills of the same rasterized points the network was given.
+      const cv::Mat input = ToMat(batch.sparse[0][0]);
+      for (int f = 0; f < 2; ++f) fill[f].all.push_back(ComputeDepthMetrics(FillSparseDepth(input, fills[f]), sample.frame.depth));
       if (picture && s == 0 && static_cast<int>(i) < pictures) {
         picture(static_cast<int>(i), {&sample, out.bases, out.confidence, depth});
       }
       ++row.images;
       if (progress != nullptr) progress->Advance();
     }
-    row.all = AverageMetrics(all);
-    row.confident = AverageMetrics(confident);
-    row.confident_share = valid_pixels > 0 ? confident_pixels / valid_pixels : 0.0;
-    row.log_condition = row.images > 0 ? log_condition / row.images : 0.0;
-    rows.push_back(row);
+    rows.push_back(net.Finish(row));
+    for (int f = 0; f < 2; ++f) {
+      EvalRow baseline = row;
+      baseline.method = std::string(FillKindName(fills[f])) + " fill";
+      rows.push_back(fill[f].Finish(baseline));
+    }
   }
   return rows;
 }
 
+namespace {
+
+// RMSE of the linear fill of the same setting as `r` (0 when the rows have none).
+double LinearFillRmse(const std::vector<EvalRow>& rows, const EvalRow& r) {
+  for (const EvalRow& b : rows) {
+    if (b.method == "linear fill" && b.protocol == r.protocol && b.noise == r.noise) return b.all.rmse;
+  }
+  return 0.0;
+}
+
+}  // namespace
+
 std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
   std::ostringstream s;
   char line[512];
-  s << "| protocol | noise | RMSE (m) | δ1 |\n|---|---|---|---|\n";
+  s << "| protocol | noise | method | RMSE (m) | × linear fill | δ1 |\n|---|---|---|---|---|---|\n";
   for (const EvalRow& r : rows) {
-    std::snprintf(line, sizeof(line), "| %s | %s | %.4f | %.4f |\n", r.protocol.c_str(),
-                  r.noise ? "with" : "without", r.all.rmse, r.all.delta1);
+    const double linear = LinearFillRmse(rows, r);
+    std::snprintf(line, sizeof(line), "| %s | %s | %s | %.4f | %.3f | %.4f |\n", r.protocol.c_str(),
+                  r.noise ? "with" : "without", r.method.c_str(), r.all.rmse, linear > 0 ? r.all.rmse / linear : 0.0,
+                  r.all.delta1);
     s << line;
   }
-  s << "\n| protocol | noise | images | RMSE (m) | MAE (m) | iRMSE (1/km) | iMAE (1/km) | REL | δ1 | δ2 | δ3 | <10 % |"
+  s << "\n| protocol | noise | method | images | RMSE (m) | MAE (m) | iRMSE (1/km) | iMAE (1/km) | REL | δ1 | δ2 | δ3 | <10 % |"
        " RMSE confident (m) | confident share | log cond |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EvalRow& r : rows) {
     std::snprintf(line, sizeof(line),
-                  "| %s | %s | %d | %.4f | %.4f | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.3f | %.3f |\n",
-                  r.protocol.c_str(), r.noise ? "with" : "without", r.images, r.all.rmse, r.all.mae,
-                  r.all.irmse, r.all.imae, r.all.rel, r.all.delta1, r.all.delta2, r.all.delta3,
-                  r.all.within10, r.confident.rmse, r.confident_share, r.log_condition);
+                  "| %s | %s | %s | %d | %.4f | %.4f | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f |",
+                  r.protocol.c_str(), r.noise ? "with" : "without", r.method.c_str(), r.images, r.all.rmse, r.all.mae,
+                  r.all.irmse, r.all.imae, r.all.rel, r.all.delta1, r.all.delta2, r.all.delta3, r.all.within10);
     s << line;
+    if (r.method == "network") {
+      std::snprintf(line, sizeof(line), " %.4f | %.3f | %.3f |\n", r.confident.rmse, r.confident_share, r.log_condition);
+      s << line;
+    } else {
+      s << " – | – | – |\n";
+    }
   }
   return s.str();
 }
 
 std::string EvalCsv(const std::vector<EvalRow>& rows) {
   std::ostringstream s;
-  s << "protocol,noise,images,rejected,rmse_m,mae_m,irmse_per_km,imae_per_km,rel,delta1,delta2,delta3,"
+  s << "method,protocol,noise,images,rejected,rmse_m,mae_m,irmse_per_km,imae_per_km,rel,delta1,delta2,delta3,"
        "within10,rmse_confident_m,confident_share,log_condition\n";
   for (const EvalRow& r : rows) {
-    s << r.protocol << "," << (r.noise ? "on" : "off") << "," << r.images << "," << r.rejected << ","
+    s << r.method << "," << r.protocol << "," << (r.noise ? "on" : "off") << "," << r.images << "," << r.rejected << ","
       << r.all.rmse << "," << r.all.mae << "," << r.all.irmse << "," << r.all.imae << "," << r.all.rel
       << "," << r.all.delta1 << "," << r.all.delta2 << "," << r.all.delta3 << "," << r.all.within10
       << "," << r.confident.rmse << "," << r.confident_share << "," << r.log_condition << "\n";
@@ -151,22 +225,56 @@ std::string EvalCsv(const std::vector<EvalRow>& rows) {
 
 cv::Mat PredictionPicture(const EvalPicture& p) {
   const Frame& frame = p.sample->frame;
+  const SparsePoints& points = p.sample->sparse.input;
   cv::Mat input;
   cv::cvtColor(p.sample->gray, input, cv::COLOR_GRAY2BGR);
-  for (size_t k = 0; k < p.sample->sparse.input.size(); ++k) {
-    const cv::Point q(static_cast<int>(std::lround(p.sample->sparse.input.uv[k].x())),
-                      static_cast<int>(std::lround(p.sample->sparse.input.uv[k].y())));
-    cv::circle(input, q, 2, p.sample->sparse.input.perturbed[k] ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 0), cv::FILLED);
+  const double up = std::ceil(320.0 / input.cols);  // tiles are scaled up to >= 320 px
+  cv::resize(input, input, cv::Size(), up, up, cv::INTER_NEAREST);
+  for (size_t k = 0; k < points.size(); ++k) {
+    const cv::Point q(static_cast<int>(std::lround((points.uv[k].x() + 0.5) * up - 0.5)),
+                      static_cast<int>(std::lround((points.uv[k].y() + 0.5) * up - 0.5)));
+    cv::circle(input, q, 2, points.perturbed[k] ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 0), cv::FILLED);
   }
-  double lo, hi;
-  cv::minMaxLoc(frame.depth, &lo, &hi, nullptr, nullptr, frame.depth > 0);
+  const cv::Mat& gt = frame.depth;
+  // One depth range for the ground truth, the prediction and the fill; one error range.
+  const double lo = Percentile(gt, 0.01, true), hi = std::max(Percentile(gt, 0.99, true), lo + 1e-3);
   const cv::Mat pred = ToMat(p.depth[0][0]);
-  cv::Mat error = cv::abs(pred - frame.depth);
-  error.setTo(0, frame.depth <= 0);
-  std::vector<cv::Mat> tiles = {input, ColorizeDepth(frame.depth, lo, hi), ColorizeDepth(pred, lo, hi),
-                                ColorizeConfidence(error, 0.5)};
-  if (p.confidence.defined()) tiles.push_back(ColorizeConfidence(ToMat(p.confidence[0][0])));
-  for (int64_t n = 0; n < p.bases.size(1); ++n) tiles.push_back(ColorizeSigned(ToMat(p.bases[0][n])));
+  const cv::Mat linear = FillSparseDepth(RasterizeSparse(points, gt.size()), FillKind::kLinear);
+  const auto abs_error = [&](const cv::Mat& d) {
+    cv::Mat e = cv::abs(d - gt);
+    e.setTo(0, gt <= 0);
+    return e;
+  };
+  const cv::Mat error = abs_error(pred), linear_error = abs_error(linear);
+  const double e_max = std::max({Percentile(error, 0.98, false), Percentile(linear_error, 0.98, false), 0.05});
+  const auto rmse = [&](const cv::Mat& d) { return ComputeDepthMetrics(d, gt).rmse; };
+  char text[96];
+  std::vector<cv::Mat> tiles;
+  std::snprintf(text, sizeof(text), "input, %zu points (red: perturbed)", points.size());
+  tiles.push_back(LabelledTile(input, text));
+  tiles.push_back(LabelledTile(ColorizeDepth(gt, lo, hi), "ground truth depth", ColorScale::kDepth, lo, hi, " m"));
+  std::snprintf(text, sizeof(text), "BBC-Net depth (RMSE %.3f m)", rmse(pred));
+  tiles.push_back(LabelledTile(ColorizeDepth(pred, lo, hi), text, ColorScale::kDepth, lo, hi, " m"));
+  tiles.push_back(LabelledTile(ColorizeConfidence(error, e_max), "BBC-Net |error|", ColorScale::kConfidence, 0, e_max, " m"));
+  std::snprintf(text, sizeof(text), "linear fill, same points (RMSE %.3f m)", rmse(linear));
+  tiles.push_back(LabelledTile(ColorizeDepth(linear, lo, hi), text, ColorScale::kDepth, lo, hi, " m"));
+  tiles.push_back(LabelledTile(ColorizeConfidence(linear_error, e_max), "linear fill |error|", ColorScale::kConfidence, 0, e_max, " m"));
+  if (p.confidence.defined()) {
+    const cv::Mat c = ToMat(p.confidence[0][0]);
+    const double c_max = std::max(Percentile(c, 0.98, false), 1e-6);
+    tiles.push_back(LabelledTile(ColorizeConfidence(c, c_max), "confidence C", ColorScale::kConfidence, 0, c_max));
+  }
+  for (int64_t n = 0; n < p.bases.size(1); ++n) {
+    const cv::Mat b = ToMat(p.bases[0][n]);
+    const cv::Mat b_abs = cv::abs(b);
+    const double m = std::max(Percentile(b_abs, 0.98, false), 1e-12);
+    std::snprintf(text, sizeof(text), "basis %lld", static_cast<long long>(n + 1));
+    tiles.push_back(LabelledTile(ColorizeSigned(b, m), text, ColorScale::kSigned, -m, m));
+  }
+  // Tiles with and without a colour bar differ in height: pad every tile to the tallest.
+  int height = 0;
+  for (const cv::Mat& t : tiles) height = std::max(height, t.rows);
+  for (cv::Mat& t : tiles) cv::copyMakeBorder(t, t, 0, height - t.rows, 0, 0, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
   return MakeMontage(tiles, 4);
 }
 

@@ -18,6 +18,9 @@
 namespace bbc {
 
 struct EvalRow {
+  // "network", or a non-learned fill of exactly the network's input points: "nearest fill",
+  // "linear fill" (common/depth_fill.h).
+  std::string method = "network";
   std::string protocol;  // "random" or "fast"
   bool noise = false;
   DepthMetrics all;        // every valid pixel
@@ -31,6 +34,13 @@ struct EvalRow {
 // The settings eval.protocol × eval.noise asks for, in table order.
 std::vector<std::pair<std::string, bool>> EvalSettings(const EvalOptions& options);
 
+// The geometry evaluation applies to every frame, derived from the training config so that
+// the network is tested at the scale it was trained at (docs/design.md, "Evaluation
+// geometry"): the training's base resize (augment.resize_height) without the random zoom,
+// rotation, flip, jitter or crop. With data.eval_crop a NYUv2 reader already applies the
+// peers' protocol (240×320, centre 228×304) and nothing more is done (null).
+std::unique_ptr<AugmentOptions> EvalGeometry(const ProjectConfig& config);
+
 // Called for the first images of the first setting (pictures): sample, prediction.
 struct EvalPicture {
   const Sample* sample;
@@ -38,6 +48,12 @@ struct EvalPicture {
 };
 using PictureFn = std::function<void(int index, const EvalPicture&)>;
 
+// Evaluate() returns, for every setting, the network's row followed by the rows of the two
+// fills ("nearest fill", "linear fill") computed from the very sparse map the network got.
+// max_images > 0 evaluates that many images spread evenly over the dataset.
+// With eval.input = zero / shuffle the network gets an empty map / the depths permuted among
+// the points, while its fit and the fills keep the real points.
+//
 // The network as a function (eager, or an exported model through the runtime): gray and
 // sparse (1, 1, H, W) on the CPU → bases (and confidence, undefined without the head).
 using ForwardFn = std::function<BBCNetOutput(const torch::Tensor& gray, const torch::Tensor& sparse)>;

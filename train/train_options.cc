@@ -54,6 +54,7 @@ void EvalOptions::Visit(OptionsVisitor& v) {
   v.Field("confidence_threshold", confidence_threshold);
   v.Field("max_images", max_images);
   v.Field("seed", seed);
+  v.Field("input", input);
 }
 
 std::string EvalOptions::Validate() const {
@@ -63,6 +64,7 @@ std::string EvalOptions::Validate() const {
       .InRange("confidence_threshold", confidence_threshold, 0.0, 1e6)
       .AtLeast("max_images", max_images, 0)
       .AtLeast("seed", seed, 0)
+      .OneOf("input", input, {"real", "zero", "shuffle"})
       .message();
 }
 

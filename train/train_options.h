@@ -61,6 +61,9 @@ struct EvalOptions {
   int max_images = 0;
   // Seed of the evaluation's sparse points.
   int seed = 12345;
+  // What the network is given (an input ablation; the fit always uses the real points):
+  // "real", "zero" (an empty sparse map) or "shuffle" (the depths permuted among the points).
+  std::string input = "real";
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

@@ -100,43 +100,73 @@ std::vector<std::vector<double>> ReadCsv(const std::string& path, std::vector<st
   return rows;
 }
 
+// Column `name` of a CSV read by ReadCsv against column 0, as a curve (empty if absent).
+Curve Column(const std::vector<std::vector<double>>& rows, const std::vector<std::string>& header,
+             const std::string& name, const std::string& label) {
+  Curve curve{label, {}, {}};
+  const auto it = std::find(header.begin(), header.end(), name);
+  if (it == header.end()) return curve;
+  const size_t c = it - header.begin();
+  for (const auto& row : rows) {
+    if (row.size() > c) {
+      curve.x.push_back(row[0]);
+      curve.y.push_back(row[c]);
+    }
+  }
+  return curve;
+}
+
+// curves.png: the training loss terms, the validation RMSE with the two fills of the same
+// points as dashed lines, and the validation log condition number.
 void PlotLogs(const std::string& out) {
   std::vector<std::string> header;
   const auto train = ReadCsv(out + "/train_log.csv", &header);
   std::vector<Curve> losses;
-  for (const char* name : {"loss", "depth", "confidence", "balance"}) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) continue;
-    const size_t c = it - header.begin();
-    Curve curve{name, {}, {}};
-    for (const auto& row : train) {
-      if (row.size() > c) {
-        curve.x.push_back(row[0]);
-        curve.y.push_back(row[c]);
-      }
+  for (const auto& [column, label] : {std::pair{"loss", "total L"}, std::pair{"depth", "L_d"},
+                                      std::pair{"confidence", "L_c"}, std::pair{"balance", "L_b"}}) {
+    Curve c = Column(train, header, column, label);
+    if (!c.x.empty()) losses.push_back(c);
+  }
+  // Per-step losses are noisy: a moving mean over 1 % of the steps (at least 1).
+  const size_t window = std::max<size_t>(1, train.size() / 100);
+  for (Curve& c : losses) {
+    std::vector<double> mean(c.y.size());
+    double sum = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < c.y.size(); ++i) {
+      if (std::isfinite(c.y[i])) sum += c.y[i], ++n;
+      if (i >= window && std::isfinite(c.y[i - window])) sum -= c.y[i - window], --n;
+      mean[i] = n > 0 ? sum / n : NAN;
     }
-    losses.push_back(curve);
+    c.y = mean;
   }
   std::vector<std::string> val_header;
   const auto val = ReadCsv(out + "/val_log.csv", &val_header);
-  std::vector<Curve> metrics, condition;
-  for (const char* name : {"rmse", "rmse_confident", "log_condition"}) {
-    const auto it = std::find(val_header.begin(), val_header.end(), name);
-    if (it == val_header.end()) continue;
-    const size_t c = it - val_header.begin();
-    Curve curve{name, {}, {}};
-    for (const auto& row : val) {
-      if (row.size() > c) {
-        curve.x.push_back(row[0]);
-        curve.y.push_back(row[c]);
-      }
-    }
-    (std::string(name) == "log_condition" ? condition : metrics).push_back(curve);
+  std::vector<Curve> metrics = {Column(val, val_header, "rmse", "network")};
+  const Curve confident = Column(val, val_header, "rmse_confident", "network, confident pixels");
+  bool any_confident = false;
+  for (double y : confident.y) any_confident = any_confident || y > 0;
+  if (any_confident) metrics.push_back(confident);
+  PlotOptions rmse;
+  rmse.title = "validation RMSE on the held-out split";
+  rmse.x_label = "epoch";
+  rmse.y_label = "RMSE (m)";
+  for (const auto& [column, label] : {std::pair{"rmse_nearest_fill", "nearest fill"}, std::pair{"rmse_linear_fill", "linear fill"}}) {
+    const Curve fill = Column(val, val_header, column, label);
+    if (!fill.y.empty()) rmse.references.push_back({label, fill.y.back()});
   }
+  PlotOptions loss;
+  loss.title = window > 1 ? "training loss terms (moving mean over " + std::to_string(window) + " steps)" : "training loss terms";
+  loss.x_label = "step";
+  loss.y_label = "loss (log scale)";
+  loss.log_y = true;
+  PlotOptions condition;
+  condition.title = "validation mean log condition number of B^T B at the fit points";
+  condition.x_label = "epoch";
+  condition.y_label = "log(lmax / lmin)";
   cv::Mat panels;
-  cv::vconcat(std::vector<cv::Mat>{PlotCurves("training loss terms (log scale) vs step", losses, true),
-                                   PlotCurves("validation RMSE (m) vs epoch", metrics, false),
-                                   PlotCurves("validation mean log condition number of B^T B vs epoch", condition, false)},
+  cv::vconcat(std::vector<cv::Mat>{PlotCurves(losses, loss), PlotCurves(metrics, rmse),
+                                   PlotCurves({Column(val, val_header, "log_condition", "log cond")}, condition)},
               panels);
   WriteImage(out + "/curves.png", panels);
 }
@@ -162,6 +192,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   const auto train_set = OpenDataset(train_data);
   const auto val_set = OpenDataset(val_data);
   if (train_set->size() == 0) BBC_THROW() << config.data.path << ": the training split is empty";
+  if (val_set->size() == 0) BBC_THROW() << config.data.path << ": the validation split is empty (nothing to select best.pt by)";
   std::unique_ptr<FastCache> cache;
   if (!o.fast_cache.empty()) cache = std::make_unique<FastCache>(o.fast_cache, *train_set);
 
@@ -297,12 +328,16 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
                                                  static_cast<long long>(epoch), k);
                                    WriteImage(run.out + name, PredictionPicture(p));
                                  });
+      // rows: the network, then the nearest and the linear fill of the same points.
       const EvalRow& r = rows[0];
-      char line[256];
-      std::snprintf(line, sizeof(line), "%lld,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d", static_cast<long long>(epoch),
+      char line[320];
+      std::snprintf(line, sizeof(line), "%lld,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%.6g,%.6g", static_cast<long long>(epoch),
                     static_cast<long long>(state.step), r.all.rmse, r.all.mae, r.all.delta1, r.log_condition,
-                    r.confident.rmse, r.confident_share, r.images);
-      AppendCsv(run.out + "/val_log.csv", "epoch,step,rmse,mae,delta1,log_condition,rmse_confident,confident_share,images", line);
+                    r.confident.rmse, r.confident_share, r.images, rows[1].all.rmse, rows[2].all.rmse);
+      AppendCsv(run.out + "/val_log.csv",
+                "epoch,step,rmse,mae,delta1,log_condition,rmse_confident,confident_share,images,rmse_nearest_fill,"
+                "rmse_linear_fill",
+                line);
       LogInfo("train: epoch " + std::to_string(epoch) + " validation RMSE " + std::to_string(r.all.rmse) +
               " m, δ1 " + std::to_string(r.all.delta1));
       if (r.images > 0 && (state.best_val_rmse < 0 || r.all.rmse < state.best_val_rmse)) {

@@ -55,7 +55,7 @@ TEST(BBCNet, PaddingDoesNotLeakIntoTheImage) {
   const torch::Tensor sparse = torch::zeros({1, 1, 60, 75});
   const BBCNetOutput a = net->forward(gray, sparse);
   const torch::Tensor padded = torch::replication_pad2d(gray, {0, 5, 0, 4});
-  const BBCNetOutput b = net->ForwardAligned(padded, torch::zeros({1, 1, 64, 80}));
+  const BBCNetOutput b = net->ForwardAligned(padded, torch::zeros({1, 1, 64, 80}), {});
   using torch::indexing::Slice;
   EXPECT_LT((a.bases - b.bases.index({Slice(), Slice(), Slice(0, 60), Slice(0, 75)})).abs().max().item<float>(), 1e-5);
 }

@@ -138,7 +138,7 @@ class FakePredictor : public Predictor {
   }
 
  protected:
-  void Run(const cv::Mat& image, const cv::Mat& sparse, BasisDepth* out) override {
+  void Run(const cv::Mat& image, const cv::Mat& sparse, const cv::Mat&, BasisDepth* out) override {
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_->load()));
     if (image.at<float>(0, 0) == 13.0f) throw Error("fake failure");
     out->bases = {image.clone(), sparse.clone()};

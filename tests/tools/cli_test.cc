@@ -243,7 +243,8 @@ TEST(Cli, ExportAndInferWritePicturesAndRefuseBadInput) {
   EXPECT_NE(neither.err.find("--checkpoint or --config"), std::string::npos) << neither.err;
 }
 
-// The second field of eval.csv's first data row: RMSE (column 5).
+// eval.csv's first data row (the network's): RMSE (column 6, after method, protocol, noise,
+// images, rejected).
 double EvalRmse(const std::string& csv_path) {
   std::ifstream in(csv_path);
   std::string header, row;
@@ -251,6 +252,8 @@ double EvalRmse(const std::string& csv_path) {
   std::getline(in, row);
   std::stringstream s(row);
   std::string cell;
+  std::getline(s, cell, ',');
+  EXPECT_EQ(cell, "network") << csv_path;
   for (int i = 0; i < 5; ++i) std::getline(s, cell, ',');
   return std::stod(cell);
 }

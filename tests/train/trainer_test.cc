@@ -146,7 +146,7 @@ TEST(Checkpoint, BadFilesAreNamed) {
   EXPECT_THROW(LoadModel(dir + "/truncated.pt"), Error);
 }
 
-TEST(Evaluator, TableHasEveryProtocolAndNoiseSetting) {
+TEST(Evaluator, TableHasEveryProtocolAndNoiseSettingWithBothFills) {
   torch::set_num_threads(1);
   ProjectConfig config = SmallConfig();
   BBCNet model(config.net);
@@ -154,23 +154,72 @@ TEST(Evaluator, TableHasEveryProtocolAndNoiseSetting) {
   d.split = "test";
   const auto dataset = OpenDataset(d);
   const auto rows = Evaluate(model, *dataset, config, EvalSettings(config.eval), 0);
-  ASSERT_EQ(rows.size(), 4u);
-  EXPECT_EQ(rows[0].protocol, "random");
-  EXPECT_FALSE(rows[0].noise);
-  EXPECT_TRUE(rows[3].noise);
-  for (const EvalRow& r : rows) {
-    EXPECT_EQ(r.images, 3);
-    EXPECT_GT(r.all.rmse, 0.0);
-    EXPECT_TRUE(std::isfinite(r.log_condition));
+  ASSERT_EQ(rows.size(), 12u) << "4 settings × (network, nearest fill, linear fill)";
+  const char* methods[] = {"network", "nearest fill", "linear fill"};
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].method, methods[i % 3]);
+    EXPECT_EQ(rows[i].protocol, i < 6 ? "random" : "fast");
+    EXPECT_EQ(rows[i].noise, (i / 3) % 2 == 1);
+    EXPECT_EQ(rows[i].images, 3);
+    EXPECT_GT(rows[i].all.rmse, 0.0);
+    EXPECT_TRUE(std::isfinite(rows[i].log_condition));
   }
+  // Interpolating more exact points is better than filling from the nearest one.
+  EXPECT_LT(rows[2].all.rmse, rows[1].all.rmse) << "random, exact: linear vs nearest";
   const std::string md = EvalMarkdown(rows);
-  EXPECT_NE(md.find("| fast | with |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| fast | with | linear fill |"), std::string::npos) << md;
+  EXPECT_NE(md.find("× linear fill"), std::string::npos) << md;
   const std::string csv = EvalCsv(rows);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);
   EvalOptions fast_only;
   fast_only.protocol = "fast";
   fast_only.noise = "on";
   EXPECT_EQ(EvalSettings(fast_only).size(), 1u);
+}
+
+TEST(Evaluator, InputAblationsChangeOnlyTheNetworksInput) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.net.input_fill = "linear";
+  config.eval.protocol = "fast";
+  config.eval.noise = "off";
+  torch::manual_seed(5);
+  BBCNet model(config.net);
+  DatasetOptions d = config.data;
+  d.split = "test";
+  const auto dataset = OpenDataset(d);
+  const auto real = Evaluate(model, *dataset, config, EvalSettings(config.eval), 0);
+  for (const char* input : {"zero", "shuffle"}) {
+    config.eval.input = input;
+    const auto ablated = Evaluate(model, *dataset, config, EvalSettings(config.eval), 0);
+    ASSERT_EQ(ablated.size(), 3u);
+    EXPECT_NE(ablated[0].all.rmse, real[0].all.rmse) << input << ": the network's input changed";
+    EXPECT_EQ(ablated[1].all.rmse, real[1].all.rmse) << input << ": the fills keep the real points";
+    EXPECT_EQ(ablated[2].all.rmse, real[2].all.rmse) << input;
+  }
+}
+
+TEST(Evaluator, FramesAreEvaluatedAtTheTrainingScale) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.eval.protocol = "fast";
+  config.eval.noise = "off";
+  BBCNet model(config.net);
+  DatasetOptions d = config.data;
+  d.split = "test";
+  const auto dataset = OpenDataset(d);
+  for (int resize : {48, 24}) {
+    config.augment.resize_height = resize;
+    std::vector<cv::Size> seen;
+    Evaluate(model, *dataset, config, EvalSettings(config.eval), 0, nullptr, 3,
+             [&](int, const EvalPicture& p) { seen.push_back(p.sample->frame.depth.size()); });
+    ASSERT_EQ(seen.size(), 3u);
+    for (const cv::Size& s : seen) EXPECT_EQ(s, cv::Size(64 * resize / 48, resize)) << "the whole frame, resized";
+  }
+  config.data.eval_crop = true;  // NYUv2's reader applies the peers' protocol: no further resize
+  EXPECT_NE(EvalGeometry(config), nullptr) << "eval_crop means nothing to the native reader";
+  config.data.kind = "nyu-h5";
+  EXPECT_EQ(EvalGeometry(config), nullptr);
 }
 
 }  // namespace
