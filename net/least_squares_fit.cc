@@ -1,5 +1,7 @@
 #include "net/least_squares_fit.h"
 
+#include <tuple>
+
 #include "common/check.h"
 #include "net/bbcnet.h"
 
@@ -36,28 +38,49 @@ FitResult FitWeights(const torch::Tensor& bases_at_points, const FitPoints& poin
     }
   }
   FitResult result;
-  result.gram = torch::matmul(A.transpose(1, 2), A);  // (B, N, N)
-  const torch::Tensor rhs = torch::matmul(A.transpose(1, 2), s);  // (B, N, 1)
-  const torch::Tensor trace = result.gram.diagonal(0, 1, 2).sum(1);  // (B)
+  result.gram = torch::matmul(A.transpose(1, 2), A);  // (B, N, N), unweighted: L_b's BᵀB
   const torch::Tensor eye = torch::eye(n, result.gram.options()).unsqueeze(0);
-  const auto solve = [&](double ridge) {
-    const torch::Tensor lambda = ridge * trace / static_cast<double>(n) + 1e-12;
-    const torch::Tensor system = result.gram + lambda.view({b, 1, 1}) * eye;
-    auto [L, info] = torch::linalg_cholesky_ex(system);
-    torch::Tensor singular;
-    {
-      // Condition number from the eigenvalues (no gradient needed to decide).
-      torch::NoGradGuard no_grad;
-      const torch::Tensor evals = torch::linalg_eigvalsh(system.detach());
-      singular = info.ne(0) | (evals.select(1, 0) <= 1e-10 * evals.select(1, n - 1));
+  // Solves the (row-weighted) ridge problem; falls back per sample as the header says.
+  const auto solve_rows = [&](const torch::Tensor& A_w, const torch::Tensor& s_w) {
+    const torch::Tensor gram = torch::matmul(A_w.transpose(1, 2), A_w);
+    const torch::Tensor rhs = torch::matmul(A_w.transpose(1, 2), s_w);  // (B, N, 1)
+    const torch::Tensor trace = gram.diagonal(0, 1, 2).sum(1);         // (B)
+    const auto solve = [&](double ridge) {
+      const torch::Tensor lambda = ridge * trace / static_cast<double>(n) + 1e-12;
+      const torch::Tensor system = gram + lambda.view({b, 1, 1}) * eye;
+      auto [L, info] = torch::linalg_cholesky_ex(system);
+      torch::Tensor singular;
+      {
+        // Condition number from the eigenvalues (no gradient needed to decide).
+        torch::NoGradGuard no_grad;
+        const torch::Tensor evals = torch::linalg_eigvalsh(system.detach());
+        singular = info.ne(0) | (evals.select(1, 0) <= 1e-10 * evals.select(1, n - 1));
+      }
+      return std::make_pair(torch::cholesky_solve(rhs, L), singular);
+    };
+    auto [w, failed] = solve(options.ridge);
+    const int64_t fallbacks = failed.sum().item<int64_t>();
+    if (fallbacks > 0) {
+      const torch::Tensor retry = solve(std::max(options.ridge, 1e-6)).first;
+      w = torch::where(failed.view({b, 1, 1}), retry, w);
     }
-    return std::make_pair(torch::cholesky_solve(rhs, L), singular);
+    return std::make_pair(w, fallbacks);
   };
-  auto [w, failed] = solve(options.ridge);
-  result.fallbacks = failed.sum().item<int64_t>();
-  if (result.fallbacks > 0) {
-    const torch::Tensor retry = solve(std::max(options.ridge, 1e-6)).first;
-    w = torch::where(failed.view({b, 1, 1}), retry, w);
+  auto [w, fallbacks] = solve_rows(A, s);
+  result.fallbacks = fallbacks;
+  // Iteratively reweighted least squares with Huber weights min(1, δ_k / |r_k|), δ_k =
+  // huber_relative · s_k; the weights are constants for the gradient (docs/design.md,
+  // "Robust fit"; the paper's Eq. (4) is the plain problem, robust_iterations = 0).
+  for (int it = 0; it < options.robust_iterations; ++it) {
+    torch::Tensor sqrt_w;
+    {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor r = (s - torch::matmul(A, w)).abs().detach();
+      const torch::Tensor delta = options.huber_relative * s.detach() + 1e-9;
+      sqrt_w = (delta / r.clamp_min(1e-12)).clamp_max(1.0).sqrt();
+    }
+    std::tie(w, fallbacks) = solve_rows(A * sqrt_w, s * sqrt_w);
+    result.fallbacks += fallbacks;
   }
   result.weights = w.squeeze(2);
   return result;

@@ -60,6 +60,11 @@ struct FitOptions {
   double ridge = 1e-6;
   // Fewer fit points than bases (K < N): "ridge" solves the ridge problem, "error" throws.
   std::string underdetermined = "ridge";
+  // Robust fit (not in the paper, whose Eq. (4) is plain least squares = 0): this many
+  // iteratively reweighted solves with Huber weights min(1, δ_k / |r_k|), δ_k =
+  // huber_relative × the point's depth, so that outlying sparse depths pull less.
+  int robust_iterations = 0;
+  double huber_relative = 0.05;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

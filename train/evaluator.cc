@@ -86,11 +86,19 @@ torch::Tensor AblateInput(const torch::Tensor& sparse, const std::string& input,
 }
 
 struct RowAccumulator {
-  std::vector<DepthMetrics> all, confident;
+  std::vector<DepthMetrics> all, confident, near, far;
+  // Adds one image's prediction; `near` marks the pixels close to an input point.
+  void Add(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& near_mask) {
+    all.push_back(ComputeDepthMetrics(pred, gt));
+    near.push_back(ComputeDepthMetrics(pred, gt, near_mask));
+    far.push_back(ComputeDepthMetrics(pred, gt, ~near_mask));
+  }
   double confident_pixels = 0, valid_pixels = 0, log_condition = 0;
   EvalRow Finish(EvalRow row) const {
     row.all = AverageMetrics(all);
     row.confident = AverageMetrics(confident);
+    row.near_points = AverageMetrics(near);
+    row.far_from_points = AverageMetrics(far);
     row.confident_share = valid_pixels > 0 ? confident_pixels / valid_pixels : 0.0;
     row.log_condition = row.images > 0 ? log_condition / row.images : 0.0;
     return row;
@@ -117,7 +125,10 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
     SparseOptions sparse = config.sparse;
     sparse.protocol = row.protocol;
     sparse.noise = row.noise;
-    sparse.split = false;  // inference: the input points are the fit points
+    // Inference: the input points are the fit points (or, as a diagnostic, as many others).
+    sparse.split = config.eval.fit_points == "disjoint";
+    sparse.fit_includes_input = false;
+    sparse.fit_points = sparse.InputPoints();
     RowAccumulator net, fill[2];
     for (size_t i = 0; i < count; ++i) {
       // max_images spread evenly over the split (every room, not the first one only); an
@@ -141,7 +152,9 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       const torch::Tensor depth = CombineBases(out.bases, result.weights);
       net.log_condition += LogCondition(result.gram, config.loss).sum().item<double>();
       const cv::Mat pred = ToMat(depth[0][0]);
-      net.all.push_back(ComputeDepthMetrics(pred, sample.frame.depth));
+      const cv::Mat input = ToMat(batch.sparse[0][0]);
+      const cv::Mat near_mask = DistanceToPoints(input) <= kNearPointsPx;
+      net.Add(pred, sample.frame.depth, near_mask);
       if (out.confidence.defined()) {
         const cv::Mat conf = ToMat(out.confidence[0][0]);
         const cv::Mat mask = conf > config.eval.confidence_threshold;
@@ -150,8 +163,7 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
         net.valid_pixels += net.all.back().pixels;
       }
       // The non-learned fills of the same rasterized points the network was given.
-      const cv::Mat input = ToMat(batch.sparse[0][0]);
-      for (int f = 0; f < 2; ++f) fill[f].all.push_back(ComputeDepthMetrics(FillSparseDepth(input, fills[f]), sample.frame.depth));
+      for (int f = 0; f < 2; ++f) fill[f].Add(FillSparseDepth(input, fills[f]), sample.frame.depth, near_mask);
       if (picture && s == 0 && static_cast<int>(i) < pictures) {
         picture(static_cast<int>(i), {&sample, out.bases, out.confidence, depth});
       }
@@ -192,13 +204,14 @@ std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
     s << line;
   }
   s << "\n| protocol | noise | method | images | RMSE (m) | MAE (m) | iRMSE (1/km) | iMAE (1/km) | REL | δ1 | δ2 | δ3 | <10 % |"
-       " RMSE confident (m) | confident share | log cond |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       " RMSE ≤ 4 px from a point (m) | RMSE elsewhere (m) | RMSE confident (m) | confident share | log cond |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EvalRow& r : rows) {
     std::snprintf(line, sizeof(line),
-                  "| %s | %s | %s | %d | %.4f | %.4f | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f |",
+                  "| %s | %s | %s | %d | %.4f | %.4f | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |",
                   r.protocol.c_str(), r.noise ? "with" : "without", r.method.c_str(), r.images, r.all.rmse, r.all.mae,
-                  r.all.irmse, r.all.imae, r.all.rel, r.all.delta1, r.all.delta2, r.all.delta3, r.all.within10);
+                  r.all.irmse, r.all.imae, r.all.rel, r.all.delta1, r.all.delta2, r.all.delta3, r.all.within10,
+                  r.near_points.rmse, r.far_from_points.rmse);
     s << line;
     if (r.method == "network") {
       std::snprintf(line, sizeof(line), " %.4f | %.3f | %.3f |\n", r.confident.rmse, r.confident_share, r.log_condition);
@@ -213,12 +226,13 @@ std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
 std::string EvalCsv(const std::vector<EvalRow>& rows) {
   std::ostringstream s;
   s << "method,protocol,noise,images,rejected,rmse_m,mae_m,irmse_per_km,imae_per_km,rel,delta1,delta2,delta3,"
-       "within10,rmse_confident_m,confident_share,log_condition\n";
+       "within10,rmse_confident_m,confident_share,log_condition,rmse_near_points_m,rmse_far_from_points_m\n";
   for (const EvalRow& r : rows) {
     s << r.method << "," << r.protocol << "," << (r.noise ? "on" : "off") << "," << r.images << "," << r.rejected << ","
       << r.all.rmse << "," << r.all.mae << "," << r.all.irmse << "," << r.all.imae << "," << r.all.rel
       << "," << r.all.delta1 << "," << r.all.delta2 << "," << r.all.delta3 << "," << r.all.within10
-      << "," << r.confident.rmse << "," << r.confident_share << "," << r.log_condition << "\n";
+      << "," << r.confident.rmse << "," << r.confident_share << "," << r.log_condition << ","
+      << r.near_points.rmse << "," << r.far_from_points.rmse << "\n";
   }
   return s.str();
 }

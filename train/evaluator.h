@@ -25,11 +25,17 @@ struct EvalRow {
   bool noise = false;
   DepthMetrics all;        // every valid pixel
   DepthMetrics confident;  // pixels with confidence > eval.confidence_threshold
+  DepthMetrics near_points;  // pixels within kNearPointsPx of an input point (and the rest)
+  DepthMetrics far_from_points;
   double confident_share = 0;  // share of valid pixels that are confident
   double log_condition = 0;    // mean log(λmax / λmin) of BᵀB at the fit points
   int images = 0;
   int rejected = 0;  // images without enough sparse points for the protocol
 };
+
+// Radius of EvalRow::near_points: where a network that overfits its sparse input differs
+// from one that does not (the paper's motivation for balanced training).
+inline constexpr double kNearPointsPx = 4.0;
 
 // The settings eval.protocol × eval.noise asks for, in table order.
 std::vector<std::pair<std::string, bool>> EvalSettings(const EvalOptions& options);
@@ -50,7 +56,9 @@ using PictureFn = std::function<void(int index, const EvalPicture&)>;
 
 // Evaluate() returns, for every setting, the network's row followed by the rows of the two
 // fills ("nearest fill", "linear fill") computed from the very sparse map the network got.
-// max_images > 0 evaluates that many images spread evenly over the dataset.
+// max_images > 0 evaluates that many images spread evenly over the dataset. With
+// eval.fit_points = disjoint the protocol draws twice the points and splits them at random:
+// one half is the network's input (and the fills'), the other half the fit's.
 // With eval.input = zero / shuffle the network gets an empty map / the depths permuted among
 // the points, while its fit and the fills keep the real points.
 //

@@ -55,6 +55,7 @@ void EvalOptions::Visit(OptionsVisitor& v) {
   v.Field("max_images", max_images);
   v.Field("seed", seed);
   v.Field("input", input);
+  v.Field("fit_points", fit_points);
 }
 
 std::string EvalOptions::Validate() const {
@@ -65,6 +66,7 @@ std::string EvalOptions::Validate() const {
       .AtLeast("max_images", max_images, 0)
       .AtLeast("seed", seed, 0)
       .OneOf("input", input, {"real", "zero", "shuffle"})
+      .OneOf("fit_points", fit_points, {"input", "disjoint"})
       .message();
 }
 

@@ -64,6 +64,10 @@ struct EvalOptions {
   // What the network is given (an input ablation; the fit always uses the real points):
   // "real", "zero" (an empty sparse map) or "shuffle" (the depths permuted among the points).
   std::string input = "real";
+  // Where the bases are fitted: "input" (the paper's protocol: the network's own input
+  // points) or "disjoint" (as many other points of the same protocol, never shown to the
+  // network; a diagnostic of balanced training).
+  std::string fit_points = "input";
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

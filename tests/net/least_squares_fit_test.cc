@@ -42,6 +42,26 @@ TEST(LeastSquaresFit, EqualsADirectEigenSolve) {
   }
 }
 
+TEST(LeastSquaresFit, RobustIterationsResistAnOutlier) {
+  torch::manual_seed(7);
+  const int64_t k = 60, n = 3;
+  const torch::Tensor A = torch::rand({1, k, n}, torch::kDouble) + 0.5;
+  const torch::Tensor w_true = torch::tensor({1.0, 2.0, 0.5}, torch::kDouble);
+  torch::Tensor s = torch::matmul(A[0], w_true).unsqueeze(0).clone();
+  s.index_put_({0, 5}, s[0][5] * 1.5);  // one depth 50 % off, as the paper's noise
+  const torch::Tensor mask = torch::ones({1, k}, torch::kDouble);
+  FitOptions plain;
+  FitOptions robust;
+  robust.robust_iterations = 3;
+  const double plain_error = (FitWeights(A, Points(s, mask), plain).weights[0] - w_true).norm().item<double>();
+  const double robust_error = (FitWeights(A, Points(s, mask), robust).weights[0] - w_true).norm().item<double>();
+  EXPECT_GT(plain_error, 1e-2) << "the outlier moves the plain fit";
+  EXPECT_LT(robust_error, 0.2 * plain_error) << "Huber weights take most of it out";
+  // Without outliers every weight stays 1: the robust fit is the plain one.
+  const torch::Tensor exact = torch::matmul(A[0], w_true).unsqueeze(0);
+  EXPECT_LT((FitWeights(A, Points(exact, mask), robust).weights[0] - w_true).abs().max().item<double>(), 1e-4);
+}
+
 TEST(LeastSquaresFit, GradientMatchesCentralDifferences) {
   torch::manual_seed(4);
   const int64_t b = 2, k = 9, n = 3;
