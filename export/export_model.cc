@@ -129,7 +129,17 @@ ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
     const std::string cat = b.Simple(GraphOpKind::kConcat, {up, skips[stages - 1 - s]});
     x = b.ConvBnOp(stage->conv2, b.ConvBnOp(stage->conv1, cat));
   }
-  b.PlainConv(model->bases_out, b.ConvBnOp(model->bases_hidden, x), "bases");
+  const std::string heads = o.fill_basis == "none" ? "bases" : "";
+  const std::string h = b.PlainConv(model->bases_out, b.ConvBnOp(model->bases_hidden, x), heads);
+  if (o.fill_basis != "none") {
+    // As BBCNetImpl::ForwardAligned: the fill (metres) added to the first basis, or every
+    // basis scaled by it; the fill stacked N times (zeros after the first for "add").
+    const std::string zero = o.fill_basis == "add" && o.num_bases > 1 ? b.Affine("fill_depth", 0.0, 0.0) : "";
+    std::vector<std::string> stack = {"fill_depth"};
+    for (int i = 1; i < o.num_bases; ++i) stack.push_back(o.fill_basis == "add" ? zero : "fill_depth");
+    const std::string fill = o.num_bases > 1 ? b.Simple(GraphOpKind::kConcat, stack) : "fill_depth";
+    b.Simple(o.fill_basis == "add" ? GraphOpKind::kAdd : GraphOpKind::kMul, {h, fill}, "bases");
+  }
   if (o.confidence_head) {
     const std::string logit = b.PlainConv(model->confidence_out, b.ConvBnOp(model->confidence_hidden, x), "");
     b.Simple(GraphOpKind::kSoftplus, {logit}, "confidence");
@@ -144,6 +154,7 @@ ExportGraph BuildExportGraph(BBCNet& model, const std::string& config_yaml) {
   graph.metadata[k::kImageStd] = FormatDouble(o.image_std);
   graph.metadata[k::kDepthNorm] = FormatDouble(o.depth_norm);
   graph.metadata[k::kInputFill] = o.input_fill;
+  graph.metadata[k::kFillBasis] = o.fill_basis;
   graph.metadata[k::kInputs] =
       "image: float (B, 1, H, W) grey levels 0-255; sparse_depth: float (B, 1, H, W) metres, 0 = no point" +
       std::string(o.input_fill != "none" ? "; fill_depth: float (B, 1, H, W) metres, the " + o.input_fill +
@@ -173,6 +184,7 @@ std::string TorchScriptSource(const ExportGraph& graph) {
           << (op.relu ? ")" : "");
         break;
       case GraphOpKind::kAdd: s << in << " + " << op.inputs.at(1); break;
+      case GraphOpKind::kMul: s << in << " * " << op.inputs.at(1); break;
       case GraphOpKind::kRelu: s << "torch.relu(" << in << ")"; break;
       case GraphOpKind::kConcat:
         s << "torch.cat([";

@@ -13,6 +13,7 @@ namespace bbc {
 enum class GraphOpKind {
   kConv,       // 2-D convolution, square kernel, padding kernel / 2, with bias; optional ReLU
   kAdd,        // inputs[0] + inputs[1]
+  kMul,        // inputs[0] · inputs[1], element-wise, same shapes
   kRelu,       // max(inputs[0], 0)
   kConcat,     // along channels
   kUpsample2x, // bilinear ×2, half-pixel centres (PyTorch align_corners = false)
@@ -60,6 +61,7 @@ inline constexpr const char* kImageMean = "bbc.image_mean";     // normalization
 inline constexpr const char* kImageStd = "bbc.image_std";
 inline constexpr const char* kDepthNorm = "bbc.depth_norm";
 inline constexpr const char* kInputFill = "bbc.input_fill";     // none / nearest / linear
+inline constexpr const char* kFillBasis = "bbc.fill_basis";     // none / add / scale (inside the graph)
 inline constexpr const char* kInputs = "bbc.inputs";            // human-readable description
 inline constexpr const char* kConfig = "bbc.config";            // resolved YAML config
 }  // namespace metadata_keys

@@ -144,6 +144,9 @@ void WriteOnnx(const ExportGraph& graph, const std::string& path) {
       case GraphOpKind::kSoftplus:
         b.Node("Softplus", {op.inputs.at(0)}, op.output);
         break;
+      case GraphOpKind::kMul:
+        b.Node("Mul", {op.inputs.at(0), op.inputs.at(1)}, op.output);
+        break;
       case GraphOpKind::kAffine: {
         const std::string scale = b.Initializer("scale" + id, {1}, {op.scale});
         const std::string shift = b.Initializer("shift" + id, {1}, {op.shift});

@@ -156,6 +156,12 @@ BBCNetOutput BBCNetImpl::ForwardAligned(const torch::Tensor& gray, const torch::
   }
   BBCNetOutput out;
   out.bases = bases_out(bases_hidden(x));
+  if (options_.fill_basis == "add") {
+    using torch::indexing::Slice;
+    out.bases = torch::cat({out.bases.index({Slice(), Slice(0, 1)}) + fill, out.bases.index({Slice(), Slice(1)})}, 1);
+  } else if (options_.fill_basis == "scale") {
+    out.bases = out.bases * fill;
+  }
   FlopScope::Add(2 * bases_out->weight.numel() * x.size(0) * x.size(2) * x.size(3));
   if (options_.confidence_head) {
     out.confidence = torch::softplus(confidence_out(confidence_hidden(x)));

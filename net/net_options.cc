@@ -8,6 +8,7 @@ void NetOptions::Visit(OptionsVisitor& v) {
   v.Field("depth_stem", depth_stem);
   v.Field("mask_channel", mask_channel);
   v.Field("input_fill", input_fill);
+  v.Field("fill_basis", fill_basis);
   v.Field("encoder_blocks", encoder_blocks);
   v.Field("encoder_channels", encoder_channels);
   v.Field("decoder_channels", decoder_channels);
@@ -38,6 +39,8 @@ std::string NetOptions::Validate() const {
       .InRange("head_channels", head_channels, 1, 4096)
       .OneOf("norm", norm, {"batch", "group"})
       .OneOf("input_fill", input_fill, {"none", "nearest", "linear"})
+      .OneOf("fill_basis", fill_basis, {"none", "add", "scale"})
+      .Require(fill_basis == "none" || input_fill != "none", "fill_basis", fill_basis, "needs net.input_fill")
       .Positive("image_std", image_std)
       .Positive("depth_norm", depth_norm)
       .message();

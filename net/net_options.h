@@ -24,6 +24,11 @@ struct NetOptions {
   // "nearest" or "linear" (common/depth_fill.h). Computed from the sparse map, outside the
   // exported graph: the runtime computes it the same way and passes it as `fill_depth`.
   std::string input_fill = "none";
+  // How the fill enters the bases (needs input_fill; docs/design.md): "none" (the heads'
+  // output, the paper), "add" (B_1 = fill + h_1: the first basis is the fill plus a learned
+  // correction, so the network need not re-create the fill through its layers) or "scale"
+  // (B_i = fill · h_i: every basis is the fill times a learned factor map).
+  std::string fill_basis = "none";
   // ResNet-34-style encoder: basic blocks per stage and their widths; every stage halves
   // the resolution, so the network stride is 2^stages.
   std::vector<int> encoder_blocks = {3, 4, 6, 3};

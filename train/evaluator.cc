@@ -267,9 +267,9 @@ cv::Mat PredictionPicture(const EvalPicture& p) {
   std::snprintf(text, sizeof(text), "input, %zu points (red: perturbed)", points.size());
   tiles.push_back(LabelledTile(input, text));
   tiles.push_back(LabelledTile(ColorizeDepth(gt, lo, hi), "ground truth depth", ColorScale::kDepth, lo, hi, " m"));
-  std::snprintf(text, sizeof(text), "BBC-Net depth (RMSE %.3f m)", rmse(pred));
+  std::snprintf(text, sizeof(text), "network depth (RMSE %.3f m)", rmse(pred));
   tiles.push_back(LabelledTile(ColorizeDepth(pred, lo, hi), text, ColorScale::kDepth, lo, hi, " m"));
-  tiles.push_back(LabelledTile(ColorizeConfidence(error, e_max), "BBC-Net |error|", ColorScale::kConfidence, 0, e_max, " m"));
+  tiles.push_back(LabelledTile(ColorizeConfidence(error, e_max), "network |error|", ColorScale::kConfidence, 0, e_max, " m"));
   std::snprintf(text, sizeof(text), "linear fill, same points (RMSE %.3f m)", rmse(linear));
   tiles.push_back(LabelledTile(ColorizeDepth(linear, lo, hi), text, ColorScale::kDepth, lo, hi, " m"));
   tiles.push_back(LabelledTile(ColorizeConfidence(linear_error, e_max), "linear fill |error|", ColorScale::kConfidence, 0, e_max, " m"));

@@ -23,9 +23,9 @@ namespace {
 
 using testing_support::FreshDir;
 
-ProjectConfig Config(const std::string& name) {
+ProjectConfig Config(const std::string& name, const std::vector<std::string>& overrides = {}) {
   ProjectConfig config;
-  LoadOptions(std::string(BBC_SOURCE_DIR) + "/configs/" + name + ".yaml", {}, config);
+  LoadOptions(std::string(BBC_SOURCE_DIR) + "/configs/" + name + ".yaml", overrides, config);
   return config;
 }
 
@@ -83,15 +83,17 @@ double RelativeError(const BasisDepth& got, const BBCNetOutput& want) {
 struct Case {
   std::string config;
   std::vector<cv::Size> sizes;
+  std::vector<std::string> overrides = {};
+  std::string label = config;
 };
 
 class ExportEquality : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
   const Case& c = GetParam();
-  ProjectConfig config = Config(c.config);
+  ProjectConfig config = Config(c.config, c.overrides);
   BBCNet net = MakeNet(config.net, 3);
-  const std::string dir = FreshDir("export_" + c.config, false);
+  const std::string dir = FreshDir("export_" + c.label, false);
   ExportModel(net, OptionsToYaml(config), "both", dir);
   for (const std::string file : {"model.onnx", "model.pt"}) {
     auto predictor = Predictor::Open(dir + "/" + file);
@@ -108,17 +110,21 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
       ASSERT_EQ(got.size(), size);
       ASSERT_EQ(got.has_confidence(), config.net.confidence_head);
       const double error = RelativeError(got, want);
-      std::cout << c.config << " " << file << " " << size << " relative error " << error << "\n";
-      EXPECT_LT(error, 1e-4) << c.config << " " << file << " at " << size;
+      std::cout << c.label << " " << file << " " << size << " relative error " << error << "\n";
+      EXPECT_LT(error, 1e-4) << c.label << " " << file << " at " << size;
     }
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Networks, ExportEquality,
                          ::testing::Values(Case{"tiny", {{64, 48}, {96, 64}, {70, 50}}},
+                                           // The fill as a model input, in the first basis and scaling every basis.
+                                           Case{"tiny", {{70, 50}}, {"net.input_fill=linear", "net.fill_basis=none"}, "tiny_fill_input"},
+                                           Case{"tiny", {{70, 50}}, {"net.input_fill=nearest", "net.fill_basis=add"}, "tiny_fill_add"},
+                                           Case{"tiny", {{64, 48}}, {"net.input_fill=linear", "net.fill_basis=scale"}, "tiny_fill_scale"},
                                            Case{"tiny_qu2020", {{64, 48}}},
                                            Case{"bbcnet_nyu", {{64, 48}, {80, 64}}}),
-                         [](const auto& info) { return info.param.config; });
+                         [](const auto& info) { return info.param.label; });
 
 TEST(Export, MetadataRoundTrip) {
   ProjectConfig config = Config("tiny");
@@ -224,16 +230,21 @@ TEST(Export, TorchScriptLoadsInPyTorch) {
                            "y, x = torch.meshgrid(torch.arange(h), torch.arange(w), indexing='ij')\n"
                            "img = ((x * 7 + y * 13) % 256).float().view(1, 1, h, w)\n"
                            "sp = torch.where((x % 5 == 0) & (y % 7 == 0), 1.0 + 0.01 * x.float(), torch.zeros(h, w))\n"
-                           "with torch.no_grad():\n"
-                           "    b, c = m(img, sp.float().view(1, 1, h, w))\n"
                            "meta = json.loads(extra['bbc_metadata.json'])\n"
+                           "s = sp.float().view(1, 1, h, w)\n"
+                           "# A model with a densified input takes it as a third tensor (any map will do here).\n"
+                           "inputs = (img, s) if meta['bbc.input_fill'] == 'none' else (img, s, s)\n"
+                           "with torch.no_grad():\n"
+                           "    b, c = m(*inputs)\n"
                            "print(json.dumps({'bases': b.double().abs().sum().item(), 'conf': c.double().sum().item(),\n"
                            "                  'num_bases': int(meta['bbc.num_bases'])}))\n";
   const std::string command = "/usr/bin/python3 " + script + " " + dir + "/model.pt > " + dir + "/out.json";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
   const auto j = nlohmann::json::parse(ReadFile(dir + "/out.json"));
   torch::NoGradGuard no_grad;
-  const BBCNetOutput want = net->forward(ToTensor(TestImage(48, 64)), ToTensor(TestSparse(48, 64)));
+  ASSERT_NE(config.net.input_fill, "none");  // the case above with three inputs
+  const torch::Tensor sparse = ToTensor(TestSparse(48, 64));
+  const BBCNetOutput want = net->ForwardAligned(ToTensor(TestImage(48, 64)), sparse, sparse);
   const double bases = want.bases.to(torch::kDouble).abs().sum().item<double>();
   const double conf = want.confidence.to(torch::kDouble).sum().item<double>();
   EXPECT_NEAR(j["bases"].get<double>(), bases, 1e-4 * bases);

@@ -55,7 +55,8 @@ TEST(BBCNet, PaddingDoesNotLeakIntoTheImage) {
   const torch::Tensor sparse = torch::zeros({1, 1, 60, 75});
   const BBCNetOutput a = net->forward(gray, sparse);
   const torch::Tensor padded = torch::replication_pad2d(gray, {0, 5, 0, 4});
-  const BBCNetOutput b = net->ForwardAligned(padded, torch::zeros({1, 1, 64, 80}), {});
+  // tiny takes the linear fill, which is 0 for a map without points.
+  const BBCNetOutput b = net->ForwardAligned(padded, torch::zeros({1, 1, 64, 80}), torch::zeros({1, 1, 64, 80}));
   using torch::indexing::Slice;
   EXPECT_LT((a.bases - b.bases.index({Slice(), Slice(), Slice(0, 60), Slice(0, 75)})).abs().max().item<float>(), 1e-5);
 }
@@ -76,6 +77,41 @@ TEST(BBCNet, BaselineHasNoConfidenceAndBadShapesAreNamed) {
   NetOptions bad = Tiny();
   bad.decoder_channels = {8};
   EXPECT_THROW(BBCNet{bad}, Error);
+}
+
+TEST(BBCNet, TheInputFillIsTheLinearFillOfTheSparseMapAndEntersTheBases) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor sparse = torch::zeros({2, 1, 24, 32});
+  sparse[0][0][2][3] = 2.0f;
+  sparse[0][0][20][5] = 3.0f;
+  sparse[0][0][12][30] = 4.0f;  // sample 1 has no point
+  const torch::Tensor fill = InputFill(sparse, "linear");
+  EXPECT_FLOAT_EQ(fill[0][0][2][3].item<float>(), 2.0f);
+  EXPECT_FLOAT_EQ(fill[0][0][12][30].item<float>(), 4.0f);
+  EXPECT_GT(fill[0][0][10][12].item<float>(), 2.0f) << "interpolated between the points";
+  EXPECT_EQ(fill[1].abs().max().item<float>(), 0.0f) << "a map without points fills to 0";
+  EXPECT_THROW(InputFill(sparse, "cubic"), Error);
+
+  const torch::Tensor gray = torch::rand({2, 1, 24, 32}) * 255;
+  NetOptions plain = Tiny();
+  plain.input_fill = "linear";
+  plain.fill_basis = "none";
+  NetOptions added = plain;
+  added.fill_basis = "add";
+  torch::manual_seed(2);
+  BBCNet a(plain);
+  torch::manual_seed(2);
+  BBCNet b(added);
+  a->eval();
+  b->eval();
+  const torch::Tensor diff = b->forward(gray, sparse).bases - a->forward(gray, sparse).bases;
+  EXPECT_LT((diff.select(1, 0) - fill.select(1, 0)).abs().max().item<float>(), 1e-4) << "B_1 = h_1 + fill";
+  EXPECT_LT(diff.slice(1, 1).abs().max().item<float>(), 1e-6) << "the other bases are the heads' output";
+
+  NetOptions bad = Tiny();
+  bad.input_fill = "none";
+  bad.fill_basis = "add";
+  EXPECT_NE(bad.Validate().find("fill_basis"), std::string::npos) << bad.Validate();
 }
 
 TEST(BBCNet, FlopsAreCounted) {
