@@ -30,6 +30,7 @@ net:
   image_stem: 48          # stem channels of the grey image (early fusion)
   depth_stem: 16          # stem channels of sparse depth (+ validity mask)
   mask_channel: true      # feed the validity mask (sparse > 0) to the depth stem
+  input_fill: none        # the paper's input; linear adds the Delaunay fill of the sparse input (RESULTS.md)
   encoder_blocks: [3, 4, 6, 3]          # ResNet-34 basic blocks per stage (stride 16)
   encoder_channels: [64, 128, 256, 512] # ResNet-34 widths
   decoder_channels: [448, 224, 112, 64] # U-Net decoder widths, deepest first
@@ -42,6 +43,8 @@ net:
 fit:
   ridge: 1.0e-6           # λ = ridge * trace(BᵀB) / N
   underdetermined: ridge  # K < N: ridge solution ("error" to refuse)
+  robust_iterations: 0    # IRLS Huber re-solves (0 = the paper's plain least squares)
+  huber_relative: 0.05    # Huber δ = this × the point's depth
 loss:
   depth_norm: l1          # L_d norm: l1 or l2
   reduction: mean         # L_d / L_c over valid pixels: mean, sum or norm
@@ -64,7 +67,8 @@ sparse:
   noise_depth_max: 0.5
   noise_pixel_sigma: 2.0  # coordinate noise, px
   split: true             # balanced training: disjoint input and fit sets
-  fit_points: 125         # points of the fit set
+  fit_points: 125         # points of the fit set (with split)
+  fit_includes_input: false  # with split: fit on input ∪ fit set
 
 # The trainer.
 train:
@@ -95,3 +99,5 @@ eval:
   confidence_threshold: 0.5  # confidence-masked metrics use C > this
   max_images: 0           # 0 = the whole validation split
   seed: 12345             # seed of the evaluation points
+  input: real             # the network's sparse input: real, zero or shuffle (an ablation)
+  fit_points: input       # fit to the input points (the protocol) or to disjoint ones

@@ -11,12 +11,14 @@ data:
   pose_tolerance: 0.02    # ground-truth interpolation tolerance, s
   intrinsics: ""          # "fx fy cx cy" override
 
-# Training augmentation (sparse-to-dense), scaled to the demo's 320x240 images.
+# Training augmentation (sparse-to-dense), scaled to the demo's 320x240 images: ×0.5 to
+# 160x120 (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation
+# resize to the same 120 px height (the training scale) and keep the whole frame.
 augment:
   enabled: true
-  resize_height: 150      # first resize to this height
+  resize_height: 120      # first resize to this height (and the evaluation scale)
   crop_width: 160         # random crop (multiple of the network stride 16)
-  crop_height: 128
+  crop_height: 112
   rotation_deg: 5.0
   min_scale: 1.0          # zoom in [1, 1.5], depth / zoom
   max_scale: 1.5
@@ -30,6 +32,7 @@ net:
   image_stem: 12          # stem channels of the grey image
   depth_stem: 4           # stem channels of sparse depth (+ validity mask)
   mask_channel: true      # feed the validity mask (sparse > 0) to the depth stem
+  input_fill: linear      # + the linear (Delaunay) fill of the sparse input (none = the paper's input)
   encoder_blocks: [1, 1, 1, 1]        # basic blocks per encoder stage (network stride 16)
   encoder_channels: [24, 48, 96, 128] # encoder stage widths
   decoder_channels: [96, 48, 24, 16]  # decoder stage widths, deepest first
@@ -42,6 +45,8 @@ net:
 fit:
   ridge: 1.0e-6           # λ = ridge * trace(BᵀB) / N
   underdetermined: ridge  # K < N: ridge solution ("error" to refuse)
+  robust_iterations: 0    # IRLS Huber re-solves (0 = the paper's plain least squares)
+  huber_relative: 0.05    # Huber δ = this × the point's depth
 loss:
   depth_norm: l1          # L_d norm: l1 or l2
   reduction: mean         # L_d / L_c over valid pixels: mean, sum or norm
@@ -64,7 +69,8 @@ sparse:
   noise_depth_max: 0.5
   noise_pixel_sigma: 2.0  # coordinate noise, px
   split: false            # Qu et al.-R: the same points for input and fit
-  fit_points: 125         # points of the fit set
+  fit_points: 125         # points of the fit set (with split)
+  fit_includes_input: false  # with split: fit on input ∪ fit set
 
 # The trainer.
 train:
@@ -75,7 +81,7 @@ train:
   step_epochs: 10         # step schedule: epochs between decays
   gamma: 0.5              # step schedule: decay factor
   warmup_epochs: 0.5      # linear warm-up
-  epochs: 8
+  epochs: 25              # 25 × 45 = 1125 steps on the demo's 360 training frames
   batch_size: 8
   workers: 2              # data-loading threads
   seed: 0
@@ -95,3 +101,5 @@ eval:
   confidence_threshold: 0.5  # confidence-masked metrics use C > this
   max_images: 0           # 0 = the whole validation split
   seed: 12345             # seed of the evaluation points
+  input: real             # the network's sparse input: real, zero or shuffle (an ablation)
+  fit_points: input       # fit to the input points (the protocol) or to disjoint ones
