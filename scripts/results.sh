@@ -4,13 +4,15 @@
 #      split only, balance only, full BBC-Net (split + balance + confidence) and the demo's
 #      default (balance + confidence, no split), each next to the nearest and linear fill of
 #      the same points;
-#   2. the demo's default trained 3× longer (the "longer run");
+#   2. the demo's default trained 3× longer (the "longer run"), and as diagnostics the same
+#      with net.fill_basis = add at 3× and 4×;
 #   3. input ablations (the sparse input zeroed / its depths shuffled) of the demo's and the
 #      long run's checkpoints;
 #   4. the split diagnostic: split-trained and unsplit networks fitted to their own input
 #      points (the protocol) and to as many other points (eval.fit_points = disjoint);
 #   5. PASS / FAIL lines for the targets of RESULTS.md.
-# Usage: bash scripts/results.sh [OUT=out/results]   (≈ 2 h on 2 cores; finished runs are kept)
+# Usage: bash scripts/results.sh [OUT=out/results]   (≈ 2.5 h on 2 cores; finished runs are
+# kept, an interrupted training resumes from its newest checkpoint)
 # JOBS (default 2) trainings run at once, with 2 / JOBS threads each: on 2 cores two
 # one-thread runs finish 1.4× sooner than one after the other with two threads.
 set -euo pipefail
@@ -31,7 +33,9 @@ variant[balance_only]="--set net.confidence_head=false --set loss.balance_weight
 variant[bbcnet]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=true"
 variant[demo]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=false"
 variant[demo_plain]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=false --set net.input_fill=none"
-names="qu2020_r split_only balance_only bbcnet demo demo_plain"
+names="qu2020_r split_only balance_only bbcnet demo"
+# The paper's plain input, a diagnostic of the input fill: one seed.
+diagnostics="demo_plain"
 epochs=$(awk '$1 == "epochs:" { print $2; exit }' configs/demo.yaml)
 
 # train_eval RUN [--set ...]: trains into RUN/train and evaluates best.pt into RUN/eval
@@ -42,7 +46,7 @@ train_eval() {
   [ -f "$run/eval/eval.csv" ] && return 0
   # An interrupted training resumes from its newest checkpoint; anything else starts afresh.
   local resume
-  resume=$(find "$run/train/checkpoints" -name 'step_*.pt' 2> /dev/null | sort | tail -n 1)
+  resume=$(find "$run/train/checkpoints" -name 'step_*.pt' 2> /dev/null | sort | tail -n 1 || true)
   [ -n "$resume" ] || rm -rf "$run"
   mkdir -p "$run"
   {
@@ -69,14 +73,20 @@ pool() {
 pool train_eval "$out/long" ${variant[demo]} --set train.seed=0 --set train.epochs=$((3 * epochs))
 # shellcheck disable=SC2086
 pool train_eval "$out/long_fill_basis" ${variant[demo]} --set net.fill_basis=add --set train.seed=0 --set train.epochs=$((3 * epochs))
+# shellcheck disable=SC2086
+pool train_eval "$out/long4_fill_basis" ${variant[demo]} --set net.fill_basis=add --set train.seed=0 --set train.epochs=$((4 * epochs))
 for seed in 0 1 2; do
   for name in $names; do
     # shellcheck disable=SC2086
     pool train_eval "$out/$name/seed$seed" ${variant[$name]} --set train.seed=$seed
   done
 done
+for name in $diagnostics; do
+  # shellcheck disable=SC2086
+  pool train_eval "$out/$name/seed0" ${variant[$name]} --set train.seed=0
+done
 wait
-for run in "$out/long" "$out/long_fill_basis" $(for name in $names; do echo "$out/$name"/seed{0,1,2}; done); do
+for run in "$out"/long*/ $(for name in $names; do echo "$out/$name"/seed{0,1,2}; done) $(for name in $diagnostics; do echo "$out/$name/seed0"; done); do
   [ -f "$run/eval/eval.csv" ] || { echo "results: $run has no evaluation (see $run/log.txt); rerun the script" >&2; exit 1; }
 done
 for run in "$out"/demo/seed* "$out/long"; do
@@ -98,12 +108,14 @@ stats() {
   awk -F, -v p="$protocol" -v z="$noise" -v m="$method" '
     $2 == p && $3 == z && $1 == "linear fill" { lin[FILENAME] = $6 }
     $2 == p && $3 == z && $1 == m {
-      n++; r = $6; net[FILENAME] = r; rs += r; d += $11; c = $17; cs += c; nr += $18; fr += $19; cr += $15; sh += $16
+      n++; r = $6; net[FILENAME] = r; rs += r; d += $11; c = $17; cs += c; nr += $18; fr += $19; sh += $16
+      if ($16 > 0) { cr += $15; nc++ }
       if (n == 1 || r < rmin) rmin = r; if (n == 1 || r > rmax) rmax = r
       if (n == 1 || c < cmin) cmin = c; if (n == 1 || c > cmax) cmax = c }
     END {
       for (f in net) { rat += net[f] / lin[f]; nf++ }
-      conf = (sh > 0) ? sprintf("%.4f | %.3f", cr / n, sh / n) : "– | –"
+      # The confident RMSE over the runs that have confident pixels (C can collapse to 0).
+      conf = (nc > 0) ? sprintf("%.4f (%d of %d runs) | %.3f", cr / nc, nc, n, sh / n) : "– | –"
       lc = (m == "network") ? sprintf("%.2f [%.2f, %.2f]", cs / n, cmin, cmax) : "–"
       printf "%.4f [%.4f, %.4f] | %.3f | %.4f | %s | %.4f | %.4f | %s", rs / n, rmin, rmax, rat / nf, d / n, lc, nr / n, fr / n, conf }' "$@"
 }
@@ -119,14 +131,16 @@ rule="|---|---|---|---|---|---|---|---|---|"
   for setting in "fast on" "random off"; do
     set -- $setting
     echo
-    echo "#### Protocol $1, noise $2 (held-out rooms, 120 frames; 3 seeds)"
+    echo "#### Protocol $1, noise $2 (held-out rooms, 120 frames; 3 seeds unless marked)"
     echo
     echo "$header"
     echo "$rule"
     for name in $names; do echo "| $name | $(stats "$1" "$2" network "$out/$name"/seed*/eval/eval.csv) |"; done
+    for name in $diagnostics; do echo "| $name (seed 0) | $(stats "$1" "$2" network "$out/$name/seed0/eval/eval.csv") |"; done
     for fill in "nearest fill" "linear fill"; do echo "| $fill (same points) | $(stats "$1" "$2" "$fill" "$out"/demo/seed*/eval/eval.csv) |"; done
     echo "| demo, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long/eval/eval.csv") |"
     echo "| demo + fill_basis add, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long_fill_basis/eval/eval.csv") |"
+    echo "| demo + fill_basis add, 4× longer (seed 0) | $(stats "$1" "$2" network "$out/long4_fill_basis/eval/eval.csv") |"
   done
   echo
   echo "#### Input ablation: the same checkpoints, the network's sparse input zeroed or its depths shuffled among the points (the fit keeps the real points)"

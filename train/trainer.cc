@@ -143,9 +143,14 @@ void PlotLogs(const std::string& out) {
   std::vector<std::string> val_header;
   const auto val = ReadCsv(out + "/val_log.csv", &val_header);
   std::vector<Curve> metrics = {Column(val, val_header, "rmse", "network")};
-  const Curve confident = Column(val, val_header, "rmse_confident", "network, confident pixels");
+  Curve confident = Column(val, val_header, "rmse_confident", "network, confident pixels");
+  // An epoch without a confident pixel has no confident RMSE (logged as 0): left out.
+  const Curve share = Column(val, val_header, "confident_share", "");
   bool any_confident = false;
-  for (double y : confident.y) any_confident = any_confident || y > 0;
+  for (size_t i = 0; i < confident.y.size(); ++i) {
+    if (i < share.y.size() && share.y[i] <= 0) confident.y[i] = NAN;
+    any_confident = any_confident || confident.y[i] > 0;
+  }
   if (any_confident) metrics.push_back(confident);
   PlotOptions rmse;
   rmse.title = "validation RMSE on the held-out split";
