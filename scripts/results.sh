@@ -129,6 +129,7 @@ header="| variant | RMSE (m) mean [min, max] | × linear fill | δ1 | log cond(B
 rule="|---|---|---|---|---|---|---|---|---|"
 {
   for setting in "fast on" "random off"; do
+    # shellcheck disable=SC2086
     set -- $setting
     echo
     echo "#### Protocol $1, noise $2 (held-out rooms, 120 frames; 3 seeds unless marked)"
