@@ -199,6 +199,53 @@ TEST(Evaluator, InputAblationsChangeOnlyTheNetworksInput) {
   }
 }
 
+TEST(Evaluator, DisjointFitPointsAndTheRegionsNearAndFarFromThePoints) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.eval.protocol = "random";
+  config.eval.noise = "off";
+  torch::manual_seed(3);
+  BBCNet model(config.net);
+  DatasetOptions d = config.data;
+  d.split = "test";
+  const auto dataset = OpenDataset(d);
+  const auto points_of = [&](std::vector<std::pair<size_t, size_t>>* sizes, std::vector<bool>* disjoint) {
+    return [=](int, const EvalPicture& p) {
+      const SparseSample& s = p.sample->sparse;
+      sizes->push_back({s.input.pixel.size(), s.fit.pixel.size()});
+      bool shared = false;
+      for (const auto& a : s.input.pixel)
+        for (const auto& b : s.fit.pixel) shared = shared || a == b;
+      disjoint->push_back(!shared);
+    };
+  };
+  std::vector<std::pair<size_t, size_t>> sizes;
+  std::vector<bool> disjoint;
+  const auto input = Evaluate(model, *dataset, config, EvalSettings(config.eval), 0, nullptr, 3, points_of(&sizes, &disjoint));
+  ASSERT_EQ(input.size(), 3u);
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    EXPECT_EQ(sizes[i].first, sizes[i].second) << "the protocol: fitted to the input points";
+    EXPECT_FALSE(disjoint[i]);
+  }
+  // Exact points: the linear fill is exact at them, so its error is lower near the points.
+  const EvalRow& linear = input[2];
+  EXPECT_LT(linear.near_points.rmse, linear.far_from_points.rmse);
+  EXPECT_LE(linear.near_points.rmse, linear.all.rmse);
+  EXPECT_GE(linear.far_from_points.rmse, linear.all.rmse);
+
+  config.eval.fit_points = "disjoint";
+  sizes.clear();
+  disjoint.clear();
+  const auto other = Evaluate(model, *dataset, config, EvalSettings(config.eval), 0, nullptr, 3, points_of(&sizes, &disjoint));
+  ASSERT_EQ(sizes.size(), 3u);
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    EXPECT_EQ(sizes[i].first, static_cast<size_t>(config.sparse.random_points)) << "the protocol's count as input";
+    EXPECT_EQ(sizes[i].second, sizes[i].first) << "as many fit points";
+    EXPECT_TRUE(disjoint[i]) << "never shown to the network";
+  }
+  EXPECT_NE(other[0].all.rmse, input[0].all.rmse) << "the network's fit moved to other points";
+}
+
 TEST(Evaluator, FramesAreEvaluatedAtTheTrainingScale) {
   torch::set_num_threads(1);
   ProjectConfig config = SmallConfig();
