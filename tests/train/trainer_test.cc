@@ -6,6 +6,7 @@
 #include "tests/train/micro_config.h"
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 #include "common/check.h"
@@ -244,6 +245,22 @@ TEST(Evaluator, DisjointFitPointsAndTheRegionsNearAndFarFromThePoints) {
     EXPECT_TRUE(disjoint[i]) << "never shown to the network";
   }
   EXPECT_NE(other[0].all.rmse, input[0].all.rmse) << "the network's fit moved to other points";
+}
+
+TEST(Evaluator, TheDiagnosticKeysRejectBadValuesByName) {
+  const std::vector<std::pair<std::function<void(ProjectConfig&)>, std::string>> cases = {
+      {[](ProjectConfig& c) { c.eval.fit_points = "bogus"; }, "eval.fit_points = 'bogus'"},
+      {[](ProjectConfig& c) { c.eval.input = "nope"; }, "eval.input = 'nope'"},
+      {[](ProjectConfig& c) { c.fit.robust_iterations = 99; }, "fit.robust_iterations = 99"},
+      {[](ProjectConfig& c) { c.fit.huber_relative = 0; }, "fit.huber_relative = 0"},
+      {[](ProjectConfig& c) { c.net.fill_basis = "twice"; }, "net.fill_basis = 'twice'"},
+  };
+  EXPECT_EQ(SmallConfig().Validate(), "");
+  for (const auto& [spoil, want] : cases) {
+    ProjectConfig c = SmallConfig();
+    spoil(c);
+    EXPECT_NE(c.Validate().find(want), std::string::npos) << c.Validate();
+  }
 }
 
 TEST(Evaluator, FramesAreEvaluatedAtTheTrainingScale) {
