@@ -54,10 +54,11 @@ loss:
   balance_weight: 0.1     # w_b (paper: 0.1)
   balance_eps: 1.0e-9     # λmin clamp relative to λmax
 sparse:
-  protocol: fast          # training points: FAST corners (fast, random or mixed)
+  protocol: fast          # training points: fast, random, mixed or fast_or_random
   fast_points: 125        # network-input points per image (paper: 125)
   random_points: 500      # points of the random protocol
   mixed_points: 500       # FAST + random up to this many (mixed protocol)
+  random_share: 0.5       # fast_or_random: share of samples with random points
   fast_threshold: 20      # FAST threshold (lowered to 5 when too few corners)
   min_distance: 8.0       # minimum corner spacing, px
   min_points: 16          # fewer usable points is an error for that image

@@ -15,6 +15,7 @@ void SparseOptions::Visit(OptionsVisitor& v) {
   v.Field("fast_points", fast_points);
   v.Field("random_points", random_points);
   v.Field("mixed_points", mixed_points);
+  v.Field("random_share", random_share);
   v.Field("fast_threshold", fast_threshold);
   v.Field("min_distance", min_distance);
   v.Field("min_points", min_points);
@@ -30,7 +31,8 @@ void SparseOptions::Visit(OptionsVisitor& v) {
 
 std::string SparseOptions::Validate() const {
   return Validator("sparse")
-      .OneOf("protocol", protocol, {"fast", "random", "mixed"})
+      .OneOf("protocol", protocol, {"fast", "random", "mixed", "fast_or_random"})
+      .InRange("random_share", random_share, 0.0, 1.0)
       .InRange("fast_points", fast_points, 1, 100000)
       .InRange("random_points", random_points, 1, 1000000)
       .Require(mixed_points > fast_points && mixed_points <= 1000000, "mixed_points", mixed_points,
@@ -232,6 +234,13 @@ SparseSample SampleSparse(const cv::Mat& gray, const cv::Mat& depth, const Spars
                           uint64_t seed, const std::vector<Corner>* corners, const std::string& source) {
   BBC_CHECK_EQ(depth.type(), CV_32FC1) << source;
   BBC_CHECK(gray.size() == depth.size()) << source << ": image and depth sizes differ";
+  if (options.protocol == "fast_or_random") {
+    // One draw of its own stream picks the protocol; the chosen one then runs as usual.
+    synth::Rng pick(synth::HashCombine(seed, 0x5eedfa57u));
+    SparseOptions chosen = options;
+    chosen.protocol = pick.Uniform() < options.random_share ? "random" : "fast";
+    return SampleSparse(gray, depth, chosen, seed, chosen.protocol == "fast" ? corners : nullptr, source);
+  }
   synth::Rng rng(seed);
   const int input = options.InputPoints();
   const int total = input + (options.split ? options.fit_points : 0);

@@ -15,8 +15,12 @@
 namespace bbc {
 
 struct SparseOptions {
-  // "fast", "random" or "mixed" (FAST plus random pixels up to mixed_points).
+  // "fast", "random", "mixed" (FAST plus random pixels up to mixed_points) or, for training
+  // only, "fast_or_random": each sample draws one of the two evaluated protocols (random with
+  // probability random_share), so one network serves both rows of the table (docs/design.md,
+  // "Sparse protocols in training"; not in the paper, which trains one network per protocol).
   std::string protocol = "fast";
+  double random_share = 0.5;
   // Points of the network input per protocol.
   int fast_points = 125;
   int random_points = 500;

@@ -324,8 +324,11 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
 
     const bool epoch_done = state.step % steps_per_epoch == 0;
     if (epoch_done && dist.is_main()) {
-      // Validation on the test split with the configured protocol and noise.
-      const auto rows = Evaluate(model, *val_set, config, {{config.sparse.protocol, config.sparse.noise}},
+      // Validation on the test split with the configured protocol and noise (fast_or_random
+      // trains on both; best.pt is chosen on the FAST one, the paper's headline).
+      const std::string val_protocol =
+          config.sparse.protocol == "fast_or_random" ? "fast" : config.sparse.protocol;
+      const auto rows = Evaluate(model, *val_set, config, {{val_protocol, config.sparse.noise}},
                                  o.val_samples, nullptr, o.sample_pictures,
                                  [&](int k, const EvalPicture& p) {
                                    char name[64];

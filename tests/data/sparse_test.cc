@@ -78,6 +78,32 @@ TEST(SparseSampler, RandomTakesExactlyKDistinctValidPixels) {
   }
 }
 
+TEST(SparseSampler, FastOrRandomDrawsOneProtocolPerSample) {
+  const TestFrame& f = Textured();
+  SparseOptions options;
+  options.protocol = "fast_or_random";
+  SparseOptions fast = options, random = options;
+  fast.protocol = "fast";
+  random.protocol = "random";
+  int randoms = 0;
+  for (uint64_t seed = 0; seed < 40; ++seed) {
+    const SparseSample s = SampleSparse(f.gray, f.depth, options, seed);
+    // Exactly one of the two protocols, with that protocol's own points for this seed.
+    const SparseOptions& same = s.input.size() == 500u ? random : fast;
+    ASSERT_TRUE(s.input.size() == 500u || s.input.size() == 125u) << s.input.size();
+    EXPECT_EQ(Pixels(s.input), Pixels(SampleSparse(f.gray, f.depth, same, seed).input)) << seed;
+    randoms += s.input.size() == 500u;
+  }
+  EXPECT_GT(randoms, 8);
+  EXPECT_LT(randoms, 32);
+  options.random_share = 0.0;
+  for (uint64_t seed = 0; seed < 10; ++seed) EXPECT_EQ(SampleSparse(f.gray, f.depth, options, seed).input.size(), 125u);
+  options.random_share = 1.0;
+  for (uint64_t seed = 0; seed < 10; ++seed) EXPECT_EQ(SampleSparse(f.gray, f.depth, options, seed).input.size(), 500u);
+  options.random_share = 1.5;
+  EXPECT_EQ(options.Validate(), "sparse.random_share = 1.5: must be in [0, 1]");
+}
+
 TEST(SparseSampler, MixedAndSplitAreDisjoint) {
   const TestFrame& f = Textured();
   SparseOptions options;
@@ -166,7 +192,7 @@ TEST(SparseOptions, ValidationNamesTheKey) {
   SparseOptions options;
   EXPECT_EQ(options.Validate(), "");
   options.protocol = "lidar";
-  EXPECT_EQ(options.Validate(), "sparse.protocol = 'lidar': must be one of fast, random, mixed");
+  EXPECT_EQ(options.Validate(), "sparse.protocol = 'lidar': must be one of fast, random, mixed, fast_or_random");
 }
 
 }  // namespace
