@@ -1,0 +1,122 @@
+#pragma once
+
+// The bundled visual odometry of `bbc slam` (docs/design.md, "SLAM integration"): a small,
+// real front end in the spirit of ORB-SLAM3's RGB-D tracking (reference only, GPL; written
+// from the description). No LibTorch.
+//
+//   rgbd     map points are created at keyframes from the sensor depth at the tracks
+//            (metric scale); every frame's pose comes from PnP + RANSAC on the tracks that
+//            have map points, refined by Levenberg–Marquardt on the inliers.
+//   gt-pose  poses are the ground truth; map points are triangulated (linear, two views)
+//            from a track's first keyframe observation and a later keyframe once the
+//            parallax is at least min_parallax_deg, and kept when in front of both cameras
+//            with a reprojection error below ransac_px in both. A track whose point later
+//            reprojects farther than ransac_px from it is dropped (the PnP outliers of rgbd).
+//
+// Keyframes: the first frame, then a frame whose tracked map points fall below
+// keyframe_tracked_ratio of those of the last keyframe, or that moved keyframe_translation
+// / keyframe_rotation_deg from it, or keyframe_max_gap frames after it. At a keyframe the
+// tracker is topped up with new corners.
+//
+// Lost tracking (rgbd: fewer than min_inliers PnP inliers; both modes: fewer than
+// min_inliers tracks): the frame keeps the constant-velocity prediction of its pose (rgbd;
+// gt-pose keeps the ground truth), is marked lost, the tracks are cleared and a new map
+// segment starts at the next keyframe (this frame). Points of earlier segments keep their indices and are not observed again.
+// Sensor depth serves only to create rgbd map points; it never reaches the network.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/options.h"
+#include "common/pose.h"
+#include "frontend/feature_tracker.h"
+
+namespace bbc {
+
+struct FrontendOptions {
+  // "rgbd" or "gt-pose" ("mono" is not built yet: Validate says so).
+  std::string mode = "rgbd";
+  TrackerOptions tracker;
+  // Fewer PnP inliers (rgbd) or tracks than this: lost. At least 6 (RANSAC's minimal
+  // sets take 5 points).
+  int min_inliers = 30;
+  // RANSAC reprojection threshold, pixels.
+  double ransac_px = 2.0;
+  // Keyframe rules (see the file comment).
+  double keyframe_translation = 0.08;
+  double keyframe_rotation_deg = 8.0;
+  double keyframe_tracked_ratio = 0.6;
+  int keyframe_max_gap = 10;
+  // Sensor depths (rgbd) and triangulated depths outside [min_depth, max_depth] make no point.
+  double min_depth = 0.1;
+  double max_depth = 10.0;
+  // rgbd: a track whose 3×3 sensor depth has a hole or spans more than this ratio (max/min)
+  // sits on a depth edge and makes no point (0: no test).
+  double depth_edge_ratio = 1.05;
+  // gt-pose: least parallax between the two rays of a triangulation.
+  double min_parallax_deg = 3.0;
+  void Visit(OptionsVisitor& v);
+  // "" when valid, else "slam.frontend.<key> = value: must be …".
+  std::string Validate() const;
+};
+
+struct FrontendPoint {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  // (keyframe frame index, observed pixel), one per keyframe that observed the point.
+  std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;
+  // Map segment (0, then +1 after every lost tracking).
+  int segment = 0;
+};
+
+struct FrameResult {
+  int64_t index = 0;
+  double timestamp = 0.0;
+  Pose T_cam_world;
+  bool keyframe = false;
+  // This frame lost tracking (its pose is the constant-velocity prediction).
+  bool lost = false;
+  // Tracks after KLT, and PnP inliers (rgbd; the tracks with map points in gt-pose).
+  int tracks = 0;
+  int inliers = 0;
+};
+
+class Odometry {
+ public:
+  // Throws bbc::Error with Validate()'s message, or for a camera of zero size.
+  Odometry(const FrontendOptions& options, const PinholeCamera& camera);
+  ~Odometry();
+  Odometry(const Odometry&) = delete;
+  Odometry& operator=(const Odometry&) = delete;
+
+  // Processes the next frame: gray CV_8UC1 of the camera's size; depth CV_32F metres (0 =
+  // none) of the same size in rgbd (ignored otherwise); the ground-truth T_cam_world in
+  // gt-pose. Frame indices count the calls from 0. Throws bbc::Error naming the frame when
+  // an input is missing or has the wrong size or type, and when the first frame has fewer
+  // than min_inliers corners with usable depth (rgbd) or corners (gt-pose): a textureless
+  // start cannot be tracked.
+  FrameResult Process(const cv::Mat& gray, const cv::Mat& depth, const std::optional<Pose>& gt_T_cam_world,
+                      double timestamp);
+
+  // Every map point so far; indices are stable (points are never removed or reordered).
+  const std::vector<FrontendPoint>& points() const;
+  // Frame indices of the keyframes, in order.
+  const std::vector<int64_t>& keyframes() const;
+  // Times tracking was lost, and map segments (1 + lost).
+  int lost_count() const;
+  int segments() const;
+  const FrontendOptions& options() const;
+
+ private:
+  // Tracker, map points, keyframes, track → point table, recent poses (in the .cc file).
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace bbc

@@ -1,0 +1,332 @@
+// The bundled visual odometry (frontend/odometry.h) on short rendered sequences of the
+// synthetic world (160×120): rgbd poses within 2 cm APE of the ground truth, gt-pose
+// triangulated points on the rendered surface, recovery from a cut to another room (lost
+// once, a new segment, tracking resumes), and clean errors naming the frame for a
+// textureless start, missing depth or pose, and wrong inputs.
+
+#include "frontend/odometry.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "common/check.h"
+#include "common/trajectory_metrics.h"
+#include "data/frame.h"
+#include "data/synth_dataset.h"
+
+namespace bbc {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Clip {
+  PinholeCamera camera;
+  std::vector<cv::Mat> gray, depth;
+  std::vector<Pose> T_cam_world;
+};
+
+synth::SynthOptions SmallSynth() {
+  synth::SynthOptions o;
+  o.frames = 60;
+  o.width = 160;
+  o.height = 120;
+  return o;
+}
+
+// Frames 0 … count − 1 of scene `scene` at 30 frames/s, rendered at 3× and area-averaged
+// down: the renderer samples one ray per pixel, and at 160×120 its sub-pixel texture lines
+// flicker from frame to frame (KLT then drifts by pixels); a real sensor integrates over the
+// pixel. The depth is the 3× render's sample at each pixel's centre (exact for an odd factor).
+Clip RenderClip(int scene, int count) {
+  constexpr int kFactor = 3;
+  const synth::SynthOptions o = SmallSynth();
+  const synth::SynthSequence seq(o, scene, 30.0);
+  Clip clip;
+  clip.camera = o.Camera();
+  const PinholeCamera fine = clip.camera.Resized(o.width * kFactor, o.height * kFactor);
+  for (int i = 0; i < count; ++i) {
+    const double t = i / 30.0;
+    const synth::RenderedFrame f = seq.Render(fine, t, static_cast<uint64_t>(i));
+    cv::Mat bgr, depth(o.height, o.width, CV_32F);
+    cv::resize(f.bgr, bgr, cv::Size(o.width, o.height), 0, 0, cv::INTER_AREA);
+    for (int y = 0; y < o.height; ++y) {
+      for (int x = 0; x < o.width; ++x) depth.at<float>(y, x) = f.depth.at<float>(kFactor * y + 1, kFactor * x + 1);
+    }
+    clip.gray.push_back(ToGray(bgr));
+    clip.depth.push_back(depth);
+    clip.T_cam_world.push_back(seq.path().PoseAt(t));
+  }
+  return clip;
+}
+
+class OdometryTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const auto start = std::chrono::steady_clock::now();
+    room_a_ = new Clip(RenderClip(0, 60));
+    room_b_ = new Clip(RenderClip(1, 20));
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    std::printf("rendered 80 frames of 160x120 (3x supersampled) in %.0f ms\n", ms);
+  }
+  static void TearDownTestSuite() {
+    delete room_a_;
+    delete room_b_;
+  }
+  static Clip* room_a_;
+  static Clip* room_b_;
+};
+Clip* OdometryTest::room_a_ = nullptr;
+Clip* OdometryTest::room_b_ = nullptr;
+
+FrontendOptions Mode(const std::string& mode) {
+  FrontendOptions o;
+  o.mode = mode;
+  return o;
+}
+
+// The defaults scaled to a 160×120 image (a quarter of 640×480 in pixels): denser corners,
+// a tighter RANSAC threshold, and a lower FAST threshold for the area-averaged images.
+FrontendOptions Small(const std::string& mode) {
+  FrontendOptions o = Mode(mode);
+  o.tracker.min_distance = 8;
+  o.tracker.max_features = 200;
+  o.tracker.fast_threshold = 10;
+  o.ransac_px = 1.0;
+  return o;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST_F(OdometryTest, RgbdPosesMatchTheGroundTruth) {
+  const Clip& clip = *room_a_;
+  Odometry odometry(Small("rgbd"), clip.camera);
+  std::vector<Pose> estimate;
+  for (size_t i = 0; i < clip.gray.size(); ++i) {
+    const FrameResult r = odometry.Process(clip.gray[i], clip.depth[i], std::nullopt, i / 30.0);
+    EXPECT_EQ(r.index, static_cast<int64_t>(i));
+    EXPECT_FALSE(r.lost) << "frame " << i;
+    if (i > 0) {
+      EXPECT_GE(r.inliers, odometry.options().min_inliers) << "frame " << i;
+    }
+    estimate.push_back(r.T_cam_world);
+  }
+  EXPECT_TRUE(estimate[0].IsApprox(Pose::Identity()));
+  const ApeResult se3 = ComputeApe(estimate, clip.T_cam_world, /*with_scale=*/false);
+  const ApeResult sim3 = ComputeApe(estimate, clip.T_cam_world, /*with_scale=*/true);
+  std::printf("rgbd: %zu frames, path %.3f m, APE SE(3) rmse %.2f mm (max %.2f mm), Sim(3) scale %.4f, "
+              "%zu keyframes, %zu points\n",
+              estimate.size(), se3.path_length, 1e3 * se3.rmse, 1e3 * se3.max, sim3.alignment.scale,
+              odometry.keyframes().size(), odometry.points().size());
+  EXPECT_GT(se3.path_length, 0.3);  // the camera really moved
+  EXPECT_LT(se3.rmse, 0.02);
+  EXPECT_NEAR(sim3.alignment.scale, 1.0, 0.03);  // metric scale from the sensor depth
+  EXPECT_EQ(odometry.lost_count(), 0);
+  EXPECT_EQ(odometry.segments(), 1);
+
+  // Keyframes: frame 0 first, increasing, at most keyframe_max_gap apart.
+  const std::vector<int64_t>& kf = odometry.keyframes();
+  ASSERT_GE(kf.size(), 3u);
+  EXPECT_EQ(kf[0], 0);
+  for (size_t k = 1; k < kf.size(); ++k) {
+    EXPECT_GT(kf[k], kf[k - 1]);
+    EXPECT_LE(kf[k] - kf[k - 1], odometry.options().keyframe_max_gap);
+  }
+  // Points: observed only at keyframes, in order; every point's first observation is at the
+  // sensor depth of that keyframe, so it lies on the surface in the GT world as well.
+  ASSERT_GT(odometry.points().size(), 100u);
+  int multi = 0;
+  for (const FrontendPoint& p : odometry.points()) {
+    ASSERT_FALSE(p.observations.empty());
+    EXPECT_EQ(p.segment, 0);
+    multi += p.observations.size() > 1;
+    for (size_t o = 0; o < p.observations.size(); ++o) {
+      EXPECT_TRUE(std::binary_search(kf.begin(), kf.end(), p.observations[o].first));
+      if (o > 0) {
+        EXPECT_GT(p.observations[o].first, p.observations[o - 1].first);
+      }
+    }
+  }
+  EXPECT_GT(multi, 50);  // points are re-observed at later keyframes
+}
+
+TEST_F(OdometryTest, GtPoseTriangulatesPointsOnTheSurface) {
+  const Clip& clip = *room_a_;
+  FrontendOptions options = Small("gt-pose");
+  // 5° is a 11 px disparity here (fx = 130): at 1.5° the KLT error of a few tenths of a
+  // pixel alone is a ~10 % depth error at this resolution.
+  options.min_parallax_deg = 5.0;
+  Odometry odometry(options, clip.camera);
+  const cv::Mat no_depth;
+  for (size_t i = 0; i < clip.gray.size(); ++i) {
+    const FrameResult r = odometry.Process(clip.gray[i], no_depth, clip.T_cam_world[i], i / 30.0);
+    EXPECT_TRUE(r.T_cam_world.IsApprox(clip.T_cam_world[i], 1e-12));
+    EXPECT_FALSE(r.lost) << "frame " << i;
+  }
+  ASSERT_GT(odometry.points().size(), 80u);
+  const std::vector<int64_t>& kf = odometry.keyframes();
+  // Every observation against the rendered depth of its keyframe: the nearest surface in the
+  // 3×3 pixels around it (a corner on a silhouette sees both sides).
+  std::vector<double> relative, absolute;
+  for (const FrontendPoint& p : odometry.points()) {
+    ASSERT_GE(p.observations.size(), 2u);  // the two views of the triangulation
+    const Eigen::Vector3d c0 = clip.T_cam_world[p.observations[0].first].Inverse().translation();
+    const Eigen::Vector3d c1 = clip.T_cam_world[p.observations[1].first].Inverse().translation();
+    const double parallax_deg =
+        std::acos(std::clamp((p.position - c0).normalized().dot((p.position - c1).normalized()), -1.0, 1.0)) * 180.0 / kPi;
+    EXPECT_GE(parallax_deg, options.min_parallax_deg - 0.5);  // rays through the pixels, not the point
+    for (const auto& [frame, uv] : p.observations) {
+      EXPECT_TRUE(std::binary_search(kf.begin(), kf.end(), frame));
+      const Eigen::Vector3d in_cam = clip.T_cam_world[frame] * p.position;
+      EXPECT_LT((clip.camera.Project(in_cam) - uv).norm(), options.ransac_px + 1e-9);
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      double best = 1e9;
+      for (int dv = -1; dv <= 1; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          const float rendered = clip.depth[frame].at<float>(v + dv, u + du);
+          if (rendered > 0 && std::abs(in_cam.z() - rendered) < std::abs(best)) best = in_cam.z() - rendered;
+        }
+      }
+      absolute.push_back(std::abs(best));
+      relative.push_back(std::abs(best) / (in_cam.z() - best));
+    }
+  }
+  std::sort(relative.begin(), relative.end());
+  std::sort(absolute.begin(), absolute.end());
+  const auto at = [](const std::vector<double>& v, double q) { return v[static_cast<size_t>(q * (v.size() - 1))]; };
+  std::printf("gt-pose: %zu points, %zu observations; depth error median %.1f mm (%.2f %%), 75th pct %.1f mm "
+              "(%.2f %%), 90th pct %.1f mm\n",
+              odometry.points().size(), relative.size(), 1e3 * at(absolute, 0.5), 100 * at(relative, 0.5),
+              1e3 * at(absolute, 0.75), 100 * at(relative, 0.75), 1e3 * at(absolute, 0.9));
+  // Measured: median 1.7 %, 75th percentile 6.6 % (T-junctions of a silhouette with the wall's
+  // lines are consistent "points" off every surface, and KLT drifts by tenths of a pixel).
+  EXPECT_LT(at(relative, 0.5), 0.03);
+  EXPECT_LT(at(relative, 0.75), 0.10);
+  EXPECT_LT(at(absolute, 0.5), 0.10);
+}
+
+TEST_F(OdometryTest, RecoversFromACutToAnotherRoom) {
+  // Frames 0–29 of room A, then room B: the tracks are lost, a new segment starts.
+  const Clip& a = *room_a_;
+  const Clip& b = *room_b_;
+  Odometry odometry(Small("rgbd"), a.camera);
+  std::vector<FrameResult> results;
+  constexpr int kCut = 30;
+  for (int i = 0; i < kCut; ++i) results.push_back(odometry.Process(a.gray[i], a.depth[i], std::nullopt, i / 30.0));
+  for (size_t i = 0; i < b.gray.size(); ++i) {
+    results.push_back(odometry.Process(b.gray[i], b.depth[i], std::nullopt, (kCut + i) / 30.0));
+  }
+  int lost_frames = 0;
+  for (int i = 0; i < kCut; ++i) EXPECT_FALSE(results[i].lost) << "frame " << i;
+  for (const FrameResult& r : results) {
+    EXPECT_TRUE(r.T_cam_world.translation().allFinite() && r.T_cam_world.rotation().coeffs().allFinite());
+    lost_frames += r.lost;
+    if (r.lost) {
+      EXPECT_TRUE(r.keyframe);
+    }
+  }
+  EXPECT_TRUE(results[kCut].lost);
+  EXPECT_GE(odometry.lost_count(), 1);
+  EXPECT_EQ(odometry.lost_count(), lost_frames);
+  EXPECT_EQ(odometry.segments(), odometry.lost_count() + 1);
+  // Tracking resumes: no frame after the cut's frame is lost...
+  for (size_t i = kCut + 1; i < results.size(); ++i) EXPECT_FALSE(results[i].lost) << "frame " << i;
+  // ...and room B's relative motion is right.
+  std::vector<Pose> estimate_b(results.size() - kCut);
+  for (size_t i = 0; i < estimate_b.size(); ++i) estimate_b[i] = results[kCut + i].T_cam_world;
+  const ApeResult ape_b = ComputeApe(estimate_b, b.T_cam_world, false);
+  std::printf("cut: lost %d times, %d segments, room B APE SE(3) %.2f mm\n", odometry.lost_count(),
+              odometry.segments(), 1e3 * ape_b.rmse);
+  EXPECT_LT(ape_b.rmse, 0.02);
+  // The new segment's points exist; the old segment's points are not observed after the cut.
+  int new_points = 0;
+  for (const FrontendPoint& p : odometry.points()) {
+    if (p.segment == 0) {
+      EXPECT_LT(p.observations.back().first, kCut);
+    } else {
+      ++new_points;
+      EXPECT_GE(p.observations.front().first, kCut);
+    }
+  }
+  EXPECT_GT(new_points, 30);
+}
+
+TEST_F(OdometryTest, TexturelessStartThrowsNamingFrameZero) {
+  const PinholeCamera& camera = room_a_->camera;
+  const cv::Mat grey(camera.height(), camera.width(), CV_8UC1, cv::Scalar(128));
+  const cv::Mat depth(camera.height(), camera.width(), CV_32F, cv::Scalar(2.0f));
+  Odometry rgbd(Mode("rgbd"), camera);
+  const std::string message = ErrorOf([&] { rgbd.Process(grey, depth, std::nullopt, 0.0); });
+  EXPECT_EQ(message,
+            "frame 0: only 0 corners with depth, at least 30 needed (slam.frontend.min_inliers); is the sequence "
+            "textureless?");
+  Odometry gt(Mode("gt-pose"), camera);
+  EXPECT_EQ(ErrorOf([&] { gt.Process(grey, cv::Mat(), Pose::Identity(), 0.0); }),
+            "frame 0: only 0 corners, at least 30 needed (slam.frontend.min_inliers); is the sequence textureless?");
+  // Texture but no depth anywhere: the same for rgbd.
+  Odometry no_depth(Mode("rgbd"), camera);
+  const cv::Mat zeros(camera.height(), camera.width(), CV_32F, cv::Scalar(0.0f));
+  EXPECT_NE(ErrorOf([&] { no_depth.Process(room_a_->gray[0], zeros, std::nullopt, 0.0); }).find("frame 0: only 0 corners with depth"),
+            std::string::npos);
+}
+
+TEST_F(OdometryTest, MissingOrWrongInputsThrowNamingTheFrame) {
+  const Clip& clip = *room_a_;
+  Odometry rgbd(Mode("rgbd"), clip.camera);
+  rgbd.Process(clip.gray[0], clip.depth[0], std::nullopt, 0.0);
+  rgbd.Process(clip.gray[1], clip.depth[1], std::nullopt, 1 / 30.0);
+  EXPECT_EQ(ErrorOf([&] { rgbd.Process(clip.gray[2], cv::Mat(), std::nullopt, 2 / 30.0); }),
+            "frame 2: depth missing (rgbd mode needs a depth image)");
+  cv::Mat depth_mm;
+  clip.depth[2].convertTo(depth_mm, CV_16U, 1000.0);
+  EXPECT_EQ(ErrorOf([&] { rgbd.Process(clip.gray[2], depth_mm, std::nullopt, 2 / 30.0); }).rfind("frame 2: depth is CV_16UC1", 0), 0u);
+  cv::Mat small;
+  cv::resize(clip.gray[2], small, cv::Size(80, 60));
+  EXPECT_EQ(ErrorOf([&] { rgbd.Process(small, clip.depth[2], std::nullopt, 2 / 30.0); }),
+            "frame 2: image is 80x60, the camera 160x120");
+  cv::Mat bgr;
+  cv::cvtColor(clip.gray[2], bgr, cv::COLOR_GRAY2BGR);
+  EXPECT_EQ(ErrorOf([&] { rgbd.Process(bgr, clip.depth[2], std::nullopt, 2 / 30.0); }).rfind("frame 2: image is CV_8UC3", 0), 0u);
+  // A failed call does not count: the next good frame is still frame 2.
+  EXPECT_EQ(rgbd.Process(clip.gray[2], clip.depth[2], std::nullopt, 2 / 30.0).index, 2);
+
+  Odometry gt(Mode("gt-pose"), clip.camera);
+  EXPECT_EQ(ErrorOf([&] { gt.Process(clip.gray[0], cv::Mat(), std::nullopt, 0.0); }),
+            "frame 0: ground-truth pose missing (gt-pose mode needs one)");
+}
+
+TEST(FrontendOptionsTest, ValidateMessages) {
+  EXPECT_EQ(FrontendOptions().Validate(), "");
+  EXPECT_EQ(Mode("gt-pose").Validate(), "");
+  EXPECT_EQ(Mode("mono").Validate(), "slam.frontend.mode = mono: not implemented yet (use rgbd or gt-pose)");
+  EXPECT_EQ(Mode("stereo").Validate(), "slam.frontend.mode = 'stereo': must be one of rgbd, gt-pose, mono");
+  FrontendOptions o;
+  o.max_depth = 0.05;
+  EXPECT_EQ(o.Validate(), "slam.frontend.max_depth = 0.05: must be > slam.frontend.min_depth");
+  o = FrontendOptions();
+  o.tracker.klt_levels = -1;
+  EXPECT_EQ(o.Validate(), "slam.frontend.tracker.klt_levels = -1: must be in [0, 8]");
+  o = FrontendOptions();
+  o.min_inliers = 3;
+  EXPECT_EQ(o.Validate(), "slam.frontend.min_inliers = 3: must be >= 6");
+  EXPECT_EQ(ErrorOf([] { Odometry odometry(Mode("mono"), PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),
+            "slam.frontend.mode = mono: not implemented yet (use rgbd or gt-pose)");
+  EXPECT_EQ(ErrorOf([] { Odometry odometry{FrontendOptions(), PinholeCamera()}; }), "front end: camera of size 0x0");
+}
+
+}  // namespace
+}  // namespace bbc
