@@ -1,0 +1,8 @@
+# Meshes of the dense back end (docs/design.md, "SLAM integration"): PLY I/O, TSDF fusion,
+# mesh metrics and a headless renderer. Open3D is private: no Open3D header in mesh.h.
+find_package(Open3D REQUIRED)
+bbc_add_library(NAME bbc_mesh
+  SRCS mesh.cc tsdf_fusion.cc mesh_metrics.cc mesh_render.cc
+  HDRS mesh.h
+  DEPS bbc_common
+  PRIVATE_DEPS Open3D::Open3D opencv_imgproc)

@@ -1,0 +1,128 @@
+#include "mesh/mesh.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <open3d/geometry/TriangleMesh.h>
+#include <open3d/io/TriangleMeshIO.h>
+#include <open3d/utility/Logging.h>
+
+#include "common/check.h"
+
+namespace fs = std::filesystem;
+
+namespace bbc {
+namespace {
+
+// Open3D logs its own warnings for every failed read or write; ours are the error messages.
+class QuietOpen3d {
+ public:
+  QuietOpen3d() : level_(open3d::utility::VerbosityLevel::Error) { level_.Enter(); }
+  ~QuietOpen3d() { level_.Exit(); }
+
+ private:
+  open3d::utility::VerbosityContextManager level_;
+};
+
+// Throws unless every triangle indexes an existing vertex and colours are absent or per vertex.
+void CheckMesh(const Mesh& mesh, const std::string& what) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  if (!mesh.colors.empty() && mesh.colors.size() != mesh.vertices.size()) {
+    BBC_THROW() << what << ": " << mesh.colors.size() << " colours for " << n << " vertices";
+  }
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    if (t.minCoeff() < 0 || t.maxCoeff() >= n) {
+      BBC_THROW() << what << ": triangle (" << t.transpose() << ") indexes past " << n
+                  << " vertices";
+    }
+  }
+}
+
+}  // namespace
+
+Mesh ReadMesh(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) BBC_THROW() << path << ": no such mesh file";
+  {
+    // RPly reports a bad magic number on stderr itself; catch the common corrupt case first.
+    std::ifstream in(path, std::ios::binary);
+    char magic[4] = {0, 0, 0, 0};
+    in.read(magic, 4);
+    if (!in || std::string(magic, 3) != "ply" || (magic[3] != '\n' && magic[3] != '\r')) {
+      BBC_THROW() << path << ": cannot read a triangle mesh (not a PLY file)";
+    }
+  }
+  open3d::geometry::TriangleMesh o3d_mesh;
+  bool ok = false;
+  {
+    QuietOpen3d quiet;
+    ok = open3d::io::ReadTriangleMeshFromPLY(path, o3d_mesh, {});
+  }
+  if (!ok) BBC_THROW() << path << ": cannot read a triangle mesh (missing or corrupt PLY)";
+  if (o3d_mesh.triangles_.empty()) BBC_THROW() << path << ": the PLY holds no triangle";
+  Mesh mesh;
+  mesh.vertices = o3d_mesh.vertices_;
+  mesh.triangles = o3d_mesh.triangles_;
+  if (o3d_mesh.HasVertexColors()) mesh.colors = o3d_mesh.vertex_colors_;
+  CheckMesh(mesh, path);
+  return mesh;
+}
+
+void WriteMesh(const std::string& path, const Mesh& mesh) {
+  CheckMesh(mesh, path);
+  if (mesh.empty()) BBC_THROW() << path << ": refusing to write a mesh without triangles";
+  const fs::path target(path);
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    BBC_THROW() << path << ": cannot write: folder '" << folder.string() << "' does not exist";
+  }
+  open3d::geometry::TriangleMesh o3d_mesh;
+  o3d_mesh.vertices_ = mesh.vertices;
+  o3d_mesh.triangles_ = mesh.triangles;
+  o3d_mesh.vertex_colors_ = mesh.colors;
+  const std::string temp = path + ".tmp.ply";
+  bool ok = false;
+  {
+    QuietOpen3d quiet;
+    ok = open3d::io::WriteTriangleMeshToPLY(temp, o3d_mesh, /*write_ascii=*/false,
+                                            /*compressed=*/false, /*write_vertex_normals=*/false,
+                                            /*write_vertex_colors=*/!mesh.colors.empty(),
+                                            /*write_triangle_uvs=*/false,
+                                            /*print_progress=*/false);
+  }
+  if (!ok) {
+    fs::remove(temp, ec);
+    BBC_THROW() << path << ": cannot write the PLY";
+  }
+  fs::rename(temp, target, ec);
+  if (ec) {
+    fs::remove(temp, ec);
+    BBC_THROW() << path << ": cannot rename into place: " << ec.message();
+  }
+}
+
+Mesh TransformMesh(const Mesh& mesh, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                   double scale) {
+  Mesh out = mesh;
+  const Eigen::Matrix3d sR = scale * R;
+  for (Eigen::Vector3d& v : out.vertices) v = sR * v + t;
+  return out;
+}
+
+void FusionOptions::Visit(OptionsVisitor& v) {
+  v.Field("voxel_size", voxel_size);
+  v.Field("truncation", truncation);
+  v.Field("max_depth", max_depth);
+}
+
+std::string FusionOptions::Validate() const {
+  return Validator("slam.fusion")
+      .Positive("voxel_size", voxel_size)
+      .Positive("truncation", truncation)
+      .Positive("max_depth", max_depth)
+      .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
+      .message();
+}
+
+}  // namespace bbc

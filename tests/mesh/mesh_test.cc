@@ -1,0 +1,466 @@
+#include "mesh/mesh.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+
+#include "common/check.h"
+#include "tests/test_support.h"
+
+namespace bbc {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_support::CountEntries;
+using testing_support::FreshDir;
+
+// An n × n grid of quads (two triangles each) over [x0, x1] × [y0, y1] at height z.
+Mesh Grid(double x0, double x1, double y0, double y1, double z, int n) {
+  Mesh mesh;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) {
+      mesh.vertices.emplace_back(x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * j / n, z);
+    }
+  }
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      mesh.triangles.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+      mesh.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+    }
+  }
+  return mesh;
+}
+
+// A square of side `side` centred at `center`, facing the camera (normal along z).
+Mesh Quad(const Eigen::Vector3d& center, double side, const Eigen::Vector3d& rgb) {
+  Mesh mesh = Grid(-side / 2, side / 2, -side / 2, side / 2, 0.0, 1);
+  for (Eigen::Vector3d& v : mesh.vertices) v += center;
+  mesh.colors.assign(mesh.vertices.size(), rgb);
+  return mesh;
+}
+
+// Appends b to a.
+Mesh Merge(Mesh a, const Mesh& b) {
+  const int offset = static_cast<int>(a.vertices.size());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  a.colors.insert(a.colors.end(), b.colors.begin(), b.colors.end());
+  for (const Eigen::Vector3i& t : b.triangles) a.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  return a;
+}
+
+template <class F>
+std::string ErrorOf(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no bbc::Error thrown)";
+}
+
+const PinholeCamera kCamera(60.0, 60.0, 39.5, 29.5, 80, 60);
+
+// ---------------------------------------------------------------------------------- PLY I/O
+
+TEST(MeshIoTest, WriteReadRoundTrip) {
+  const std::string dir = FreshDir("mesh_io_round_trip");
+  Mesh mesh;
+  mesh.vertices = {{0.125, -1.5, 2.0}, {1.0, 0.0, 3.25}, {0.0, 1.0, -0.5}, {1.0, 1.0, 1e-3}};
+  mesh.colors = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}, {0.2, 0.4, 0.6}};
+  mesh.triangles = {{0, 1, 2}, {1, 3, 2}};
+  const std::string path = dir + "/mesh.ply";
+  WriteMesh(path, mesh);
+  EXPECT_EQ(CountEntries(dir), 1u) << "the temporary file must be gone";
+
+  const Mesh read = ReadMesh(path);
+  ASSERT_EQ(read.vertices.size(), mesh.vertices.size());
+  ASSERT_EQ(read.colors.size(), mesh.colors.size());
+  ASSERT_EQ(read.triangles.size(), mesh.triangles.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    EXPECT_LT((read.vertices[i] - mesh.vertices[i]).norm(), 1e-12) << "vertex " << i;  // doubles
+    // Colours are stored as 8 bits.
+    EXPECT_LT((read.colors[i] - mesh.colors[i]).cwiseAbs().maxCoeff(), 0.5 / 255 + 1e-9)
+        << "colour " << i;
+  }
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    EXPECT_EQ(read.triangles[i], mesh.triangles[i]) << "triangle " << i;
+  }
+
+  // Without colours: none come back.
+  mesh.colors.clear();
+  WriteMesh(path, mesh);
+  EXPECT_TRUE(ReadMesh(path).colors.empty());
+}
+
+TEST(MeshIoTest, ReadMissingOrCorruptThrowsNamingThePath) {
+  const std::string dir = FreshDir("mesh_io_bad");
+  const std::string missing = dir + "/missing.ply";
+  EXPECT_NE(ErrorOf([&] { ReadMesh(missing); }).find(missing), std::string::npos);
+
+  const std::string corrupt = dir + "/corrupt.ply";
+  {
+    std::ofstream out(corrupt, std::ios::binary);
+    for (int i = 0; i < 4096; ++i) out.put(static_cast<char>((i * 7919 + 13) & 0xff));
+  }
+  const std::string corrupt_error = ErrorOf([&] { ReadMesh(corrupt); });
+  EXPECT_NE(corrupt_error.find(corrupt), std::string::npos) << corrupt_error;
+
+  // A PLY header promising more than the file holds.
+  const std::string truncated = dir + "/truncated.ply";
+  {
+    std::ofstream out(truncated, std::ios::binary);
+    out << "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty double x\n"
+           "property double y\nproperty double z\nelement face 50\n"
+           "property list uchar uint vertex_indices\nend_header\n";
+    for (int i = 0; i < 100; ++i) out.put('\x01');
+  }
+  const std::string truncated_error = ErrorOf([&] { ReadMesh(truncated); });
+  EXPECT_NE(truncated_error.find(truncated), std::string::npos) << truncated_error;
+
+  // A valid PLY without faces (a point cloud) is no triangle mesh.
+  const std::string points = dir + "/points.ply";
+  {
+    std::ofstream out(points);
+    out << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+           "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  }
+  const std::string points_error = ErrorOf([&] { ReadMesh(points); });
+  EXPECT_NE(points_error.find(points), std::string::npos) << points_error;
+}
+
+TEST(MeshIoTest, WriteToMissingFolderThrowsAndLeavesNothing) {
+  const std::string dir = FreshDir("mesh_io_missing_folder");
+  const std::string path = dir + "/no_such_folder/mesh.ply";
+  const std::string error = ErrorOf([&] { WriteMesh(path, Grid(0, 1, 0, 1, 0, 1)); });
+  EXPECT_NE(error.find(path), std::string::npos) << error;
+  EXPECT_FALSE(fs::exists(dir + "/no_such_folder"));
+  EXPECT_EQ(CountEntries(dir), 0u);
+}
+
+TEST(MeshIoTest, WriteRejectsBadMeshes) {
+  const std::string dir = FreshDir("mesh_io_bad_mesh");
+  EXPECT_THROW(WriteMesh(dir + "/empty.ply", Mesh{}), Error);
+  Mesh bad = Grid(0, 1, 0, 1, 0, 1);
+  bad.triangles.emplace_back(0, 1, 99);
+  EXPECT_THROW(WriteMesh(dir + "/bad.ply", bad), Error);
+  EXPECT_EQ(CountEntries(dir), 0u);
+}
+
+TEST(MeshTest, TransformMeshMapsEveryVertex) {
+  Mesh mesh = Grid(0, 1, 0, 1, 0, 1);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d t(1, 2, 3);
+  const Mesh moved = TransformMesh(mesh, R, t, 2.0);
+  ASSERT_EQ(moved.vertices.size(), mesh.vertices.size());
+  EXPECT_EQ(moved.triangles, mesh.triangles);
+  // (1, 0, 0) → 2·(0, 1, 0) + t.
+  EXPECT_LT((moved.vertices[1] - Eigen::Vector3d(1, 4, 3)).norm(), 1e-12);
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    EXPECT_LT((moved.vertices[i] - (2.0 * R * mesh.vertices[i] + t)).norm(), 1e-12);
+  }
+}
+
+// ---------------------------------------------------------------------------------- metrics
+
+TEST(CompareMeshesTest, SquareShiftedAlongItsNormal) {
+  const Mesh truth = Grid(0, 1, 0, 1, 0.0, 1);
+  const Mesh estimate = Grid(0, 1, 0, 1, 0.03, 1);
+  const MeshMetrics m = CompareMeshes(estimate, truth, 0.05, 20000, 7);
+  EXPECT_EQ(m.estimate_samples, 20000);
+  EXPECT_EQ(m.ground_truth_samples, 20000);
+  EXPECT_NEAR(m.accuracy, 0.03, 0.003);
+  EXPECT_NEAR(m.completion, 0.03, 0.003);
+  EXPECT_GE(m.accuracy, 0.03 - 1e-9);  // no point is nearer than the shift
+  EXPECT_DOUBLE_EQ(m.precision, 1.0);
+  EXPECT_DOUBLE_EQ(m.recall, 1.0);
+  EXPECT_DOUBLE_EQ(m.fscore, 1.0);
+  EXPECT_DOUBLE_EQ(m.threshold, 0.05);
+
+  const MeshMetrics tight = CompareMeshes(estimate, truth, 0.02, 20000, 7);
+  EXPECT_DOUBLE_EQ(tight.precision, 0.0);
+  EXPECT_DOUBLE_EQ(tight.recall, 0.0);
+  EXPECT_DOUBLE_EQ(tight.fscore, 0.0);
+}
+
+TEST(CompareMeshesTest, LargerGroundTruthLowersRecallNotPrecision) {
+  // Estimate [0, 1]², ground truth [0, 2] × [0, 1]: the extra half lies up to 1 m away.
+  const Mesh estimate = Grid(0, 1, 0, 1, 0.0, 4);
+  const Mesh truth = Grid(0, 2, 0, 1, 0.0, 4);
+  const MeshMetrics m = CompareMeshes(estimate, truth, 0.05, 20000, 3);
+  EXPECT_DOUBLE_EQ(m.precision, 1.0);
+  // GT samples within 5 cm of the estimate: x < 1.05 of x ∈ [0, 2].
+  EXPECT_NEAR(m.recall, 1.05 / 2.0, 0.015);
+  // Completion: half the GT at ~0, half at distance x − 1 ∈ [0, 1] (mean 0.5): 0.25.
+  EXPECT_NEAR(m.completion, 0.25, 0.01);
+  EXPECT_LT(m.accuracy, 0.01);
+  EXPECT_GT(m.completion, 10 * m.accuracy);
+  EXPECT_NEAR(m.fscore, 2 * m.precision * m.recall / (m.precision + m.recall), 1e-12);
+
+  // Only the part with x < 0.5 was seen: everything seen is reconstructed.
+  const MeshMetrics seen = CompareMeshes(estimate, truth, 0.05, 20000, 3,
+                                         [](const Eigen::Vector3d& p) { return p.x() < 0.5; });
+  EXPECT_DOUBLE_EQ(seen.recall, 1.0);
+  EXPECT_LT(seen.completion, 0.01);
+  EXPECT_NEAR(seen.ground_truth_samples, 20000 / 4, 300);
+  EXPECT_DOUBLE_EQ(seen.precision, 1.0);
+
+  // Seeded: the same seed gives the same numbers, another seed other samples.
+  const MeshMetrics again = CompareMeshes(estimate, truth, 0.05, 20000, 3);
+  EXPECT_EQ(again.accuracy, m.accuracy);
+  EXPECT_EQ(again.completion, m.completion);
+  EXPECT_NE(CompareMeshes(estimate, truth, 0.05, 20000, 4).completion, m.completion);
+}
+
+TEST(CompareMeshesTest, EmptyOrInvisibleThrows) {
+  const Mesh square = Grid(0, 1, 0, 1, 0.0, 1);
+  EXPECT_THROW(CompareMeshes(Mesh{}, square), Error);
+  EXPECT_THROW(CompareMeshes(square, Mesh{}), Error);
+  EXPECT_THROW(CompareMeshes(square, square, 0.05, 1000, 0,
+                             [](const Eigen::Vector3d&) { return false; }),
+               Error);
+}
+
+// ---------------------------------------------------------------------------------- fusion
+
+// Depth of the plane z_world = plane_z seen by `camera` at T_cam_world, per pixel.
+cv::Mat PlaneDepth(const PinholeCamera& camera, const Pose& T_cam_world, double plane_z) {
+  const Pose T_world_cam = T_cam_world.Inverse();
+  const Eigen::Vector3d center = T_world_cam.translation();
+  const Eigen::Matrix3d R_world_cam = T_world_cam.R();
+  cv::Mat depth(camera.height(), camera.width(), CV_32F);
+  for (int v = 0; v < camera.height(); ++v) {
+    for (int u = 0; u < camera.width(); ++u) {
+      const Eigen::Vector3d ray_in_world = R_world_cam * camera.Ray(Eigen::Vector2d(u, v));
+      // The ray has z = 1 in the camera, so its parameter at the hit is the depth.
+      depth.at<float>(v, u) = static_cast<float>((plane_z - center.z()) / ray_in_world.z());
+    }
+  }
+  return depth;
+}
+
+TEST(TsdfFusionTest, PlaneFromThreeViews) {
+  FusionOptions options;
+  options.voxel_size = 0.02;
+  options.truncation = 0.08;
+  TsdfFusion fusion(options);
+  const double plane_z = 1.5;
+  // T_world_cam: cameras near the origin looking along +z at the plane.
+  const std::vector<Pose> T_world_cams = {
+      Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)),
+      Pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.04, Eigen::Vector3d::UnitY())),
+           Eigen::Vector3d(0.05, 0, 0)),
+      Pose(Eigen::Quaterniond(Eigen::AngleAxisd(-0.03, Eigen::Vector3d::UnitX())),
+           Eigen::Vector3d(0, 0.04, 0.1))};
+  // Blue in BGR: the mesh must come back (0, 0, 1) in RGB.
+  const cv::Mat image(kCamera.height(), kCamera.width(), CV_8UC3, cv::Scalar(255, 0, 0));
+  for (const Pose& T_world_cam : T_world_cams) {
+    const Pose T_cam_world = T_world_cam.Inverse();
+    cv::Mat depth = PlaneDepth(kCamera, T_cam_world, plane_z);
+    depth.row(10).setTo(std::numeric_limits<float>::quiet_NaN());  // missing depths
+    depth.row(11).setTo(0.0f);
+    fusion.Integrate(image, depth, kCamera, T_cam_world);
+  }
+  EXPECT_EQ(fusion.integrated(), 3);
+  const Mesh mesh = fusion.ExtractMesh();
+  ASSERT_FALSE(mesh.empty());
+  ASSERT_EQ(mesh.colors.size(), mesh.vertices.size());
+  double x_min = 1e9, x_max = -1e9, worst = 0.0;
+  Eigen::Vector3d mean_color = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = mesh.vertices[i];
+    ASSERT_TRUE(v.allFinite());
+    worst = std::max(worst, std::abs(v.z() - plane_z));
+    x_min = std::min(x_min, v.x());
+    x_max = std::max(x_max, v.x());
+    mean_color += mesh.colors[i];
+  }
+  mean_color /= static_cast<double>(mesh.vertices.size());
+  EXPECT_LT(worst, 0.02) << "every vertex within a voxel of the plane";
+  // The first view alone spans x ∈ ±1.5·40/60 = ±1 m.
+  EXPECT_GT(x_max - x_min, 1.6);
+  EXPECT_LT(x_max - x_min, 2.4);
+  EXPECT_LT((mean_color - Eigen::Vector3d(0, 0, 1)).norm(), 0.02) << mean_color.transpose();
+
+  // The plane's far half lies beyond max_depth = 1 m: nothing to mesh.
+  FusionOptions near = options;
+  near.max_depth = 1.0;
+  TsdfFusion near_fusion(near);
+  near_fusion.Integrate(image, PlaneDepth(kCamera, Pose(), plane_z), kCamera, Pose());
+  EXPECT_TRUE(near_fusion.ExtractMesh().empty());
+}
+
+TEST(TsdfFusionTest, GreyImageAndEmptyVolume) {
+  TsdfFusion fusion(FusionOptions{});
+  EXPECT_EQ(fusion.integrated(), 0);
+  EXPECT_TRUE(fusion.ExtractMesh().empty());
+  const cv::Mat grey(kCamera.height(), kCamera.width(), CV_8UC1, cv::Scalar(128));
+  fusion.Integrate(grey, PlaneDepth(kCamera, Pose(), 1.5), kCamera, Pose());
+  const Mesh mesh = fusion.ExtractMesh();
+  ASSERT_FALSE(mesh.empty());
+  ASSERT_FALSE(mesh.colors.empty());
+  EXPECT_NEAR(mesh.colors[0].x(), 128.0 / 255, 0.01);
+  EXPECT_NEAR(mesh.colors[0].y(), 128.0 / 255, 0.01);
+  EXPECT_NEAR(mesh.colors[0].z(), 128.0 / 255, 0.01);
+}
+
+TEST(TsdfFusionTest, BadInputsThrow) {
+  TsdfFusion fusion(FusionOptions{});
+  const cv::Mat image(60, 80, CV_8UC3, cv::Scalar(0, 0, 0));
+  const cv::Mat depth(60, 80, CV_32F, cv::Scalar(1.0f));
+  EXPECT_THROW(fusion.Integrate(image, cv::Mat(30, 40, CV_32F, cv::Scalar(1.0f)), kCamera, Pose()),
+               Error);
+  EXPECT_THROW(fusion.Integrate(cv::Mat(60, 80, CV_32FC3), depth, kCamera, Pose()), Error);
+  EXPECT_THROW(fusion.Integrate(image, cv::Mat(60, 80, CV_16U, cv::Scalar(1000)), kCamera, Pose()),
+               Error);
+  EXPECT_THROW(fusion.Integrate(image, depth, kCamera.Resized(40, 30), Pose()), Error);
+  EXPECT_EQ(fusion.integrated(), 0);
+
+  FusionOptions bad;
+  bad.voxel_size = 0.0;
+  EXPECT_EQ(ErrorOf([&] { TsdfFusion f(bad); }), "slam.fusion.voxel_size = 0: must be > 0");
+}
+
+// ---------------------------------------------------------------------------------- options
+
+class KeyRecorder : public OptionsVisitor {
+ public:
+  std::set<std::string> keys;
+  void Field(const char* key, bool&) override { keys.insert(key); }
+  void Field(const char* key, int&) override { keys.insert(key); }
+  void Field(const char* key, double&) override { keys.insert(key); }
+  void Field(const char* key, std::string&) override { keys.insert(key); }
+  void Field(const char* key, std::vector<double>&) override { keys.insert(key); }
+  void Field(const char* key, std::vector<int>&) override { keys.insert(key); }
+
+ protected:
+  void BeginSection(const char*) override {}
+  void EndSection() override {}
+};
+
+TEST(FusionOptionsTest, VisitAndValidate) {
+  FusionOptions options;
+  KeyRecorder recorder;
+  options.Visit(recorder);
+  EXPECT_EQ(recorder.keys, (std::set<std::string>{"voxel_size", "truncation", "max_depth"}));
+  EXPECT_EQ(options.Validate(), "");
+
+  options.voxel_size = 0.0;
+  EXPECT_EQ(options.Validate(), "slam.fusion.voxel_size = 0: must be > 0");
+  options = FusionOptions{};
+  options.max_depth = -1.0;
+  EXPECT_EQ(options.Validate(), "slam.fusion.max_depth = -1: must be > 0");
+  options = FusionOptions{};
+  options.truncation = 0.01;
+  EXPECT_NE(options.Validate().find("slam.fusion.truncation = 0.01"), std::string::npos)
+      << options.Validate();
+}
+
+// ---------------------------------------------------------------------------------- render
+
+bool IsWhite(const cv::Vec3b& p) { return p == cv::Vec3b(255, 255, 255); }
+
+TEST(RenderMeshTest, QuadCoversItsProjection) {
+  // Side 1 m at 2 m: ±0.25·60 = ±15 px around the principal point (39.5, 29.5).
+  const Mesh quad = Quad({0, 0, 2}, 1.0, {1.0, 0.0, 0.0});
+  const cv::Mat image = RenderMesh(quad, kCamera, Pose());
+  ASSERT_EQ(image.type(), CV_8UC3);
+  ASSERT_EQ(image.rows, 60);
+  ASSERT_EQ(image.cols, 80);
+  const cv::Vec3b center = image.at<cv::Vec3b>(30, 40);
+  EXPECT_FALSE(IsWhite(center));
+  EXPECT_GT(center[2], 200) << "red (BGR)";
+  EXPECT_LT(center[0], 10);
+  EXPECT_LT(center[1], 10);
+  EXPECT_TRUE(IsWhite(image.at<cv::Vec3b>(0, 0)));
+  EXPECT_TRUE(IsWhite(image.at<cv::Vec3b>(59, 79)));
+  EXPECT_TRUE(IsWhite(image.at<cv::Vec3b>(30, 23)));   // left of u = 24.5
+  EXPECT_FALSE(IsWhite(image.at<cv::Vec3b>(30, 26)));  // just inside
+  EXPECT_TRUE(IsWhite(image.at<cv::Vec3b>(30, 56)));   // right of u = 54.5
+  int covered = 0;
+  for (int v = 0; v < image.rows; ++v) {
+    for (int u = 0; u < image.cols; ++u) covered += !IsWhite(image.at<cv::Vec3b>(v, u));
+  }
+  EXPECT_EQ(covered, 30 * 30);  // pixel centres 25 … 54 by 15 … 44
+}
+
+TEST(RenderMeshTest, TiltedQuadIsDarker) {
+  Mesh facing = Quad({0, 0, 0}, 1.0, {0, 0, 0});
+  facing.colors.clear();  // grey
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d at(0, 0, 2);
+  const cv::Mat lit = RenderMesh(TransformMesh(facing, Eigen::Matrix3d::Identity(), at), kCamera, Pose());
+  const cv::Mat dim = RenderMesh(TransformMesh(facing, tilt, at), kCamera, Pose());
+  const int lit_value = lit.at<cv::Vec3b>(30, 40)[1];
+  const int dim_value = dim.at<cv::Vec3b>(30, 40)[1];
+  // Grey 0.8 × (0.25 + 0.75·|n·l|): ~204 facing, ~128 at 60°.
+  EXPECT_NEAR(lit_value, 204, 3);
+  EXPECT_NEAR(dim_value, 128, 6);
+  EXPECT_GT(lit_value, dim_value + 50);
+}
+
+TEST(RenderMeshTest, NearerQuadOccludesFartherInEitherOrder) {
+  const Mesh red = Quad({0, 0, 2}, 0.5, {1, 0, 0});
+  const Mesh blue = Quad({0, 0, 3}, 2.0, {0, 0, 1});
+  for (const Mesh& scene : {Merge(red, blue), Merge(blue, red)}) {
+    const cv::Mat image = RenderMesh(scene, kCamera, Pose());
+    const cv::Vec3b center = image.at<cv::Vec3b>(30, 40);
+    EXPECT_GT(center[2], 200);
+    EXPECT_LT(center[0], 10);
+    const cv::Vec3b side = image.at<cv::Vec3b>(30, 55);  // red spans u 32…47, blue 20…59
+    EXPECT_GT(side[0], 200);
+    EXPECT_LT(side[2], 10);
+  }
+}
+
+TEST(RenderMeshTest, TrianglesThroughTheNearPlaneAreCulled) {
+  // A wall from z = −1 to 1 m straddles the camera.
+  Mesh wall = Grid(-1, 1, -1, 1, 0.0, 1);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  wall = TransformMesh(wall, R, Eigen::Vector3d(0, 0.2, 0));
+  const cv::Mat image = RenderMesh(wall, kCamera, Pose());
+  EXPECT_EQ(cv::countNonZero(image.reshape(1) != 255), 0);
+}
+
+TEST(OverviewPoseTest, FramesTheWholeMeshFromAbove) {
+  // A z-up room: floor [0, 4] × [0, 3] and a 1 m block on it.
+  const Mesh floor = Grid(0, 4, 0, 3, 0.0, 4);
+  const Mesh room = Merge(floor, Quad({1, 1, 1}, 0.5, {0.5, 0.5, 0.5}));
+  Mesh grey_room = room;
+  grey_room.colors.clear();
+  for (const Eigen::Vector3d& up : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)}) {
+    // For the y-down world, rotate the room so that its up (z) becomes −y.
+    const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), up)
+                                  .toRotationMatrix();
+    const Mesh mesh = TransformMesh(grey_room, R, Eigen::Vector3d::Zero());
+    const Pose T_cam_world = OverviewPose(mesh, kCamera, up);
+    Eigen::Vector3d lo = mesh.vertices[0], hi = lo;
+    for (const Eigen::Vector3d& v : mesh.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+      const Eigen::Vector3d p = T_cam_world * v;
+      ASSERT_GT(p.z(), 0.05);
+      EXPECT_TRUE(kCamera.Contains(kCamera.Project(p))) << v.transpose();
+    }
+    const Eigen::Vector3d center = 0.5 * (lo + hi);
+    const Eigen::Vector3d camera_center = T_cam_world.Inverse().translation();
+    EXPECT_GT((camera_center - center).dot(up), 0.5) << "above the mesh";
+    // World up points up in the image.
+    const Eigen::Vector2d c = kCamera.Project(T_cam_world * center);
+    const Eigen::Vector2d above = kCamera.Project(T_cam_world * (center + 0.1 * up));
+    EXPECT_LT(above.y(), c.y() - 0.5);
+    EXPECT_NEAR(above.x(), c.x(), 0.5);
+    // The picture shows it.
+    const cv::Mat image = RenderMesh(mesh, kCamera, T_cam_world);
+    EXPECT_GT(cv::countNonZero(image.reshape(1) != 255), 500);
+  }
+  EXPECT_THROW(OverviewPose(Mesh{}, kCamera, Eigen::Vector3d::UnitZ()), Error);
+}
+
+}  // namespace
+}  // namespace bbc
