@@ -14,6 +14,7 @@
 #include "common/check.h"
 #include "common/file_util.h"
 #include "common/image_io.h"
+#include "data/synth_mesh.h"
 
 namespace bbc {
 namespace {
@@ -264,6 +265,9 @@ void WriteTum(const SynthOptions& options, const std::string& folder, ProgressBa
       gt += ToTumLine({us * 1e-6, seq.path().PoseAt(seconds(us))}) + "\n";
     }
     WriteFileAtomic(dir + "/groundtruth.txt", gt);
+    // Not part of a real TUM sequence (readers ignore it): the ground-truth surface for the
+    // mesh metrics of `bbc slam` (docs/formats.md).
+    WritePly(dir + "/mesh.ply", TessellateScene(seq.scene(), options.mesh_tolerance));
   }
 }
 

@@ -8,6 +8,15 @@ InferenceWorker::InferenceWorker(std::unique_ptr<Predictor> predictor, size_t ca
     : predictor_(std::move(predictor)), capacity_(capacity) {
   BBC_CHECK(predictor_ != nullptr) << "InferenceWorker: no predictor";
   BBC_CHECK(capacity_ >= 1) << "InferenceWorker: capacity must be >= 1";
+  Predictor* p = predictor_.get();
+  predict_ = [p](int64_t, const cv::Mat& gray, const cv::Mat& sparse) { return p->Predict(gray, sparse); };
+  thread_ = std::thread([this] { Loop(); });
+}
+
+InferenceWorker::InferenceWorker(PredictFunction predict, size_t capacity)
+    : predict_(std::move(predict)), capacity_(capacity) {
+  BBC_CHECK(predict_ != nullptr) << "InferenceWorker: no predict function";
+  BBC_CHECK(capacity_ >= 1) << "InferenceWorker: capacity must be >= 1";
   thread_ = std::thread([this] { Loop(); });
 }
 
@@ -42,7 +51,7 @@ void InferenceWorker::Loop() {
     changed_.notify_all();  // room in the queue
     Result r;
     try {
-      r.value = predictor_->Predict(job.gray, job.sparse);
+      r.value = predict_(job.id, job.gray, job.sparse);
     } catch (...) {
       r.error = std::current_exception();
     }

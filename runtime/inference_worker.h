@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <deque>
 #include <exception>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -19,8 +20,12 @@ namespace bbc {
 
 class InferenceWorker {
  public:
+  // What runs on the worker thread for keyframe `id`.
+  using PredictFunction = std::function<BasisDepth(int64_t id, const cv::Mat& gray, const cv::Mat& sparse)>;
   // Takes ownership of the predictor; at most `capacity` submissions wait at once.
   InferenceWorker(std::unique_ptr<Predictor> predictor, size_t capacity = 4);
+  // Runs `predict` instead of a Predictor (e.g. bases from another source in a test).
+  InferenceWorker(PredictFunction predict, size_t capacity = 4);
   // Stops: waiting submissions are dropped (Wait on them throws), the running one finishes.
   ~InferenceWorker();
   InferenceWorker(const InferenceWorker&) = delete;
@@ -56,6 +61,7 @@ class InferenceWorker {
   std::optional<BasisDepth> Take(int64_t id, bool block);
 
   std::unique_ptr<Predictor> predictor_;
+  PredictFunction predict_;
   const size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable changed_;

@@ -145,6 +145,31 @@ bool EvaluateFactor(const Factor& f, Eigen::VectorXd* r, std::vector<RowMajorMat
 
 // ---- OptimizerOptions ----
 
+void OptimizerOptions::Visit(OptionsVisitor& v) {
+  v.Field("window", window);
+  v.Field("relative_sigma", relative_sigma);
+  v.Field("sparse_sigma", sparse_sigma);
+  v.Field("reprojection_sigma_px", reprojection_sigma_px);
+  v.Field("prior_information", prior_information);
+  v.Field("robust_loss", robust_loss);
+  v.Field("huber_delta", huber_delta);
+  v.Field("min_confidence", min_confidence);
+  v.Field("relative_gate", relative_gate);
+  v.Field("max_cell_depth_ratio", max_cell_depth_ratio);
+  v.Field("min_overlap", min_overlap);
+  v.Field("overlap_probes", overlap_probes);
+  v.Field("max_neighbours", max_neighbours);
+  v.Field("scale_anchor_sigma", scale_anchor_sigma);
+  v.Field("scale_anchor_keyframes", scale_anchor_keyframes);
+  v.Field("point_prior_sigma", point_prior_sigma);
+  v.Field("max_iterations", max_iterations);
+  v.Field("num_threads", num_threads);
+  v.Field("function_tolerance", function_tolerance);
+  v.Field("lba_solver", lba_solver);
+  v.Field("marginalize", marginalize);
+  v.Field("max_prior_points", max_prior_points);
+}
+
 std::string OptimizerOptions::Validate() const {
   std::ostringstream s;
   const auto positive = [&](const char* name, double v) {

@@ -64,6 +64,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "common/options.h"
 #include "common/pose.h"
 #include "runtime/basis_depth.h"
 #include "slam/factors.h"
@@ -151,6 +152,8 @@ struct OptimizerOptions {
   // keyframe is marginalized). Each costs 3 dense columns of the prior; points past the cap
   // are held constant (new ones) or marginalized with the keyframe (ones the prior kept).
   int max_prior_points = 48;
+  // Every field under its own name (configs/slam.yaml, section slam.optimizer).
+  void Visit(OptionsVisitor& v);
   // Returns "" when valid, else e.g. "window = 1: must be >= 2".
   std::string Validate() const;
 };

@@ -238,6 +238,16 @@ std::vector<Eigen::Vector2i> SelectWithCellSize(const std::vector<GradientLevel>
 
 }  // namespace
 
+void PixelSelectionOptions::Visit(OptionsVisitor& v) {
+  v.Field("target_count", target_count);
+  v.Field("block_size", block_size);
+  v.Field("threshold_offset", threshold_offset);
+  v.Field("pyramid_levels", pyramid_levels);
+  v.Field("level_threshold_factor", level_threshold_factor);
+  v.Field("border", border);
+  v.Field("min_confidence", min_confidence);
+}
+
 std::string PixelSelectionOptions::Validate() const {
   std::ostringstream s;
   if (target_count <= 0) s << "target_count = " << target_count << ": must be > 0";

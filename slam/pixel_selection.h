@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "common/options.h"
+
 namespace bbc {
 
 struct PixelSelectionOptions {
@@ -41,6 +43,8 @@ struct PixelSelectionOptions {
   double min_confidence = 0.0;
   // Seed of the random directions per cell and of the subset; the result is deterministic.
   uint64_t seed = 0;
+  // Every field but the seed under its own name (configs/slam.yaml, slam.pixels).
+  void Visit(OptionsVisitor& v);
   // Returns "" when valid, else e.g. "target_count = 0: must be > 0".
   std::string Validate() const;
 };

@@ -6,6 +6,9 @@ add_subdirectory(train)
 add_subdirectory(export)
 add_subdirectory(runtime)
 add_subdirectory(slam)
+add_subdirectory(frontend)
+add_subdirectory(mesh)
+add_subdirectory(mapping)
 add_subdirectory(tools)
 
 # A separate CMake project that does find_package(BBCNet) against a temporary install of

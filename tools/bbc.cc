@@ -21,6 +21,7 @@
 #include "tools/demo.h"
 #include "tools/infer.h"
 #include "tools/net_tools.h"
+#include "tools/slam_command.h"
 #include "tools/slam_tools.h"
 #include "train/project_config.h"
 
@@ -120,6 +121,9 @@ int Main(int argc, char** argv) {
   DemoOptions demo;
   demo_cmd->add_option("--out", demo.out, "Output folder")->capture_default_str();
   demo_cmd->callback([&] { run = [&] { RunDemo(demo_config.Load(), demo); }; });
+
+  // bbc slam
+  AddSlamCommand(app, run);
 
   // bbc data …
   CLI::App* data_cmd = app.add_subcommand("data", "Inspect datasets and pre-extract FAST corners");

@@ -1,0 +1,69 @@
+# The SLAM integration demo (bbc slam; mapping/pipeline.h, docs/design.md "SLAM integration").
+# Every key is listed with its meaning; override any with --set slam.section.key=value.
+slam:
+  # The bundled front end (frontend/odometry.h).
+  frontend:
+    mode: rgbd              # rgbd (map points from the sensor depth) or gt-pose (ground-truth poses, triangulated points); mono is not built yet
+    tracker:
+      max_features: 300     # tracks kept at once
+      min_distance: 12.0    # new corners keep this distance from every track, px
+      fast_threshold: 20    # FAST threshold (lowered when too few corners)
+      klt_window: 21        # KLT window side, px
+      klt_levels: 3         # KLT pyramid levels
+      max_forward_backward_px: 1.0  # forward-backward check
+      border: 8             # tracks this close to the border are dropped, px
+    min_inliers: 30         # fewer PnP inliers (or tracks) than this: tracking lost
+    ransac_px: 2.0          # RANSAC reprojection threshold, px
+    keyframe_translation: 0.08   # a keyframe after this much motion, m
+    keyframe_rotation_deg: 8.0   # or this much rotation
+    keyframe_tracked_ratio: 0.6  # or when fewer map points than this share of the last keyframe's are tracked
+    keyframe_max_gap: 10    # or after this many frames
+    min_depth: 0.1          # map points outside [min_depth, max_depth] are not made, m
+    max_depth: 10.0
+    depth_edge_ratio: 1.05  # rgbd: no point where the 3x3 sensor depth has a hole or spans more than this ratio
+    min_parallax_deg: 3.0   # gt-pose: least parallax of a triangulation
+  # The depth-weight optimizer (slam/optimizer.h; paper §4).
+  optimizer:
+    window: 8               # keyframes in the LBA window
+    relative_sigma: 0.3     # relative depth residual sigma, m (0.05 outweighs the map points: docs/design.md)
+    sparse_sigma: 0.05      # sparse depth residual sigma, m
+    reprojection_sigma_px: 1.0  # GBA reprojection sigma, px
+    prior_information: 1.0  # prior on every solved weight block
+    robust_loss: huber      # huber, cauchy or none
+    huber_delta: 2.0        # robust loss scale, in sigmas
+    min_confidence: 0.5     # confidence masking of the outputs, the fit points and the factors (the paper's)
+    relative_gate: 0.3      # relative factors with larger residuals are not made, m
+    max_cell_depth_ratio: 1.05  # depth-edge test of a relative factor's bilinear cell
+    min_overlap: 0.2        # least overlap of a keyframe pair for relative factors
+    overlap_probes: 64      # samples that estimate the overlap
+    max_neighbours: 0       # relative factors to this many best neighbours (0 = all)
+    scale_anchor_sigma: 0.0 # GBA scale anchor (0 = off)
+    scale_anchor_keyframes: 2
+    point_prior_sigma: 0.05 # GBA prior on each map point's front-end position, m
+    max_iterations: 10      # per solve
+    num_threads: 1          # Ceres threads
+    function_tolerance: 1.0e-6
+    lba_solver: dense       # dense or ceres
+    marginalize: true       # marginalize keyframes leaving the window (else drop them)
+    max_prior_points: 48    # map points the marginal prior keeps
+  # Samples of the relative depth factors per keyframe (slam/pixel_selection.h).
+  pixels:
+    target_count: 500       # wanted samples
+    block_size: 32          # gradient-threshold blocks, px
+    threshold_offset: 7.0   # threshold over the block's median gradient, grey levels
+    pyramid_levels: 3
+    level_threshold_factor: 0.75
+    border: 4
+    min_confidence: 0.5     # samples need at least this confidence
+  # TSDF fusion of the final depths (Open3D ScalableTSDFVolume).
+  fusion:
+    voxel_size: 0.02        # m
+    truncation: 0.08        # m
+    max_depth: 6.0          # depths beyond are not fused, m
+  min_sparse_points: 16     # keyframes with fewer map-point depths get no dense depth
+  global_ba: true           # GBA (poses, weights, map points) at the end (not in gt-pose)
+  inference_queue: 4        # keyframes that may wait for the network (a full queue blocks the tracker)
+  max_frames: 0             # frames read (0 = all)
+  report_keyframes: 6       # keyframes in the report's strip
+  mesh_threshold: 0.05      # mesh F-score threshold, m (NICE-SLAM: 5 cm)
+  mesh_samples: 100000      # points sampled per mesh for its metrics

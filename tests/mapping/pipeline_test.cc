@@ -1,0 +1,249 @@
+// The SLAM pipeline (mapping/pipeline.h) end to end on a short synthetic TUM sequence, with
+// bases built from the ground-truth depth with a low-frequency error per keyframe (as
+// tests/slam/optimizer_test.cc does) in place of a network: every output exists, the
+// optimization beats the single-frame fit, the mesh matches the ground truth; and bad input
+// gives one error line and leaves nothing behind.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+
+#include "common/check.h"
+#include "common/file_util.h"
+#include "common/image_io.h"
+#include "common/json_io.h"
+#include "common/pose.h"
+#include "data/dataset.h"
+#include "data/synth_dataset.h"
+#include "mapping/pipeline.h"
+
+namespace bbc {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kPi = 3.14159265358979323846;
+
+std::string TempDir(const std::string& name) {
+  const std::string dir = (fs::temp_directory_path() / ("bbc_pipeline_test_" + name)).string();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// One synthetic TUM sequence (320×240, 45 frames; the network side runs at 160×120), written
+// once for the whole suite.
+const std::string& SequenceDir() {
+  static const std::string dir = [] {
+    const std::string root = TempDir("sequence");
+    synth::SynthOptions o;
+    o.scenes = 1;
+    o.frames = 45;
+    o.format_scale = 0.5;
+    o.val_every = 0;
+    synth::WriteSynthFormat("tum", o, root + "/tum", true);
+    for (const auto& e : fs::directory_iterator(root + "/tum")) return e.path().string();
+    return std::string();
+  }();
+  return dir;
+}
+
+std::unique_ptr<Dataset> OpenSequence(const std::string& path, const std::string& kind = "tum") {
+  DatasetOptions o;
+  o.kind = kind;
+  o.path = path;
+  return OpenDataset(o);
+}
+
+// D_gt · [1 + e, x̄, ȳ, x̄ȳ] with e a low-frequency 8 % error that differs per keyframe.
+BasisDepth GroundTruthBases(const Dataset& sequence, int64_t id, cv::Size size) {
+  cv::Mat depth;
+  cv::resize(sequence.Get(static_cast<size_t>(id)).depth, depth, size, 0, 0, cv::INTER_NEAREST);
+  BasisDepth b;
+  for (int i = 0; i < 4; ++i) b.bases.emplace_back(size, CV_32FC1);
+  b.confidence = cv::Mat(size, CV_32FC1);
+  const double phase_x = 0.9 * id, phase_y = 1.7 * id + 0.5;
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      const double x = static_cast<double>(u) / size.width - 0.5, y = static_cast<double>(v) / size.height - 0.5;
+      const double error = 0.08 * std::cos(kPi * x + phase_x) * std::cos(0.8 * kPi * y + phase_y);
+      const float d = depth.at<float>(v, u);
+      b.bases[0].at<float>(v, u) = static_cast<float>(d * (1.0 + error));
+      b.bases[1].at<float>(v, u) = static_cast<float>(d * x);
+      b.bases[2].at<float>(v, u) = static_cast<float>(d * y);
+      b.bases[3].at<float>(v, u) = static_cast<float>(d * x * y);
+      b.confidence.at<float>(v, u) = d > 0 ? 1.0f : 0.0f;
+    }
+  }
+  return b;
+}
+
+SlamRun MakeRun(const Dataset& sequence, const std::string& out) {
+  SlamRun run;
+  run.sequence = &sequence;
+  run.network_size = cv::Size(160, 120);
+  run.predict = [&sequence](int64_t id, const cv::Mat& gray, const cv::Mat&) {
+    return GroundTruthBases(sequence, id, gray.size());
+  };
+  run.ground_truth_mesh = SequenceDir() + "/mesh.ply";
+  run.out = out;
+  run.model_name = "ground-truth bases with a low-frequency error";
+  return run;
+}
+
+double StageRmse(const Json& metrics, const std::string& stage) {
+  return metrics.at("depth").at(stage).at("all").at("rmse_m").get<double>();
+}
+
+TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
+  const auto sequence = OpenSequence(SequenceDir());
+  ASSERT_GE(sequence->size(), 40u);
+  const std::string out = TempDir("rgbd") + "/out";
+  SlamOptions options;
+  options.mesh_samples = 20000;
+  const SlamSummary s = RunSlam(MakeRun(*sequence, out), options);
+  for (const char* file : {"trajectory.txt", "keyframes.txt", "mesh.ply", "metrics.json", "metrics.md", "report.html",
+                           "report_keyframes.png", "report_trajectory.png", "report_errors.png", "report_mesh.png",
+                           "report_timing.png"}) {
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + file)) << file;
+  }
+  for (const char* stage : {"sparse", "fit", "lba", "gba"}) {
+    EXPECT_GE(std::distance(fs::directory_iterator(out + "/depth/" + stage), fs::directory_iterator{}), 3) << stage;
+  }
+  // Every image the report refers to exists beside it.
+  const std::string html = ReadFile(out + "/report.html");
+  for (size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1)) {
+    const std::string src = html.substr(at + 5, html.find('"', at + 5) - at - 5);
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + src)) << src;
+  }
+  const Json m = ReadJsonFile(out + "/metrics.json");
+  EXPECT_EQ(m.at("frames").get<int>(), static_cast<int>(sequence->size()));
+  EXPECT_EQ(m.at("lost_frames").get<int>(), 0);
+  // The trajectory file has every frame, in TUM's format.
+  EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(), sequence->size());
+  // rgbd front end: metric and accurate.
+  EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 0.02);
+  // With ~100 accurate sensor-depth map points per keyframe the single-frame fit is already
+  // as good as these bases allow; the optimization must not make it worse (with the
+  // library's relative_sigma = 0.05 it did: +50 %, docs/design.md).
+  const double fit = StageRmse(m, "network fit");
+  EXPECT_LT(StageRmse(m, "after LBA"), 1.02 * fit) << s.table;
+  EXPECT_LT(StageRmse(m, "after GBA"), 1.05 * fit) << s.table;
+  EXPECT_LT(fit, 0.5 * StageRmse(m, "linear fill")) << s.table;
+  EXPECT_LT(m.at("ape").at("keyframes_final").at("rmse").get<double>(), 0.03) << s.table;
+  EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.35) << s.table;
+  EXPECT_LT(m.at("mesh").at("accuracy").get<double>(), 0.1) << s.table;
+  // The table prints the baselines next to the network.
+  EXPECT_NE(s.table.find("linear fill"), std::string::npos);
+  EXPECT_NE(s.table.find("nearest fill"), std::string::npos);
+  // An existing output is kept unless overwrite is asked for.
+  EXPECT_THROW(RunSlam(MakeRun(*sequence, out), options), Error);
+  EXPECT_TRUE(fs::is_regular_file(out + "/report.html"));
+}
+
+// Triangulated map points are noisy (Sp: tens of cm): there the relative factors between the
+// keyframes pull the weights far below the single-frame fit, as the paper's §4 intends.
+TEST(SlamPipeline, GtPoseModeOptimizationBeatsTheFitOfNoisyPoints) {
+  const auto sequence = OpenSequence(SequenceDir());
+  const std::string out = TempDir("gt_pose") + "/out";
+  SlamOptions options;
+  options.frontend.mode = "gt-pose";
+  options.mesh_samples = 20000;
+  const SlamSummary s = RunSlam(MakeRun(*sequence, out), options);
+  const Json m = s.metrics;
+  EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 1e-6);
+  EXPECT_GT(m.at("dense_keyframes").get<int>(), 2);
+  EXPECT_LT(StageRmse(m, "after LBA"), 0.5 * StageRmse(m, "network fit")) << s.table;
+  EXPECT_LT(StageRmse(m, "after LBA"), 0.5 * StageRmse(m, "linear fill")) << s.table;
+  // GBA is skipped: the poses are the ground truth.
+  EXPECT_EQ(StageRmse(m, "after GBA"), StageRmse(m, "after LBA"));
+  EXPECT_NE(m.at("gba").get<std::string>().find("skipped"), std::string::npos);
+  EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.25) << s.table;
+}
+
+// A sequence of constant grey frames with depth: nothing to track.
+class BlankSequence : public Dataset {
+ public:
+  explicit BlankSequence(size_t n) : n_(n) {}
+  size_t size() const override { return n_; }
+  Frame Get(size_t index) const override {
+    Frame f;
+    f.image = cv::Mat(120, 160, CV_8UC1, cv::Scalar(128));
+    f.depth = cv::Mat(120, 160, CV_32F, cv::Scalar(2.0f));
+    f.camera = PinholeCamera(130, 130, 79.5, 59.5, 160, 120);
+    f.T_cam_world = Pose::Identity();
+    f.timestamp = index / 30.0;
+    f.id = "blank/" + std::to_string(index);
+    return f;
+  }
+  std::string FrameId(size_t index) const override { return "blank/" + std::to_string(index); }
+  std::string kind() const override { return "blank"; }
+
+ private:
+  size_t n_;
+};
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
+  const std::string root = TempDir("bad");
+  SlamOptions options;
+  const auto run_on = [&](const Dataset& d, const std::string& name) {
+    SlamRun run = MakeRun(d, root + "/" + name);
+    run.predict = [](int64_t, const cv::Mat& gray, const cv::Mat&) {
+      BasisDepth b;
+      for (int i = 0; i < 4; ++i) b.bases.emplace_back(gray.size(), CV_32FC1, cv::Scalar(1.0f + i));
+      return b;
+    };
+    RunSlam(run, options);
+  };
+  // Textureless: the first frame names itself.
+  std::string e = ErrorOf([&] { run_on(BlankSequence(10), "blank"); });
+  EXPECT_NE(e.find("frame 0"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(root + "/blank"));
+  // Too short to do anything.
+  e = ErrorOf([&] { run_on(BlankSequence(1), "short"); });
+  EXPECT_NE(e.find("at least 2"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(root + "/short"));
+  // Images without depth in rgbd: a EuRoC sequence.
+  synth::SynthOptions o;
+  o.scenes = 1;
+  o.frames = 4;
+  o.format_scale = 0.25;
+  o.val_every = 0;
+  synth::WriteSynthFormat("euroc", o, root + "/euroc", true);
+  std::string euroc_dir;
+  for (const auto& entry : fs::directory_iterator(root + "/euroc")) euroc_dir = entry.path().string();
+  const auto euroc = OpenSequence(euroc_dir, "euroc");
+  e = ErrorOf([&] { run_on(*euroc, "nodepth"); });
+  EXPECT_NE(e.find("no depth image"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(root + "/nodepth"));
+  // A network output of the wrong size.
+  const auto sequence = OpenSequence(SequenceDir());
+  SlamRun run = MakeRun(*sequence, root + "/wrongsize");
+  run.predict = [](int64_t, const cv::Mat&, const cv::Mat&) {
+    BasisDepth b;
+    for (int i = 0; i < 4; ++i) b.bases.emplace_back(cv::Size(16, 16), CV_32FC1, cv::Scalar(1.0f));
+    return b;
+  };
+  e = ErrorOf([&] { RunSlam(run, options); });
+  EXPECT_NE(e.find("bases for a 160x120 input"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(root + "/wrongsize"));
+  // Invalid options name the key.
+  options.optimizer.window = 1;
+  e = ErrorOf([&] { RunSlam(MakeRun(*sequence, root + "/options"), options); });
+  EXPECT_EQ(e, "slam.optimizer.window = 1: must be >= 2");
+}
+
+}  // namespace
+}  // namespace bbc
