@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <sstream>
 #include <limits>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -16,6 +17,7 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Field("mode", mode);
   v.Section("tracker", tracker);
   v.Field("min_inliers", min_inliers);
+  v.Field("max_init_frames", max_init_frames);
   v.Field("ransac_px", ransac_px);
   v.Field("keyframe_translation", keyframe_translation);
   v.Field("keyframe_rotation_deg", keyframe_rotation_deg);
@@ -32,6 +34,7 @@ std::string FrontendOptions::Validate() const {
       .OneOf("mode", mode, {"rgbd", "gt-pose", "mono"})
       .Require(mode != "mono", "mode", mode, "not implemented yet (use rgbd or gt-pose)")
       .AtLeast("min_inliers", min_inliers, 6)
+      .AtLeast("max_init_frames", max_init_frames, 1)
       .Positive("ransac_px", ransac_px)
       .Positive("keyframe_translation", keyframe_translation)
       .Positive("keyframe_rotation_deg", keyframe_rotation_deg)
@@ -108,6 +111,10 @@ struct Odometry::Impl {
   int lost = 0;
   int segment = 0;
   int64_t frames = 0;
+  // Whether a frame had enough corners to start on (the frames before it are skipped), and
+  // the most usable corners seen before.
+  bool initialized = false;
+  int best_usable = 0;
   // Track id → index into `points` (points of the current segment only).
   std::unordered_map<int64_t, int> point_of_track;
   // gt-pose: a track's first keyframe observation, the start of its triangulation baseline.
@@ -390,15 +397,31 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
   result.tracks = m.tracker.Track(gray);
   m.ForgetDeadTracks();
 
-  if (index == 0) {
+  if (!m.initialized) {
     const Pose T_cam_world = m.Rgbd() ? Pose::Identity() : *gt_T_cam_world;
     m.MakeKeyframe(index, T_cam_world, depth);
     const int usable = m.Rgbd() ? m.TrackedPoints() : static_cast<int>(m.tracker.tracks().size());
+    m.best_usable = std::max(m.best_usable, usable);
     if (usable < m.options.min_inliers) {
-      BBC_THROW() << "frame 0: only " << usable << (m.Rgbd() ? " corners with depth" : " corners")
-                  << ", at least " << m.options.min_inliers
-                  << " needed (slam.frontend.min_inliers); is the sequence textureless?";
+      if (index + 1 >= m.options.max_init_frames) {
+        std::ostringstream frames;
+        frames << (index == 0 ? "frame 0" : "frames 0-" + std::to_string(index));
+        BBC_THROW() << frames.str() << ": only " << m.best_usable << (m.Rgbd() ? " corners with depth" : " corners")
+                    << ", at least " << m.options.min_inliers
+                    << " needed (slam.frontend.min_inliers); is the sequence textureless?";
+      }
+      // Not enough to start on: forget this frame and try the next one.
+      m.points.clear();
+      m.keyframes.clear();
+      m.point_of_track.clear();
+      m.first_observation.clear();
+      m.tracker.Clear();
+      ++m.frames;
+      result.initialized = false;
+      result.tracks = 0;
+      return result;
     }
+    m.initialized = true;
     result.T_cam_world = T_cam_world;
     result.keyframe = true;
     result.tracks = static_cast<int>(m.tracker.tracks().size());

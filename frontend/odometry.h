@@ -47,6 +47,10 @@ struct FrontendOptions {
   // Fewer PnP inliers (rgbd) or tracks than this: lost. At least 6 (RANSAC's minimal
   // sets take 5 points).
   int min_inliers = 30;
+  // Tracking starts at the first frame with min_inliers usable corners (corners with depth in
+  // rgbd); the frames before it are skipped (FrameResult::initialized false). No such frame
+  // among the first max_init_frames is an error (a textureless sequence).
+  int max_init_frames = 30;
   // RANSAC reprojection threshold, pixels.
   double ransac_px = 2.0;
   // Keyframe rules (see the file comment).
@@ -82,6 +86,8 @@ struct FrameResult {
   bool keyframe = false;
   // This frame lost tracking (its pose is the constant-velocity prediction).
   bool lost = false;
+  // False for the frames before tracking started (they have no pose).
+  bool initialized = true;
   // Tracks after KLT, and PnP inliers (rgbd; the tracks with map points in gt-pose).
   int tracks = 0;
   int inliers = 0;
@@ -98,9 +104,9 @@ class Odometry {
   // Processes the next frame: gray CV_8UC1 of the camera's size; depth CV_32F metres (0 =
   // none) of the same size in rgbd (ignored otherwise); the ground-truth T_cam_world in
   // gt-pose. Frame indices count the calls from 0. Throws bbc::Error naming the frame when
-  // an input is missing or has the wrong size or type, and when the first frame has fewer
-  // than min_inliers corners with usable depth (rgbd) or corners (gt-pose): a textureless
-  // start cannot be tracked.
+  // an input is missing or has the wrong size or type, and when none of the first
+  // max_init_frames frames has min_inliers corners with usable depth (rgbd) or corners
+  // (gt-pose): a textureless sequence cannot be tracked.
   FrameResult Process(const cv::Mat& gray, const cv::Mat& depth, const std::optional<Pose>& gt_T_cam_world,
                       double timestamp);
 

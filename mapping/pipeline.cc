@@ -189,7 +189,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   std::deque<KeyframeRecord*> pending;
   std::vector<StampedPose> trajectory;
   std::vector<Pose> estimate_with_gt, gt_poses;
-  int skipped_keyframes = 0, lost_frames = 0;
+  int skipped_keyframes = 0, lost_frames = 0, skipped_frames = 0;
   int num_bases = 0;
 
   // Map points for the optimizer: the front end's, observations in network pixels.
@@ -281,6 +281,11 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       Timer t;
       const FrameResult r = odometry.Process(gray, frame.depth, frame.T_cam_world, frame.timestamp);
       clock.Add("tracking", t.ElapsedSeconds());
+      if (!r.initialized) {
+        ++skipped_frames;
+        progress.Advance();
+        continue;
+      }
       lost_frames += r.lost;
       trajectory.push_back({frame.timestamp, r.T_cam_world});
       if (frame.T_cam_world) {
@@ -327,6 +332,11 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     }
   }
   collect(true);
+  if (trajectory.empty()) {
+    BBC_THROW() << "frames 0-" << frames - 1 << ": tracking never started (every frame had fewer than "
+                << "slam.frontend.min_inliers = " << options.frontend.min_inliers
+                << " usable corners); is the sequence textureless?";
+  }
 
   // "After LBA": every keyframe's estimate before GBA (left keyframes keep their last one).
   std::vector<KeyframeRecord*> dense;
@@ -432,6 +442,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   metrics["dense_keyframes"] = static_cast<int64_t>(dense.size());
   metrics["skipped_keyframes"] = skipped_keyframes;
   metrics["lost_frames"] = lost_frames;
+  metrics["frames_before_tracking"] = skipped_frames;
   metrics["segments"] = odometry.segments();
   metrics["map_points"] = static_cast<int64_t>(odometry.points().size());
   metrics["marginalized"] = optimizer.num_marginalized();

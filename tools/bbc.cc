@@ -120,10 +120,12 @@ int Main(int argc, char** argv) {
   demo_config.Add(demo_cmd, "configs/demo.yaml");
   DemoOptions demo;
   demo_cmd->add_option("--out", demo.out, "Output folder")->capture_default_str();
+  demo_cmd->add_option("--slam-config", demo.slam_config, "SLAM config of the last step")->capture_default_str();
   demo_cmd->callback([&] { run = [&] { RunDemo(demo_config.Load(), demo); }; });
 
   // bbc slam
   AddSlamCommand(app, run);
+  AddAblateCommand(app, run);
 
   // bbc data …
   CLI::App* data_cmd = app.add_subcommand("data", "Inspect datasets and pre-extract FAST corners");

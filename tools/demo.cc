@@ -7,6 +7,7 @@
 #include "common/logging.h"
 #include "data/synth_dataset.h"
 #include "tools/net_tools.h"
+#include "tools/slam_command.h"
 
 namespace bbc {
 
@@ -18,7 +19,7 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   config.data.path = data;
   WriteFileAtomic(options.out + "/config.yaml", OptionsToYaml(config));
 
-  LogInfo("demo 1/4: rendering the synthetic dataset (sparse-to-dense NYUv2 layout) into " + data);
+  LogInfo("demo 1/5: rendering the synthetic dataset (sparse-to-dense NYUv2 layout) into " + data);
   const synth::SynthSummary summary = synth::WriteSynthFormat("nyu-h5", config.synth, data, true);
   std::printf("demo: %d scenes, %d frames in %.1f s -> %s\n", summary.scenes, summary.frames,
               summary.seconds, summary.out.c_str());
@@ -30,17 +31,36 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   preview.height = 240;
   synth::WriteSynthFormat("native", preview, options.out + "/preview", true);
 
-  LogInfo("demo 2/4: training the tiny BBC-Net");
+  LogInfo("demo 2/5: training the tiny BBC-Net");
   const std::string train = options.out + "/train";
   RunTrainCommand(config, train, "", -1);
 
-  LogInfo("demo 3/4: evaluating on the held-out scenes");
+  LogInfo("demo 3/5: evaluating on the held-out scenes");
   config.data.split = "test";
   RunEvalCommand(config, train + "/checkpoints/best.pt", options.out + "/eval");
-  LogInfo("demo 4/4: exporting the best checkpoint to ONNX and TorchScript");
+  LogInfo("demo 4/5: exporting the best checkpoint to ONNX and TorchScript");
   RunExportCommand(config, train + "/checkpoints/best.pt", "both", options.out + "/export");
+
+  LogInfo("demo 5/5: SLAM (rgbd) with the exported model on a synthetic TUM sequence of an unseen room");
+  synth::SynthOptions sequence = config.synth;
+  sequence.scenes = 1;
+  sequence.frames = options.sequence_frames;
+  sequence.seed = config.synth.seed + 1;  // other rooms than the training set's
+  sequence.val_every = 0;
+  const std::string tum = options.out + "/sequence";
+  synth::WriteSynthFormat("tum", sequence, tum, true);
+  SlamCommandOptions slam;
+  slam.sequence = tum + "/rgbd_dataset_freiburg3_synth_0000";
+  slam.format = "tum";
+  slam.model = options.out + "/export/model.onnx";
+  slam.mode = "rgbd";
+  slam.config = options.slam_config;
+  slam.out = options.out + "/slam";
+  slam.overwrite = true;
+  RunSlamCommand(slam);
   std::printf("demo: pictures: %s/preview/scene_0000/{preview,overview,trajectory}.png, "
-              "%s/curves.png, %s/samples/\n", options.out.c_str(), train.c_str(), train.c_str());
+              "%s/curves.png, %s/samples/\ndemo: SLAM report: %s/slam/report.html\n", options.out.c_str(),
+              train.c_str(), train.c_str(), options.out.c_str());
 }
 
 }  // namespace bbc

@@ -4,10 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "common/check.h"
 #include "common/config.h"
+#include "common/file_util.h"
+#include "common/progress.h"
 #include "data/dataset.h"
+#include "data/synth_dataset.h"
 #include "mapping/pipeline.h"
 #include "runtime/predictor.h"
 #include "train/project_config.h"
@@ -36,15 +40,46 @@ struct CameraFile {
   }
 };
 
+
+// The network side of a run: the model on the worker thread, at its training scale
+// (augment.resize_height of the config it carries) for images of `image_size`.
+SlamRun NetworkRun(const std::string& model, cv::Size image_size) {
+  std::shared_ptr<Predictor> predictor(Predictor::Open(model));
+  int height = image_size.height;
+  const auto it = predictor->info().metadata.find("bbc.config");
+  if (it != predictor->info().metadata.end()) {
+    ProjectConfig trained;
+    LoadOptionsFromText(it->second, model + " (bbc.config)", {}, trained);
+    if (trained.augment.enabled) height = std::min(height, trained.augment.resize_height);
+  }
+  const int width = static_cast<int>(std::lround(static_cast<double>(image_size.width) * height / image_size.height));
+  if (width < predictor->info().stride || height < predictor->info().stride) {
+    BBC_THROW() << model << ": network input " << width << "x" << height << " is smaller than the model's stride "
+                << predictor->info().stride;
+  }
+  SlamRun run;
+  run.predict = [predictor](int64_t, const cv::Mat& gray, const cv::Mat& sparse) {
+    return predictor->Predict(gray, sparse);
+  };
+  run.network_size = cv::Size(width, height);
+  run.model_name = model;
+  return run;
+}
+
+SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::string>& overrides) {
+  SlamConfig config;
+  LoadOptions(path, overrides, VisitFn([&](OptionsVisitor& v) { config.Visit(v); }));
+  const std::string invalid = config.slam.Validate();
+  if (!invalid.empty()) BBC_THROW() << (path.empty() ? std::string("config") : path) << ": " << invalid;
+  return config.slam;
+}
+
 }  // namespace
 
 void RunSlamCommand(const SlamCommandOptions& o) {
-  SlamConfig config;
   std::vector<std::string> overrides = o.overrides;
   if (!o.mode.empty()) overrides.push_back("slam.frontend.mode=" + o.mode);
-  LoadOptions(o.config, overrides, VisitFn([&](OptionsVisitor& v) { config.Visit(v); }));
-  const std::string invalid = config.slam.Validate();
-  if (!invalid.empty()) BBC_THROW() << (o.config.empty() ? std::string("config") : o.config) << ": " << invalid;
+  const SlamOptions options = LoadSlamOptions(o.config, overrides);
 
   DatasetOptions data;
   data.kind = o.format;
@@ -70,37 +105,18 @@ void RunSlamCommand(const SlamCommandOptions& o) {
   const auto sequence = OpenDataset(data);
   if (sequence->size() == 0) BBC_THROW() << "--sequence " << o.sequence << ": no frames";
 
-  std::shared_ptr<Predictor> predictor(Predictor::Open(o.model));
-  // The network runs at its training scale (augment.resize_height of the config it carries).
   const Frame first = sequence->Get(0);
   if (camera_size.area() > 0 && camera_size != first.image.size()) {
     BBC_THROW() << o.camera << ": width x height " << camera_size.width << "x" << camera_size.height
                 << " does not match the images (" << first.image.cols << "x" << first.image.rows << ")";
   }
-  int height = first.image.rows;
-  const auto it = predictor->info().metadata.find("bbc.config");
-  if (it != predictor->info().metadata.end()) {
-    ProjectConfig trained;
-    LoadOptionsFromText(it->second, o.model + " (bbc.config)", {}, trained);
-    if (trained.augment.enabled) height = std::min(height, trained.augment.resize_height);
-  }
-  const int width = static_cast<int>(std::lround(static_cast<double>(first.image.cols) * height / first.image.rows));
-  if (width < predictor->info().stride || height < predictor->info().stride) {
-    BBC_THROW() << o.model << ": network input " << width << "x" << height << " is smaller than the model's stride "
-                << predictor->info().stride;
-  }
-  SlamRun run;
+  SlamRun run = NetworkRun(o.model, first.image.size());
   run.sequence = sequence.get();
-  run.predict = [predictor](int64_t, const cv::Mat& gray, const cv::Mat& sparse) {
-    return predictor->Predict(gray, sparse);
-  };
-  run.network_size = cv::Size(width, height);
   const std::string mesh = o.sequence + "/mesh.ply";
   if (std::filesystem::is_regular_file(mesh)) run.ground_truth_mesh = mesh;
   run.out = o.out;
   run.overwrite = o.overwrite;
-  run.model_name = o.model;
-  const SlamSummary summary = RunSlam(run, config.slam);
+  const SlamSummary summary = RunSlam(run, options);
   std::printf("%s\nslam: %d frames, %d keyframes -> %s/report.html\n", summary.table.c_str(), summary.frames,
               summary.keyframes, summary.out.c_str());
 }
@@ -123,6 +139,125 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--out", options->out, "Output folder")->required();
   cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
   cmd->callback([&run, options] { run = [options] { RunSlamCommand(*options); }; });
+}
+
+
+void RunAblateCommand(const AblateCommandOptions& o) {
+  BBC_CHECK(o.sequences >= 1 && o.sequences <= 100) << "--sequences " << o.sequences << ": must be in [1, 100]";
+  BBC_CHECK(o.frames >= 10) << "--frames " << o.frames << ": at least 10 are needed";
+  for (const std::string* m : {&o.model_qu, &o.model_b, &o.model_bc}) {
+    if (!std::filesystem::is_regular_file(*m)) BBC_THROW() << "model " << *m << ": no such file";
+  }
+  const SlamOptions base = LoadSlamOptions(o.config, o.overrides);
+  ProjectConfig world;
+  LoadOptions(o.synth_config, {}, world);
+  StagingDir staging(o.out, o.overwrite);
+  // The rows: which model, which stage, all or confident pixels, and which APE.
+  struct Row {
+    std::string name, run, stage;
+    bool confident;
+    std::string ape;
+  };
+  const std::vector<Row> rows = {
+      {"Sp (map points)", "qu", "Sp", false, "frames"},
+      {"Qu-R", "qu", "network fit", false, "frames"},
+      {"+B", "b", "network fit", false, "frames"},
+      {"+B,C", "full", "network fit", true, "frames"},
+      {"+full (LBA + GBA)", "full", "after GBA", true, "keyframes_final"},
+      {"+full,M (marginalization)", "full_m", "after GBA", true, "keyframes_final"},
+      {"linear fill (baseline)", "qu", "linear fill", false, "frames"},
+  };
+  std::vector<std::vector<std::pair<double, double>>> cells(rows.size());
+  ProgressBar progress("ablate", 4 * o.sequences, "runs");
+  for (int k = 0; k < o.sequences; ++k) {
+    synth::SynthOptions s = world.synth;
+    s.scenes = 1;
+    s.frames = o.frames;
+    s.seed = o.seed + k;
+    s.val_every = 0;
+    const std::string seq_root = staging.path() + "/sequence_" + std::to_string(k);
+    synth::WriteSynthFormat("tum", s, seq_root, true);
+    DatasetOptions data;
+    data.kind = "tum";
+    data.path = seq_root + "/rgbd_dataset_freiburg3_synth_0000";
+    const auto sequence = OpenDataset(data);
+    const cv::Size size = sequence->Get(0).image.size();
+    std::map<std::string, Json> metrics;
+    for (const std::string& name : {"qu", "b", "full", "full_m"}) {
+      SlamOptions options = base;
+      options.global_ba = name == "full" || name == "full_m";
+      options.optimizer.marginalize = name == "full_m";
+      SlamRun run = NetworkRun(name == "qu" ? o.model_qu : name == "b" ? o.model_b : o.model_bc, size);
+      run.sequence = sequence.get();
+      run.ground_truth_mesh = data.path + "/mesh.ply";
+      run.out = staging.path() + "/runs/sequence_" + std::to_string(k) + "_" + name;
+      metrics[name] = RunSlam(run, options).metrics;
+      progress.Advance();
+    }
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const Json& m = metrics.at(rows[r].run);
+      const double rmse = m.at("depth").at(rows[r].stage).at(rows[r].confident ? "confident" : "all").at("rmse_m");
+      cells[r].emplace_back(rmse, m.at("ape").at(rows[r].ape).at("rmse").get<double>());
+    }
+  }
+  std::string md = "| row |", rule = "|---|", csv = "row";
+  for (int k = 0; k < o.sequences; ++k) {
+    md += " seq " + std::to_string(k) + " depth RMSE (m) | seq " + std::to_string(k) + " APE (m) |";
+    rule += "---|---|";
+    csv += ",seq" + std::to_string(k) + "_depth_rmse_m,seq" + std::to_string(k) + "_ape_m";
+  }
+  md += " mean depth RMSE (m) | mean APE (m) |\n" + rule + "---|---|\n";
+  csv += ",mean_depth_rmse_m,mean_ape_m\n";
+  for (size_t r = 0; r < rows.size(); ++r) {
+    double depth = 0, ape = 0;
+    md += "| " + rows[r].name + " |";
+    csv += rows[r].name;
+    for (const auto& [d, a] : cells[r]) {
+      char cell[64];
+      std::snprintf(cell, sizeof(cell), " %.4f | %.4f |", d, a);
+      md += cell;
+      std::snprintf(cell, sizeof(cell), ",%.6f,%.6f", d, a);
+      csv += cell;
+      depth += d / o.sequences;
+      ape += a / o.sequences;
+    }
+    char cell[96];
+    std::snprintf(cell, sizeof(cell), " %.4f | %.4f |\n", depth, ape);
+    md += cell;
+    std::snprintf(cell, sizeof(cell), ",%.6f,%.6f\n", depth, ape);
+    csv += cell;
+  }
+  md += "\nDepth RMSE over the keyframes against the ground-truth depth: all pixels for Sp (at the map points), "
+        "Qu-R, +B and the linear fill; confident pixels (confidence > slam.optimizer.min_confidence) from +B,C on. "
+        "APE: every frame of the front end, or the keyframes after GBA for the +full rows (SE(3) alignment).\n";
+  WriteFileAtomic(staging.path() + "/ablation.md", md);
+  WriteFileAtomic(staging.path() + "/ablation.csv", csv);
+  staging.Commit();
+  progress.Finish();
+  std::printf("%s\nablate: %s/ablation.md, ablation.csv\n", md.c_str(), o.out.c_str());
+}
+
+void AddAblateCommand(CLI::App& app, std::function<void()>& run) {
+  CLI::App* cmd = app.add_subcommand("ablate", "The paper's SLAM ablation (Sp, Qu-R, +B, +B,C, +full, +full,M) on "
+                                              "synthetic sequences");
+  auto options = std::make_shared<AblateCommandOptions>();
+  cmd->add_option("--model-qu", options->model_qu, "Exported Qu et al.-R model (no balance loss, no confidence)")
+      ->required();
+  cmd->add_option("--model-b", options->model_b, "Exported model trained with the balance loss")->required();
+  cmd->add_option("--model-bc", options->model_bc, "Exported model with the balance loss and confidence")->required();
+  cmd->add_option("--sequences", options->sequences, "Synthetic sequences")->capture_default_str();
+  cmd->add_option("--seed", options->seed, "Seed of the first sequence's room")->capture_default_str();
+  cmd->add_option("--frames", options->frames, "Frames per sequence")->capture_default_str();
+  cmd->add_option("--synth-config", options->synth_config, "Config whose synth section renders the sequences")
+      ->capture_default_str();
+  cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();
+  cmd->add_option("--set", options->overrides, "Override a SLAM config key")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--out", options->out, "Output folder")->required();
+  cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
+  cmd->callback([&run, options] { run = [options] { RunAblateCommand(*options); }; });
 }
 
 }  // namespace bbc

@@ -27,10 +27,31 @@ struct SlamCommandOptions {
   bool overwrite = false;
 };
 
+struct AblateCommandOptions {
+  // Exported models: Qu et al.-R (no balance loss, no confidence), balanced training (+B),
+  // and balanced training with confidence (+B,C, and the optimization rows).
+  std::string model_qu, model_b, model_bc;
+  // Synthetic TUM sequences (rooms never seen in training: seeds seed, seed + 1, …).
+  int sequences = 3;
+  int seed = 101;
+  int frames = 90;
+  // The synthetic world's options (section synth) and the SLAM config.
+  std::string synth_config = "configs/demo.yaml";
+  std::string config = "configs/slam.yaml";
+  std::vector<std::string> overrides;
+  std::string out;
+  bool overwrite = false;
+};
+
+// `bbc ablate`: the paper's Tables 5–6 on synthetic sequences (rows Sp, Qu-R, +B, +B,C,
+// +full, +full,M; depth RMSE and APE per sequence) into ablation.md and ablation.csv.
+void RunAblateCommand(const AblateCommandOptions& options);
+
 // Runs `bbc slam` and prints the metrics table and the report's path. Throws bbc::Error.
 void RunSlamCommand(const SlamCommandOptions& options);
 
-// Registers the subcommand; its callback sets `run`.
+// Register the subcommands; their callbacks set `run`.
 void AddSlamCommand(CLI::App& app, std::function<void()>& run);
+void AddAblateCommand(CLI::App& app, std::function<void()>& run);
 
 }  // namespace bbc

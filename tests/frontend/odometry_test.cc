@@ -269,19 +269,50 @@ TEST_F(OdometryTest, TexturelessStartThrowsNamingFrameZero) {
   const PinholeCamera& camera = room_a_->camera;
   const cv::Mat grey(camera.height(), camera.width(), CV_8UC1, cv::Scalar(128));
   const cv::Mat depth(camera.height(), camera.width(), CV_32F, cv::Scalar(2.0f));
-  Odometry rgbd(Mode("rgbd"), camera);
+  const auto FirstFrameOnly = [](const std::string& mode) {
+    FrontendOptions o = Mode(mode);
+    o.max_init_frames = 1;  // the first frame must do
+    return o;
+  };
+  Odometry rgbd(FirstFrameOnly("rgbd"), camera);
   const std::string message = ErrorOf([&] { rgbd.Process(grey, depth, std::nullopt, 0.0); });
   EXPECT_EQ(message,
             "frame 0: only 0 corners with depth, at least 30 needed (slam.frontend.min_inliers); is the sequence "
             "textureless?");
-  Odometry gt(Mode("gt-pose"), camera);
+  Odometry gt(FirstFrameOnly("gt-pose"), camera);
   EXPECT_EQ(ErrorOf([&] { gt.Process(grey, cv::Mat(), Pose::Identity(), 0.0); }),
             "frame 0: only 0 corners, at least 30 needed (slam.frontend.min_inliers); is the sequence textureless?");
   // Texture but no depth anywhere: the same for rgbd.
-  Odometry no_depth(Mode("rgbd"), camera);
+  Odometry no_depth(FirstFrameOnly("rgbd"), camera);
   const cv::Mat zeros(camera.height(), camera.width(), CV_32F, cv::Scalar(0.0f));
   EXPECT_NE(ErrorOf([&] { no_depth.Process(room_a_->gray[0], zeros, std::nullopt, 0.0); }).find("frame 0: only 0 corners with depth"),
             std::string::npos);
+}
+
+// Tracking starts at the first frame with enough corners: blank frames before it are skipped
+// (no pose), and a sequence that stays blank for max_init_frames frames is an error.
+TEST_F(OdometryTest, BlankFramesBeforeTheFirstTexturedOneAreSkipped) {
+  const Clip& clip = *room_a_;
+  const cv::Mat grey(clip.camera.height(), clip.camera.width(), CV_8UC1, cv::Scalar(128));
+  FrontendOptions options = Mode("rgbd");
+  options.max_init_frames = 3;
+  Odometry odometry(options, clip.camera);
+  EXPECT_FALSE(odometry.Process(grey, clip.depth[0], std::nullopt, 0.0).initialized);
+  EXPECT_FALSE(odometry.Process(grey, clip.depth[0], std::nullopt, 0.1).initialized);
+  EXPECT_TRUE(odometry.points().empty());
+  const FrameResult started = odometry.Process(clip.gray[0], clip.depth[0], std::nullopt, 0.2);
+  EXPECT_TRUE(started.initialized);
+  EXPECT_TRUE(started.keyframe);
+  EXPECT_EQ(started.index, 2);
+  ASSERT_EQ(odometry.keyframes().size(), 1u);
+  EXPECT_EQ(odometry.keyframes()[0], 2);
+  EXPECT_TRUE(odometry.Process(clip.gray[1], clip.depth[1], std::nullopt, 0.3).initialized);
+  Odometry blank(options, clip.camera);
+  blank.Process(grey, clip.depth[0], std::nullopt, 0.0);
+  blank.Process(grey, clip.depth[0], std::nullopt, 0.1);
+  EXPECT_EQ(ErrorOf([&] { blank.Process(grey, clip.depth[0], std::nullopt, 0.2); }),
+            "frames 0-2: only 0 corners with depth, at least 30 needed (slam.frontend.min_inliers); is the sequence "
+            "textureless?");
 }
 
 TEST_F(OdometryTest, MissingOrWrongInputsThrowNamingTheFrame) {

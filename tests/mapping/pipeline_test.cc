@@ -206,9 +206,10 @@ TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
     };
     RunSlam(run, options);
   };
-  // Textureless: the first frame names itself.
+  // Textureless: tracking never starts.
   std::string e = ErrorOf([&] { run_on(BlankSequence(10), "blank"); });
-  EXPECT_NE(e.find("frame 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("frames 0-9"), std::string::npos) << e;
+  EXPECT_NE(e.find("textureless"), std::string::npos) << e;
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(root + "/blank"));
   // Too short to do anything.

@@ -44,7 +44,7 @@ TEST(Cli, VersionAndHelpOnEverySubcommand) {
   EXPECT_EQ(version.code, 0);
   EXPECT_EQ(version.out.rfind("bbc 0.", 0), 0u) << version.out;
   for (const char* command : {"", "synth", "demo", "bench", "bench synth", "bench data", "bench net",
-                              "data", "data show", "data stats", "data extract-fast", "info", "train", "eval", "export", "infer", "bench runtime", "bench train"}) {
+                              "data", "data show", "data stats", "data extract-fast", "info", "train", "eval", "export", "infer", "bench runtime", "bench train", "slam", "ablate"}) {
     const Result help = RunBbc(std::string(command) + " --help");
     EXPECT_EQ(help.code, 0) << command;
     EXPECT_NE(help.out.find("Usage:"), std::string::npos) << command;
@@ -281,6 +281,56 @@ TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
   EXPECT_GT(rmse, 0.0);
   EXPECT_NEAR(EvalRmse(dir + "/eval_onnx/eval.csv"), rmse, 1e-4 * rmse);
   EXPECT_NEAR(EvalRmse(dir + "/eval_pt/eval.csv"), rmse, 1e-4 * rmse);
+}
+
+
+// `bbc slam` end to end through the CLI (an exported, freshly initialized tiny model: the
+// pipeline, not the network, is under test here), and its bad input: one line, non-zero
+// exit, nothing written.
+TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
+  const std::string dir = Fresh("slam");
+  const std::string source = BBC_SOURCE_DIR;
+  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.scenes=1 "
+                   "--set synth.frames=24 --set synth.val_every=0 --out " + dir + "/seq").code, 0);
+  const std::string seq = dir + "/seq/rgbd_dataset_freiburg3_synth_0000";
+  ASSERT_TRUE(fs::is_regular_file(seq + "/mesh.ply"));
+  ASSERT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --format onnx --out " + dir + "/model").code, 0);
+  const std::string base = "--quiet slam --config " + source + "/configs/slam.yaml --format tum --model " + dir +
+                           "/model/model.onnx ";
+  const Result ok = RunBbc(base + "--sequence " + seq + " --mode rgbd --out " + dir + "/out");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("linear fill"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("report.html"), std::string::npos) << ok.out;
+  for (const char* f : {"trajectory.txt", "keyframes.txt", "metrics.json", "report.html"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir + "/out/" + f)) << f;
+  }
+  // The network ran at its training scale: the depth PNGs are 160x120 for 320x240 images.
+  const std::string keyframe0 = dir + "/out/depth/fit/000000.png";
+  ASSERT_TRUE(fs::is_regular_file(keyframe0));
+
+  struct Case {
+    std::string args, needle, out;
+  };
+  std::ofstream(dir + "/camera.yaml") << "fx: 400\nfy: 400\ncx: 160\n";
+  std::ofstream(dir + "/bad.yaml") << "slam:\n  optimizer:\n    windw: 4\n";
+  const std::vector<Case> cases = {
+      {base + "--sequence " + dir + "/nothing --out " + dir + "/o1", "--sequence", dir + "/o1"},
+      {base + "--sequence " + seq + " --camera " + dir + "/camera.yaml --out " + dir + "/o2", "cy missing", dir + "/o2"},
+      {"--quiet slam --config " + dir + "/bad.yaml --format tum --model " + dir + "/model/model.onnx --sequence " + seq +
+           " --out " + dir + "/o3", "windw", dir + "/o3"},
+      {base + "--sequence " + seq + " --mode mono --out " + dir + "/o4", "not implemented", dir + "/o4"},
+      {base + "--sequence " + seq + " --out " + dir + "/out", "exists", ""},
+      {"--quiet slam --format tum --model " + seq + "/mesh.ply --sequence " + seq + " --out " + dir + "/o5", "mesh.ply",
+       dir + "/o5"},
+  };
+  for (const Case& c : cases) {
+    const Result r = RunBbc(c.args);
+    EXPECT_NE(r.code, 0) << c.args;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    if (!c.out.empty()) EXPECT_FALSE(fs::exists(c.out)) << c.out;
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html")) << "an existing output is kept";
 }
 
 }  // namespace
