@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # Reproduces RESULTS.md on the demo's world (8 rooms × 60 frames, rooms 3 and 7 held out):
-#   1. five variants × 3 seeds at the demo's training budget (configs/demo.yaml): Qu et al.-R,
-#      split only, balance only, full BBC-Net (split + balance + confidence) and the demo's
-#      default (balance + confidence, no split), each next to the nearest and linear fill of
-#      the same points;
-#   2. the demo's default trained 3× longer (the "longer run"), and as diagnostics the same
-#      with net.fill_basis = add at 3× and 4×;
+#   1. six variants × 3 seeds at the demo's training budget (configs/demo.yaml): Qu et al.-R,
+#      split only, balance only, full BBC-Net (split + balance + confidence), the demo's
+#      default (balance + confidence, no split) and demo_both (the demo + the longer run's
+#      sparse.protocol = fast_or_random and net.fill_basis = add), each next to the nearest
+#      and linear fill of the same points;
+#   2. the "longer run": the demo + fast_or_random + fill_basis add, 3× longer; as diagnostics
+#      the demo's own recipe 3× longer, fill_basis add alone at 3× and 4×, fast_or_random alone;
 #   3. input ablations (the sparse input zeroed / its depths shuffled) of the demo's and the
 #      long run's checkpoints;
 #   4. the split diagnostic: split-trained and unsplit networks fitted to their own input
 #      points (the protocol) and to as many other points (eval.fit_points = disjoint);
 #   5. PASS / FAIL lines for the targets of RESULTS.md.
-# Usage: bash scripts/results.sh [OUT=out/results]   (≈ 2.5 h on 2 cores; finished runs are
+# Usage: bash scripts/results.sh [OUT=out/results]   (≈ 3.5 h on 2 cores; finished runs are
 # kept, an interrupted training resumes from its newest checkpoint)
 # JOBS (default 2) trainings run at once, with 2 / JOBS threads each: on 2 cores two
 # one-thread runs finish 1.4× sooner than one after the other with two threads.
@@ -33,7 +34,9 @@ variant[balance_only]="--set net.confidence_head=false --set loss.balance_weight
 variant[bbcnet]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=true"
 variant[demo]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=false"
 variant[demo_plain]="--set net.confidence_head=true --set loss.balance_weight=0.1 --set sparse.split=false --set net.input_fill=none"
-names="qu2020_r split_only balance_only bbcnet demo"
+# The longer run's recipe at the demo's budget (3 seeds).
+variant[demo_both]="${variant[demo]} --set sparse.protocol=fast_or_random --set net.fill_basis=add"
+names="qu2020_r split_only balance_only bbcnet demo demo_both"
 # The paper's plain input, a diagnostic of the input fill: one seed.
 diagnostics="demo_plain"
 epochs=$(awk '$1 == "epochs:" { print $2; exit }' configs/demo.yaml)
@@ -67,14 +70,23 @@ pool() {
   "$@" &
 }
 
-# The two long runs first (they take longest): the demo's recipe 3× longer (the longer run
-# of the checks) and, as a diagnostic, the same with the fill added to the first basis.
+# The long runs first (they take longest). The longer run of the checks: the demo's network
+# and losses 3x longer, trained on FAST or random points per sample with the fill added to
+# the first basis (sparse.protocol = fast_or_random, net.fill_basis = add: the longer budget
+# lets one network learn both protocols; at the demo's budget the same recipe trades the FAST
+# row for the random one, see demo_both). Diagnostics: the demo's own recipe 3x longer
+# (long_fast), with the fill basis alone at 3x and 4x, and fast_or_random alone.
+long_recipe="--set sparse.protocol=fast_or_random --set net.fill_basis=add"
 # shellcheck disable=SC2086
-pool train_eval "$out/long" ${variant[demo]} --set train.seed=0 --set train.epochs=$((3 * epochs))
+pool train_eval "$out/long" ${variant[demo]} $long_recipe --set train.seed=0 --set train.epochs=$((3 * epochs))
+# shellcheck disable=SC2086
+pool train_eval "$out/long_fast" ${variant[demo]} --set train.seed=0 --set train.epochs=$((3 * epochs))
 # shellcheck disable=SC2086
 pool train_eval "$out/long_fill_basis" ${variant[demo]} --set net.fill_basis=add --set train.seed=0 --set train.epochs=$((3 * epochs))
 # shellcheck disable=SC2086
 pool train_eval "$out/long4_fill_basis" ${variant[demo]} --set net.fill_basis=add --set train.seed=0 --set train.epochs=$((4 * epochs))
+# shellcheck disable=SC2086
+pool train_eval "$out/long_fast_or_random" ${variant[demo]} --set sparse.protocol=fast_or_random --set train.seed=0 --set train.epochs=$((3 * epochs))
 for seed in 0 1 2; do
   for name in $names; do
     # shellcheck disable=SC2086
@@ -86,10 +98,10 @@ for name in $diagnostics; do
   pool train_eval "$out/$name/seed0" ${variant[$name]} --set train.seed=0
 done
 wait
-for run in "$out"/long*/ $(for name in $names; do echo "$out/$name"/seed{0,1,2}; done) $(for name in $diagnostics; do echo "$out/$name/seed0"; done); do
+for run in "$out"/long/ "$out"/long_*/ "$out"/long4_*/ $(for name in $names; do echo "$out/$name"/seed{0,1,2}; done) $(for name in $diagnostics; do echo "$out/$name/seed0"; done); do
   [ -f "$run/eval/eval.csv" ] || { echo "results: $run has no evaluation (see $run/log.txt); rerun the script" >&2; exit 1; }
 done
-for run in "$out"/demo/seed* "$out/long"; do
+for run in "$out"/demo/seed* "$out/long" "$out/long_fast"; do
   pool eval_again "$run" eval_zero --set eval.input=zero
   pool eval_again "$run" eval_shuffle --set eval.input=shuffle
 done
@@ -139,17 +151,19 @@ rule="|---|---|---|---|---|---|---|---|---|"
     for name in $names; do echo "| $name | $(stats "$1" "$2" network "$out/$name"/seed*/eval/eval.csv) |"; done
     for name in $diagnostics; do echo "| $name (seed 0) | $(stats "$1" "$2" network "$out/$name/seed0/eval/eval.csv") |"; done
     for fill in "nearest fill" "linear fill"; do echo "| $fill (same points) | $(stats "$1" "$2" "$fill" "$out"/demo/seed*/eval/eval.csv) |"; done
-    echo "| demo, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long/eval/eval.csv") |"
+    echo "| **longer run**: demo + fast_or_random + fill_basis add, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long/eval/eval.csv") |"
+    echo "| demo, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long_fast/eval/eval.csv") |"
     echo "| demo + fill_basis add, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long_fill_basis/eval/eval.csv") |"
     echo "| demo + fill_basis add, 4× longer (seed 0) | $(stats "$1" "$2" network "$out/long4_fill_basis/eval/eval.csv") |"
+    echo "| demo + fast_or_random, 3× longer (seed 0) | $(stats "$1" "$2" network "$out/long_fast_or_random/eval/eval.csv") |"
   done
   echo
   echo "#### Input ablation: the same checkpoints, the network's sparse input zeroed or its depths shuffled among the points (the fit keeps the real points)"
   echo
   echo "| checkpoint | input | fast, noise: RMSE (m) | × linear fill | random, exact: RMSE (m) | × linear fill |"
   echo "|---|---|---|---|---|---|"
-  for run in demo long; do
-    files=("$out/long")
+  for run in demo long long_fast; do
+    files=("$out/$run")
     [ "$run" = demo ] && files=("$out"/demo/seed*)
     for input in eval eval_zero eval_shuffle; do
       label=${input#eval_}

@@ -357,6 +357,20 @@ int Main(int argc, char** argv) {
     };
   });
 
+  CLI::App* bench_slam = bench_cmd->add_subcommand("slam", "The whole SLAM pipeline's frames/s, time per stage and memory");
+  SlamBenchmarkOptions bench_slam_options;
+  std::string bench_slam_out = "bench/slam.json";
+  bench_slam->add_option("--frames", bench_slam_options.frames, "Frames of the tiny model's sequence")->capture_default_str();
+  bench_slam->add_option("--paper-frames", bench_slam_options.paper_frames, "Frames of the paper model's run")
+      ->capture_default_str();
+  bench_slam->add_option("--out", bench_slam_out, "Result file")->capture_default_str();
+  bench_slam->callback([&] {
+    run = [&] {
+      const Json result = RunSlamBenchmark(bench_slam_options);
+      WriteBenchmarkFile(bench_slam_out, "slam", result);
+      std::printf("%s\nwritten: %s\n", result.dump(2).c_str(), bench_slam_out.c_str());
+    };
+  });
   CLI::App* bench_optimizer = bench_cmd->add_subcommand("optimizer", "LBA / GBA time on one thread, with and without marginalization");
   OptimizerBenchmarkOptions bench_optimizer_options;
   std::string bench_optimizer_out = "bench/optimizer.json";

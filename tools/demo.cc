@@ -42,15 +42,10 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   RunExportCommand(config, train + "/checkpoints/best.pt", "both", options.out + "/export");
 
   LogInfo("demo 5/5: SLAM (rgbd) with the exported model on a synthetic TUM sequence of an unseen room");
-  synth::SynthOptions sequence = config.synth;
-  sequence.scenes = 1;
-  sequence.frames = options.sequence_frames;
-  sequence.seed = config.synth.seed + 1;  // other rooms than the training set's
-  sequence.val_every = 0;
-  const std::string tum = options.out + "/sequence";
-  synth::WriteSynthFormat("tum", sequence, tum, true);
   SlamCommandOptions slam;
-  slam.sequence = tum + "/rgbd_dataset_freiburg3_synth_0000";
+  // Another seed: other rooms than the training set's.
+  slam.sequence = WriteSyntheticSequence(config.synth, options.sequence_frames, config.synth.seed + 1,
+                                         options.out + "/sequence");
   slam.format = "tum";
   slam.model = options.out + "/export/model.onnx";
   slam.mode = "rgbd";

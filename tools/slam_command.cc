@@ -5,11 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <tuple>
 
 #include "common/check.h"
 #include "common/config.h"
 #include "common/file_util.h"
+#include "common/process.h"
 #include "common/progress.h"
+#include "common/timer.h"
+#include "tools/net_tools.h"
+#include <Eigen/Core>
+#include <opencv2/imgproc.hpp>
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
 #include "mapping/pipeline.h"
@@ -75,6 +81,16 @@ SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::stri
 }
 
 }  // namespace
+
+std::string WriteSyntheticSequence(const synth::SynthOptions& world, int frames, int seed, const std::string& root) {
+  synth::SynthOptions s = world;
+  s.scenes = 1;
+  s.frames = frames;
+  s.seed = seed;
+  s.val_every = 0;
+  synth::WriteSynthFormat("tum", s, root, true);
+  return root + "/rgbd_dataset_freiburg3_synth_0000";
+}
 
 void RunSlamCommand(const SlamCommandOptions& o) {
   std::vector<std::string> overrides = o.overrides;
@@ -170,16 +186,9 @@ void RunAblateCommand(const AblateCommandOptions& o) {
   std::vector<std::vector<std::pair<double, double>>> cells(rows.size());
   ProgressBar progress("ablate", 4 * o.sequences, "runs");
   for (int k = 0; k < o.sequences; ++k) {
-    synth::SynthOptions s = world.synth;
-    s.scenes = 1;
-    s.frames = o.frames;
-    s.seed = o.seed + k;
-    s.val_every = 0;
-    const std::string seq_root = staging.path() + "/sequence_" + std::to_string(k);
-    synth::WriteSynthFormat("tum", s, seq_root, true);
     DatasetOptions data;
     data.kind = "tum";
-    data.path = seq_root + "/rgbd_dataset_freiburg3_synth_0000";
+    data.path = WriteSyntheticSequence(world.synth, o.frames, o.seed + k, staging.path() + "/sequence_" + std::to_string(k));
     const auto sequence = OpenDataset(data);
     const cv::Size size = sequence->Get(0).image.size();
     std::map<std::string, Json> metrics;
@@ -258,6 +267,84 @@ void AddAblateCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--out", options->out, "Output folder")->required();
   cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
   cmd->callback([&run, options] { run = [options] { RunAblateCommand(*options); }; });
+}
+
+
+namespace {
+
+// A fixed CPU workload (a 256×256 matrix product and Gaussian blurs of a 640×480 image):
+// milliseconds, the median of 5.
+double ReferenceWorkloadMs() {
+  const Eigen::MatrixXd a = Eigen::MatrixXd::Random(256, 256), b = Eigen::MatrixXd::Random(256, 256);
+  cv::Mat image(480, 640, CV_32F), blurred;
+  cv::randu(image, 0, 1);
+  std::vector<double> ms;
+  double sink = 0;
+  for (int r = 0; r < 5; ++r) {
+    Timer t;
+    for (int k = 0; k < 4; ++k) sink += (a * b).trace();
+    for (int k = 0; k < 10; ++k) cv::GaussianBlur(image, blurred, cv::Size(9, 9), 2.0);
+    sink += blurred.at<float>(0, 0);
+    ms.push_back(t.ElapsedMs());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[2] + 0 * sink;
+}
+
+}  // namespace
+
+Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
+  BBC_CHECK(o.frames >= 40 && o.paper_frames >= 10) << "bench slam: --frames >= 40 and --paper-frames >= 10";
+  std::filesystem::create_directories(o.scratch);
+  ProjectConfig world;
+  LoadOptions(o.synth_config, {}, world);
+  DatasetOptions data;
+  data.kind = "tum";
+  data.path = WriteSyntheticSequence(world.synth, o.frames, world.synth.seed + 1, o.scratch + "/sequence");
+  const auto sequence = OpenDataset(data);
+  const cv::Size size = sequence->Get(0).image.size();
+  Json result;
+  result["image"] = std::to_string(size.width) + "x" + std::to_string(size.height);
+  const SlamOptions base = LoadSlamOptions(o.slam_config, {});
+  for (const auto& [name, config_path, frames] :
+       {std::tuple<std::string, std::string, int>{"tiny_quarter", o.tiny_config, o.frames / 4},
+        {"tiny", o.tiny_config, o.frames},
+        {"paper", o.paper_config, o.paper_frames}}) {
+    const std::string model_dir = o.scratch + "/model_" + (name == "paper" ? "paper" : "tiny");
+    if (!std::filesystem::exists(model_dir + "/model.onnx")) {
+      ProjectConfig config;
+      LoadOptions(config_path, {}, config);
+      RunExportCommand(config, "", "onnx", model_dir);
+    }
+    SlamOptions options = base;
+    options.max_frames = frames;
+    SlamRun run = NetworkRun(model_dir + "/model.onnx", size);
+    run.sequence = sequence.get();
+    run.out = o.scratch + "/run_" + name;
+    run.overwrite = true;
+    const double reference_ms = ReferenceWorkloadMs();
+    ResetPeakRss();
+    const SlamSummary summary = RunSlam(run, options);
+    Json row;
+    row["frames"] = frames;
+    row["network_input"] = std::to_string(run.network_size.width) + "x" + std::to_string(run.network_size.height);
+    row["frames_per_second"] = summary.metrics.at("frames_per_second");
+    row["reference_ms"] = reference_ms;
+    // Frames processed in the time of one reference workload: comparable across machines.
+    row["frames_per_reference"] = summary.metrics.at("frames_per_second").get<double>() * reference_ms / 1e3;
+    const double total = summary.metrics.at("timing_s").at("total").get<double>();
+    for (const auto& [stage, seconds] : summary.metrics.at("timing_s").items()) {
+      row["share"][stage] = seconds.get<double>() / total;
+      row["seconds_per_reference"][stage] = seconds.get<double>() * 1e3 / reference_ms;
+    }
+    row["keyframes"] = summary.keyframes;
+    row["peak_rss_mib"] = PeakRssMiB();
+    result[name] = row;
+  }
+  result["memory_growth_mib_per_1000_frames"] =
+      (result["tiny"]["peak_rss_mib"].get<double>() - result["tiny_quarter"]["peak_rss_mib"].get<double>()) /
+      (o.frames - o.frames / 4) * 1000.0;
+  return result;
 }
 
 }  // namespace bbc

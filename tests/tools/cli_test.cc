@@ -44,7 +44,7 @@ TEST(Cli, VersionAndHelpOnEverySubcommand) {
   EXPECT_EQ(version.code, 0);
   EXPECT_EQ(version.out.rfind("bbc 0.", 0), 0u) << version.out;
   for (const char* command : {"", "synth", "demo", "bench", "bench synth", "bench data", "bench net",
-                              "data", "data show", "data stats", "data extract-fast", "info", "train", "eval", "export", "infer", "bench runtime", "bench train", "slam", "ablate"}) {
+                              "data", "data show", "data stats", "data extract-fast", "info", "train", "eval", "export", "infer", "bench runtime", "bench train", "bench slam", "slam", "ablate"}) {
     const Result help = RunBbc(std::string(command) + " --help");
     EXPECT_EQ(help.code, 0) << command;
     EXPECT_NE(help.out.find("Usage:"), std::string::npos) << command;
