@@ -71,6 +71,8 @@ struct KeyframeRecord {
   std::unique_ptr<BasisDepth> bases;
   // In the optimizer (bases arrived and enough points were fitted).
   bool dense = false;
+  // Outputs written and fused; bases and images freed.
+  bool finalized = false;
   Eigen::VectorXd w_fit, w_lba, w_final;
   Pose T_final;
 };
@@ -186,11 +188,89 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   DepthWeightOptimizer optimizer(options.optimizer);
 
   std::vector<std::unique_ptr<KeyframeRecord>> keyframes;
+
   std::deque<KeyframeRecord*> pending;
   std::vector<StampedPose> trajectory;
   std::vector<Pose> estimate_with_gt, gt_poses;
   int skipped_keyframes = 0, lost_frames = 0, skipped_frames = 0;
   int num_bases = 0;
+
+  // Depth per stage, masked outputs, metrics against the ground truth, fusion: once a
+  // keyframe's estimate is final (it left the window with marginalization, or at the end),
+  // after which its bases and images are freed, so memory does not grow with the keyframes.
+  const std::vector<std::string> stages = {"Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA"};
+  std::map<std::string, std::vector<DepthMetrics>> all, confident;
+  std::map<std::string, std::vector<float>> errors;
+  std::vector<double> confident_shares;
+  std::vector<ReportKeyframe> strip;
+  // Strip keyframes evenly over the sequence's frames.
+  const int64_t strip_step = options.report_keyframes > 0 ? std::max<int64_t>(1, frames / options.report_keyframes) : 0;
+  int64_t next_strip_frame = 0;
+  TsdfFusion fusion(options.fusion);
+  double fusion_seconds = 0;
+  std::string keyframe_lines;
+  const auto finalize = [&](KeyframeRecord& kf) {
+    const BasisDepth& b = *kf.bases;
+    const cv::Mat mask = b.ConfidenceMask(min_conf);
+    std::map<std::string, cv::Mat> depth;
+    depth["nearest fill"] = FillSparseDepth(kf.sparse, FillKind::kNearest);
+    depth["linear fill"] = FillSparseDepth(kf.sparse, FillKind::kLinear);
+    depth["network fit"] = b.Depth(kf.w_fit);
+    depth["after LBA"] = b.Depth(kf.w_lba);
+    depth["after GBA"] = b.Depth(kf.w_final);
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.index));
+    WriteDepthPng(dir + "/depth/sparse/" + name, kf.sparse, 1000.0);
+    WriteDepthPng(dir + "/depth/fit/" + name, cv::max(MaskBelow(depth["network fit"], mask), 0), 1000.0);
+    WriteDepthPng(dir + "/depth/lba/" + name, cv::max(MaskBelow(depth["after LBA"], mask), 0), 1000.0);
+    WriteDepthPng(dir + "/depth/gba/" + name, cv::max(MaskBelow(depth["after GBA"], mask), 0), 1000.0);
+    if (b.has_confidence()) WriteImage(dir + "/confidence/" + name, ColorizeConfidence(b.confidence));
+    keyframe_lines += ToTumLine({kf.timestamp, kf.T_final}) + "\n";
+    if (!kf.ground_truth.empty()) {
+      const int valid = cv::countNonZero(kf.ground_truth > 1e-4f);
+      if (valid > 0) confident_shares.push_back(cv::countNonZero((kf.ground_truth > 1e-4f) & mask) / double(valid));
+      all["Sp"].push_back(ComputeDepthMetrics(kf.sparse, kf.ground_truth, kf.sparse > 0));
+      confident["Sp"].push_back(all["Sp"].back());
+      CollectErrors(kf.sparse, kf.ground_truth, kf.sparse > 0, &errors["Sp"]);
+      for (const auto& [stage, d] : depth) {
+        all[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth));
+        confident[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth, mask));
+        if (stage != "nearest fill") CollectErrors(d, kf.ground_truth, cv::Mat(), &errors[stage]);
+      }
+    }
+    // Fusion of the final depths (confident pixels only) at the final poses.
+    Timer fusion_timer;
+    cv::Mat fused = MaskBelow(depth["after GBA"], mask);
+    fused.setTo(0, fused < 0);
+    fusion.Integrate(kf.image, fused, net_camera, kf.T_final);
+    fusion_seconds += fusion_timer.ElapsedSeconds();
+    if (strip_step > 0 && kf.index >= next_strip_frame && static_cast<int>(strip.size()) < options.report_keyframes) {
+      strip.push_back({kf.index, kf.image, kf.points, b.confidence, depth["network fit"], depth["after GBA"],
+                       kf.ground_truth, mask});
+      next_strip_frame = kf.index + strip_step;
+    }
+    // What is left: the pose, the ground truth (for the mesh metrics' visibility).
+    kf.bases.reset();
+    kf.image.release();
+    kf.gray.release();
+    kf.sparse.release();
+    kf.points.clear();
+    kf.finalized = true;
+  };
+  // With marginalization, a keyframe that left the window is never solved again.
+  const auto finalize_left = [&] {
+    if (!options.optimizer.marginalize) return;
+    const std::vector<int64_t> window = optimizer.window_ids();
+    for (auto& kf : keyframes) {
+      if (!kf->dense || kf->finalized || std::count(window.begin(), window.end(), kf->index)) continue;
+      const Keyframe& k = optimizer.keyframe(kf->index);
+      kf->w_lba = k.weights;
+      kf->w_final = k.weights;
+      kf->T_final = k.T_cam_world;
+      finalize(*kf);
+    }
+  };
+
 
   // Map points for the optimizer: the front end's, observations in network pixels.
   const auto map_points = [&] {
@@ -248,6 +328,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     const SolveSummary s = optimizer.LocalBundleAdjust();
     clock.Add("LBA", t.ElapsedSeconds());
     if (!s.ok && s.termination != "nothing to do") LogWarning("keyframe " + std::to_string(kf.index) + ": LBA " + s.message);
+    finalize_left();
   };
   const auto collect = [&](bool block) {
     while (!pending.empty()) {
@@ -342,11 +423,12 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   std::vector<KeyframeRecord*> dense;
   for (auto& kf : keyframes) {
     if (!kf->dense) continue;
+    dense.push_back(kf.get());
+    if (kf->finalized) continue;
     const Keyframe& k = optimizer.keyframe(kf->index);
     kf->w_lba = k.weights;
     kf->w_final = k.weights;
     kf->T_final = k.T_cam_world;
-    dense.push_back(kf.get());
   }
   if (dense.empty()) {
     BBC_THROW() << "sequence: no keyframe got a dense depth (" << keyframes.size() << " keyframes, "
@@ -363,6 +445,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     clock.Add("GBA", t.ElapsedSeconds());
     if (gba.ok) {
       for (KeyframeRecord* kf : dense) {
+        if (kf->finalized) continue;
         const Keyframe& k = optimizer.keyframe(kf->index);
         kf->w_final = k.weights;
         kf->T_final = k.T_cam_world;
@@ -372,62 +455,14 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     }
   }
 
-  // Depth per stage, masked outputs, metrics against the ground truth.
-  const std::vector<std::string> stages = {"Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA"};
-  std::map<std::string, std::vector<DepthMetrics>> all, confident;
-  std::map<std::string, std::vector<float>> errors;
-  std::vector<ReportKeyframe> strip;
-  const int strip_every =
-      options.report_keyframes > 0 ? std::max<int>(1, static_cast<int>(dense.size()) / options.report_keyframes) : 0;
-  TsdfFusion fusion(options.fusion);
-  Timer fusion_timer;
-  double fusion_seconds = 0;
-  std::string keyframe_lines;
-  for (size_t k = 0; k < dense.size(); ++k) {
-    KeyframeRecord& kf = *dense[k];
-    const BasisDepth& b = *kf.bases;
-    const cv::Mat mask = b.ConfidenceMask(min_conf);
-    std::map<std::string, cv::Mat> depth;
-    depth["nearest fill"] = FillSparseDepth(kf.sparse, FillKind::kNearest);
-    depth["linear fill"] = FillSparseDepth(kf.sparse, FillKind::kLinear);
-    depth["network fit"] = b.Depth(kf.w_fit);
-    depth["after LBA"] = b.Depth(kf.w_lba);
-    depth["after GBA"] = b.Depth(kf.w_final);
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.index));
-    WriteDepthPng(dir + "/depth/sparse/" + name, kf.sparse, 1000.0);
-    WriteDepthPng(dir + "/depth/fit/" + name, cv::max(MaskBelow(depth["network fit"], mask), 0), 1000.0);
-    WriteDepthPng(dir + "/depth/lba/" + name, cv::max(MaskBelow(depth["after LBA"], mask), 0), 1000.0);
-    WriteDepthPng(dir + "/depth/gba/" + name, cv::max(MaskBelow(depth["after GBA"], mask), 0), 1000.0);
-    if (b.has_confidence()) WriteImage(dir + "/confidence/" + name, ColorizeConfidence(b.confidence));
-    keyframe_lines += ToTumLine({kf.timestamp, kf.T_final}) + "\n";
-    if (!kf.ground_truth.empty()) {
-      all["Sp"].push_back(ComputeDepthMetrics(kf.sparse, kf.ground_truth, kf.sparse > 0));
-      confident["Sp"].push_back(all["Sp"].back());
-      CollectErrors(kf.sparse, kf.ground_truth, kf.sparse > 0, &errors["Sp"]);
-      for (const auto& [stage, d] : depth) {
-        all[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth));
-        confident[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth, mask));
-        if (stage != "nearest fill") CollectErrors(d, kf.ground_truth, cv::Mat(), &errors[stage]);
-      }
-    }
-    // Fusion of the final depths (confident pixels only) at the final poses.
-    fusion_timer.Restart();
-    cv::Mat fused = MaskBelow(depth["after GBA"], mask);
-    fused.setTo(0, fused < 0);
-    fusion.Integrate(kf.image, fused, net_camera, kf.T_final);
-    fusion_seconds += fusion_timer.ElapsedSeconds();
-    if (strip_every > 0 && static_cast<int>(k) % strip_every == 0 &&
-        static_cast<int>(strip.size()) < options.report_keyframes) {
-      strip.push_back({kf.index, kf.image, kf.points, b.confidence, depth["network fit"], depth["after GBA"],
-                       kf.ground_truth, mask});
-    }
+  for (KeyframeRecord* kf : dense) {
+    if (!kf->finalized) finalize(*kf);
   }
-  fusion_timer.Restart();
+  clock.Add("fusion", fusion_seconds);
+  const Timer mesh_timer;
   const Mesh mesh = fusion.ExtractMesh();
   if (!mesh.empty()) WriteMesh(dir + "/mesh.ply", mesh);
-  fusion_seconds += fusion_timer.ElapsedSeconds();
-  clock.Add("fusion", fusion_seconds);
+  clock.Add("mesh extraction", mesh_timer.ElapsedSeconds());
 
   // Trajectory outputs and APE (SE(3) alignment; Sim(3) in mono, where the scale is free).
   WriteTumTrajectory(dir + "/trajectory.txt", trajectory,
@@ -447,6 +482,9 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   metrics["map_points"] = static_cast<int64_t>(odometry.points().size());
   metrics["marginalized"] = optimizer.num_marginalized();
   metrics["confidence_threshold"] = min_conf;
+  double confident_share = 0;
+  for (double c : confident_shares) confident_share += c / confident_shares.size();
+  metrics["confident_share"] = confident_share;
   metrics["gba"] = run_gba ? (gba.ok ? std::string("ok") : "failed: " + gba.message)
                             : std::string(options.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
   std::vector<std::vector<std::string>> rows = {
@@ -469,6 +507,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       table += "\n";
       rows.push_back(row);
     }
+    table += "\nConfident pixels: " + Fixed(100 * confident_share, 1) + " % of the pixels with ground truth (C ≥ " +
+             Fixed(min_conf, 2) + ").\n";
   } else {
     table += "| (no ground-truth depth in this sequence) | | | | | | |\n";
   }
@@ -565,7 +605,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   report.facts = {"model: " + run.model_name, "frames: " + std::to_string(frames) + ", keyframes: " +
                   std::to_string(keyframes.size()) + " (" + std::to_string(dense.size()) + " with dense depth)",
                   "network input: " + std::to_string(net_size.width) + "×" + std::to_string(net_size.height) +
-                      ", confidence threshold " + Fixed(min_conf, 2),
+                      ", confidence threshold " + Fixed(min_conf, 2) + " (" + Fixed(100 * confident_share, 1) +
+                      " % of the pixels pass it)",
                   "tracking lost " + std::to_string(odometry.lost_count()) + " time(s), " +
                       std::to_string(odometry.segments()) + " map segment(s)",
                   std::string("trajectory alignment: ") + (with_scale ? "Sim(3) (Umeyama; monocular scale is free)" : "SE(3) (Umeyama)"),

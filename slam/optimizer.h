@@ -75,7 +75,9 @@ struct Keyframe {
   // Unique; need not increase with insertion order.
   int64_t id = 0;
   Pose T_cam_world;
-  // The network's bases and confidence for this keyframe; not owned, must outlive the optimizer.
+  // The network's bases and confidence for this keyframe; not owned. Must stay valid while
+  // the keyframe is in the window; without `marginalize` (batch GBA solves every keyframe)
+  // for the optimizer's life. A keyframe marginalized out of the window is not read again.
   const BasisDepth* basis_depth = nullptr;
   // Of the size of the bases.
   PinholeCamera camera;

@@ -182,6 +182,7 @@ void RunAblateCommand(const AblateCommandOptions& o) {
       {"+full (LBA + GBA)", "full", "after GBA", true, "keyframes_final"},
       {"+full,M (marginalization)", "full_m", "after GBA", true, "keyframes_final"},
       {"linear fill (baseline)", "qu", "linear fill", false, "frames"},
+      {"linear fill, +B,C's confident pixels", "full", "linear fill", true, "frames"},
   };
   std::vector<std::vector<std::pair<double, double>>> cells(rows.size());
   ProgressBar progress("ablate", 4 * o.sequences, "runs");
@@ -237,7 +238,8 @@ void RunAblateCommand(const AblateCommandOptions& o) {
     csv += cell;
   }
   md += "\nDepth RMSE over the keyframes against the ground-truth depth: all pixels for Sp (at the map points), "
-        "Qu-R, +B and the linear fill; confident pixels (confidence > slam.optimizer.min_confidence) from +B,C on. "
+        "Qu-R, +B and the first linear-fill row; confident pixels (confidence > slam.optimizer.min_confidence) from "
+        "+B,C on and in the last row (the fill on the pixels +B,C keeps). "
         "APE: every frame of the front end, or the keyframes after GBA for the +full rows (SE(3) alignment).\n";
   WriteFileAtomic(staging.path() + "/ablation.md", md);
   WriteFileAtomic(staging.path() + "/ablation.csv", csv);
