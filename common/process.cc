@@ -15,14 +15,23 @@ void ConfigureAllocator() {
   mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
 }
 
-double PeakRssMiB() {
+namespace {
+
+// A "Vm…:" line of /proc/self/status, MiB; −1 when unknown.
+double StatusMiB(const std::string& key) {
   std::ifstream status("/proc/self/status");
   std::string line;
   while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    if (line.rfind(key, 0) == 0) return std::stod(line.substr(key.size())) / 1024.0;
   }
   return -1.0;
 }
+
+}  // namespace
+
+double PeakRssMiB() { return StatusMiB("VmHWM:"); }
+
+double CurrentRssMiB() { return StatusMiB("VmRSS:"); }
 
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
 

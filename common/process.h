@@ -13,6 +13,9 @@ void ConfigureAllocator();
 
 // Peak resident set size (Linux VmHWM), MiB; −1 when unknown.
 double PeakRssMiB();
+// Current resident set size (Linux VmRSS), MiB; −1 when unknown. With ConfigureAllocator
+// freed memory stays resident, so this is close to the peak of the process so far.
+double CurrentRssMiB();
 // Resets the peak to the current RSS (Linux ≥ 4.0, /proc/self/clear_refs).
 void ResetPeakRss();
 

@@ -6,13 +6,13 @@ slam:
     mode: rgbd              # rgbd (map points from the sensor depth) or gt-pose (ground-truth poses, triangulated points); mono is not built yet
     tracker:
       max_features: 300     # tracks kept at once
-      min_distance: 12.0    # new corners keep this distance from every track, px
-      fast_threshold: 20    # FAST threshold (lowered when too few corners)
+      min_distance: 8.0     # new corners keep this distance from every track, px
+      fast_threshold: 8     # FAST threshold (lowered when too few corners; 20 lost tracking often on the synthetic rooms)
       klt_window: 21        # KLT window side, px
       klt_levels: 3         # KLT pyramid levels
       max_forward_backward_px: 1.0  # forward-backward check
       border: 8             # tracks this close to the border are dropped, px
-    min_inliers: 30         # fewer PnP inliers (or tracks) than this: tracking lost
+    min_inliers: 20         # fewer PnP inliers (or tracks) than this: tracking lost
     max_init_frames: 30     # tracking starts at the first frame with min_inliers usable corners, among these many
     ransac_px: 2.0          # RANSAC reprojection threshold, px
     keyframe_translation: 0.08   # a keyframe after this much motion, m

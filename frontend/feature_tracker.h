@@ -19,9 +19,9 @@ struct TrackerOptions {
   // Most tracks kept at once; Detect() tops the tracks up to this.
   int max_features = 300;
   // New corners keep at least this distance (pixels) from every track and from each other.
-  double min_distance = 12.0;
+  double min_distance = 8.0;
   // FAST threshold (grey levels); lowered (÷2, down to 5) when too few corners are found.
-  int fast_threshold = 20;
+  int fast_threshold = 8;
   // Pyramidal KLT: window side (pixels, odd) and pyramid levels above the full image.
   int klt_window = 21;
   int klt_levels = 3;

@@ -46,7 +46,7 @@ struct FrontendOptions {
   TrackerOptions tracker;
   // Fewer PnP inliers (rgbd) or tracks than this: lost. At least 6 (RANSAC's minimal
   // sets take 5 points).
-  int min_inliers = 30;
+  int min_inliers = 20;
   // Tracking starts at the first frame with min_inliers usable corners (corners with depth in
   // rgbd); the frames before it are skipped (FrameResult::initialized false). No such frame
   // among the first max_init_frames is an error (a textureless sequence).

@@ -17,6 +17,7 @@
 #include "common/file_util.h"
 #include "common/image_io.h"
 #include "common/logging.h"
+#include "common/process.h"
 #include "common/progress.h"
 #include "common/timer.h"
 #include "common/trajectory_metrics.h"
@@ -193,6 +194,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   std::vector<StampedPose> trajectory;
   std::vector<Pose> estimate_with_gt, gt_poses;
   int skipped_keyframes = 0, lost_frames = 0, skipped_frames = 0;
+  std::vector<std::pair<int64_t, double>> rss;
   int num_bases = 0;
 
   // Depth per stage, masked outputs, metrics against the ground truth, fusion: once a
@@ -409,6 +411,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
         keyframes.push_back(std::move(kf));
       }
       collect(false);
+      // Resident memory at every tenth of the sequence (flat when keyframes are freed).
+      if ((i + 1) % std::max<size_t>(1, frames / 10) == 0) rss.push_back({static_cast<int64_t>(i + 1), CurrentRssMiB()});
       progress.Advance();
     }
   }
@@ -595,6 +599,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   }
   metrics["timing_s"]["total"] = seconds;
   metrics["frames_per_second"] = frames / seconds;
+  for (const auto& [frame, mib] : rss) metrics["rss_mib"].push_back({frame, mib});
   table += "\n" + std::to_string(frames) + " frames, " + std::to_string(keyframes.size()) + " keyframes (" +
            std::to_string(dense.size()) + " dense), " + std::to_string(odometry.lost_count()) + " lost, " +
            Fixed(frames / seconds, 1) + " frames/s\n";

@@ -341,11 +341,18 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     }
     row["keyframes"] = summary.keyframes;
     row["peak_rss_mib"] = PeakRssMiB();
+    row["rss_mib"] = summary.metrics.at("rss_mib");
     result[name] = row;
   }
-  result["memory_growth_mib_per_1000_frames"] =
-      (result["tiny"]["peak_rss_mib"].get<double>() - result["tiny_quarter"]["peak_rss_mib"].get<double>()) /
-      (o.frames - o.frames / 4) * 1000.0;
+  // Within the long run: resident memory from a quarter of the sequence to its end (the
+  // heap keeps freed memory, so the RSS is the high-water mark so far).
+  const Json& rss = result["tiny"]["rss_mib"];
+  if (rss.size() >= 4) {
+    const Json& a = rss[rss.size() / 4 - 1];
+    const Json& b = rss.back();
+    result["memory_growth_mib_per_1000_frames"] =
+        (b[1].get<double>() - a[1].get<double>()) / (b[0].get<double>() - a[0].get<double>()) * 1000.0;
+  }
   return result;
 }
 

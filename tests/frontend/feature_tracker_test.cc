@@ -71,6 +71,7 @@ TEST(FeatureTrackerTest, TracksFollowAKnownShift) {
     TrackerOptions options;
     options.max_features = 120;
     options.min_distance = 8;
+    options.fast_threshold = 20;  // strong corners: the sub-pixel accuracy of KLT is under test
     FeatureTracker tracker(options);
     EXPECT_EQ(tracker.Track(image), 0);
     const int detected = tracker.Detect();

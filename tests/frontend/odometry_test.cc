@@ -277,11 +277,11 @@ TEST_F(OdometryTest, TexturelessStartThrowsNamingFrameZero) {
   Odometry rgbd(FirstFrameOnly("rgbd"), camera);
   const std::string message = ErrorOf([&] { rgbd.Process(grey, depth, std::nullopt, 0.0); });
   EXPECT_EQ(message,
-            "frame 0: only 0 corners with depth, at least 30 needed (slam.frontend.min_inliers); is the sequence "
+            "frame 0: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
             "textureless?");
   Odometry gt(FirstFrameOnly("gt-pose"), camera);
   EXPECT_EQ(ErrorOf([&] { gt.Process(grey, cv::Mat(), Pose::Identity(), 0.0); }),
-            "frame 0: only 0 corners, at least 30 needed (slam.frontend.min_inliers); is the sequence textureless?");
+            "frame 0: only 0 corners, at least 20 needed (slam.frontend.min_inliers); is the sequence textureless?");
   // Texture but no depth anywhere: the same for rgbd.
   Odometry no_depth(FirstFrameOnly("rgbd"), camera);
   const cv::Mat zeros(camera.height(), camera.width(), CV_32F, cv::Scalar(0.0f));
@@ -311,7 +311,7 @@ TEST_F(OdometryTest, BlankFramesBeforeTheFirstTexturedOneAreSkipped) {
   blank.Process(grey, clip.depth[0], std::nullopt, 0.0);
   blank.Process(grey, clip.depth[0], std::nullopt, 0.1);
   EXPECT_EQ(ErrorOf([&] { blank.Process(grey, clip.depth[0], std::nullopt, 0.2); }),
-            "frames 0-2: only 0 corners with depth, at least 30 needed (slam.frontend.min_inliers); is the sequence "
+            "frames 0-2: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
             "textureless?");
 }
 
