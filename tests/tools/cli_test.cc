@@ -320,8 +320,12 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
            " --out " + dir + "/o3", "windw", dir + "/o3"},
       {base + "--sequence " + seq + " --mode mono --out " + dir + "/o4", "not implemented", dir + "/o4"},
       {base + "--sequence " + seq + " --out " + dir + "/out", "exists", ""},
-      {"--quiet slam --format tum --model " + seq + "/mesh.ply --sequence " + seq + " --out " + dir + "/o5", "mesh.ply",
-       dir + "/o5"},
+      {"--quiet slam --config " + source + "/configs/slam.yaml --format tum --model " + seq + "/mesh.ply --sequence " +
+           seq + " --out " + dir + "/o5",
+       "mesh.ply", dir + "/o5"},
+      {"--quiet slam --config " + dir + "/missing.yaml --format tum --model " + dir + "/model/model.onnx --sequence " +
+           seq + " --out " + dir + "/o6",
+       "missing.yaml", dir + "/o6"},
   };
   for (const Case& c : cases) {
     const Result r = RunBbc(c.args);
