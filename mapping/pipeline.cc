@@ -99,13 +99,14 @@ class StageClock {
   std::map<std::string, double> seconds_;
 };
 
-cv::Mat MaskBelow(const cv::Mat& depth, const cv::Mat& confident) {
-  cv::Mat out = depth.clone();
+// A depth as it is written and fused: 0 where not confident or not positive.
+cv::Mat OutputDepth(const cv::Mat& depth, const cv::Mat& confident) {
+  cv::Mat out = cv::max(depth, 0);
   out.setTo(0, confident == 0);
   return out;
 }
 
-// |pred − gt| over the valid ground truth (at most `limit` values, evenly strided).
+// |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
   for (int y = 0; y < gt.rows; y += 2) {
     for (int x = 0; x < gt.cols; x += 2) {
@@ -114,6 +115,22 @@ void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, 
       out->push_back(std::abs(p - g));
     }
   }
+}
+
+// A Markdown table of `rows` (the first row is the header).
+std::string MarkdownTable(const std::vector<std::vector<std::string>>& rows) {
+  std::string out;
+  for (size_t r = 0; r < rows.size(); ++r) {
+    out += "|";
+    for (const std::string& cell : rows[r]) out += " " + cell + " |";
+    out += "\n";
+    if (r == 0) {
+      out += "|";
+      for (size_t c = 0; c < rows[0].size(); ++c) out += "---|";
+      out += "\n";
+    }
+  }
+  return out;
 }
 
 std::string Fixed(double value, int digits) {
@@ -168,6 +185,10 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   const PinholeCamera net_camera = camera.Resized(net_size.width, net_size.height);
   const double sx = static_cast<double>(net_size.width) / image_size.width;
   const double sy = static_cast<double>(net_size.height) / image_size.height;
+  // An image pixel in the network's input (pixel centres map as PinholeCamera::Resized's).
+  const auto to_network = [sx, sy](const Eigen::Vector2d& uv) {
+    return Eigen::Vector2d((uv.x() + 0.5) * sx - 0.5, (uv.y() + 0.5) * sy - 0.5);
+  };
   const double min_conf = options.optimizer.min_confidence;
 
   StagingDir staging(run.out, run.overwrite);
@@ -223,9 +244,10 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     char name[32];
     std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.index));
     WriteDepthPng(dir + "/depth/sparse/" + name, kf.sparse, 1000.0);
-    WriteDepthPng(dir + "/depth/fit/" + name, cv::max(MaskBelow(depth["network fit"], mask), 0), 1000.0);
-    WriteDepthPng(dir + "/depth/lba/" + name, cv::max(MaskBelow(depth["after LBA"], mask), 0), 1000.0);
-    WriteDepthPng(dir + "/depth/gba/" + name, cv::max(MaskBelow(depth["after GBA"], mask), 0), 1000.0);
+    const cv::Mat final_depth = OutputDepth(depth["after GBA"], mask);
+    WriteDepthPng(dir + "/depth/fit/" + name, OutputDepth(depth["network fit"], mask), 1000.0);
+    WriteDepthPng(dir + "/depth/lba/" + name, OutputDepth(depth["after LBA"], mask), 1000.0);
+    WriteDepthPng(dir + "/depth/gba/" + name, final_depth, 1000.0);
     if (b.has_confidence()) WriteImage(dir + "/confidence/" + name, ColorizeConfidence(b.confidence));
     keyframe_lines += ToTumLine({kf.timestamp, kf.T_final}) + "\n";
     if (!kf.ground_truth.empty()) {
@@ -242,9 +264,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     }
     // Fusion of the final depths (confident pixels only) at the final poses.
     Timer fusion_timer;
-    cv::Mat fused = MaskBelow(depth["after GBA"], mask);
-    fused.setTo(0, fused < 0);
-    fusion.Integrate(kf.image, fused, net_camera, kf.T_final);
+    fusion.Integrate(kf.image, final_depth, net_camera, kf.T_final);
     fusion_seconds += fusion_timer.ElapsedSeconds();
     if (strip_step > 0 && kf.index >= next_strip_frame && static_cast<int>(strip.size()) < options.report_keyframes) {
       strip.push_back({kf.index, kf.image, kf.points, b.confidence, depth["network fit"], depth["after GBA"],
@@ -282,7 +302,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       MapPoint m;
       m.position = p.position;
       for (const auto& [kf, uv] : p.observations) {
-        m.observations.emplace_back(kf, Eigen::Vector2d((uv.x() + 0.5) * sx - 0.5, (uv.y() + 0.5) * sy - 0.5));
+        m.observations.emplace_back(kf, to_network(uv));
       }
       points.push_back(std::move(m));
     }
@@ -392,8 +412,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
           for (const auto& [index, uv] : p.observations) {
             if (index != kf->index) continue;
             const double z = (r.T_cam_world * p.position).z();
-            const double u = (uv.x() + 0.5) * sx - 0.5, v = (uv.y() + 0.5) * sy - 0.5;
-            const int x = static_cast<int>(std::lround(u)), y = static_cast<int>(std::lround(v));
+            const Eigen::Vector2d p_net = to_network(uv);
+            const int x = static_cast<int>(std::lround(p_net.x())), y = static_cast<int>(std::lround(p_net.y()));
             if (!(z > 0) || x < 0 || y < 0 || x >= net_size.width || y >= net_size.height) continue;
             if (kf->sparse.at<float>(y, x) > 0) continue;  // first point wins, as in training
             kf->sparse.at<float>(y, x) = static_cast<float>(z);
@@ -493,8 +513,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
                             : std::string(options.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
   std::vector<std::vector<std::string>> rows = {
       {"stage", "RMSE (m)", "MAE (m)", "δ1", "RMSE confident (m)", "δ1 confident", "× linear fill"}};
-  std::string table = "| stage | RMSE (m) | MAE (m) | δ1 | RMSE confident (m) | δ1 confident | × linear fill |\n"
-                      "|---|---|---|---|---|---|---|\n";
+  std::string table;
   if (!all.empty()) {
     const double linear = AverageMetrics(all["linear fill"]).rmse;
     for (const std::string& stage : stages) {
@@ -506,15 +525,12 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       std::vector<std::string> row = {stage, Fixed(a.rmse, 4), Fixed(a.mae, 4), Fixed(a.delta1, 3),
                                       stage == "Sp" ? "–" : Fixed(c.rmse, 4), stage == "Sp" ? "–" : Fixed(c.delta1, 3),
                                       stage == "Sp" ? "–" : Fixed(a.rmse / linear, 3)};
-      table += "|";
-      for (const std::string& cell : row) table += " " + cell + " |";
-      table += "\n";
       rows.push_back(row);
     }
-    table += "\nConfident pixels: " + Fixed(100 * confident_share, 1) + " % of the pixels with ground truth (C ≥ " +
+    table = MarkdownTable(rows) + "\nConfident pixels: " + Fixed(100 * confident_share, 1) + " % of the pixels with ground truth (C ≥ " +
              Fixed(min_conf, 2) + ").\n";
   } else {
-    table += "| (no ground-truth depth in this sequence) | | | | | | |\n";
+    table = MarkdownTable({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}});
   }
 
   ReportData report;
@@ -547,15 +563,11 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       report.estimated_path.push_back(frames_ape.alignment * estimate_with_gt[i].Inverse().translation());
     }
   }
-  table += "\n| trajectory | poses | APE RMSE (m) | APE max (m) | path (m) |\n|---|---|---|---|---|\n";
-  for (size_t r = 1; r < trajectory_rows.size(); ++r) {
-    table += "|";
-    for (const std::string& cell : trajectory_rows[r]) table += " " + cell + " |";
-    table += "\n";
-  }
+  table += "\n" + MarkdownTable(trajectory_rows);
 
   // Mesh metrics (NICE-SLAM's protocol) in the ground truth's world, over what the keyframes saw.
-  std::vector<std::vector<std::string>> mesh_rows = {{"mesh", "accuracy (m)", "completion (m)", "precision", "recall", "F-score"}};
+  std::vector<std::vector<std::string>> mesh_rows = {{"mesh (F-score at " + Fixed(options.mesh_threshold * 100, 0) + " cm)",
+                                                       "accuracy (m)", "completion (m)", "precision", "recall", "F-score"}};
   if (!run.ground_truth_mesh.empty() && aligned && !mesh.empty()) {
     const Mesh gt_mesh = ReadMesh(run.ground_truth_mesh);
     const Mesh est = TransformMesh(mesh, alignment.R, alignment.t, alignment.scale);
@@ -582,9 +594,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
                        {"ground_truth", run.ground_truth_mesh}};
     mesh_rows.push_back({"TSDF of the final depths", Fixed(m.accuracy, 4), Fixed(m.completion, 4), Fixed(m.precision, 3),
                          Fixed(m.recall, 3), Fixed(m.fscore, 3)});
-    table += "\n| mesh (F-score at " + Fixed(m.threshold * 100, 0) + " cm) | accuracy (m) | completion (m) | precision | recall | F-score |\n"
-             "|---|---|---|---|---|---|\n| TSDF of the final depths | " + mesh_rows.back()[1] + " | " + mesh_rows.back()[2] +
-             " | " + mesh_rows.back()[3] + " | " + mesh_rows.back()[4] + " | " + mesh_rows.back()[5] + " |\n";
+    table += "\n" + MarkdownTable(mesh_rows);
     report.mesh_picture = RenderMesh(est, camera.Resized(640, 480), OverviewPose(est, camera.Resized(640, 480), {0, 0, 1}));
   } else if (!mesh.empty()) {
     report.mesh_picture = RenderMesh(mesh, camera.Resized(640, 480), OverviewPose(mesh, camera.Resized(640, 480), {0, 0, 1}));

@@ -193,7 +193,7 @@ void RunAblateCommand(const AblateCommandOptions& o) {
     const auto sequence = OpenDataset(data);
     const cv::Size size = sequence->Get(0).image.size();
     std::map<std::string, Json> metrics;
-    for (const std::string& name : {"qu", "b", "full", "full_m"}) {
+    for (const std::string name : {"qu", "b", "full", "full_m"}) {
       SlamOptions options = base;
       options.global_ba = name == "full" || name == "full_m";
       options.optimizer.marginalize = name == "full_m";
@@ -281,7 +281,7 @@ double ReferenceWorkloadMs() {
   cv::Mat image(480, 640, CV_32F), blurred;
   cv::randu(image, 0, 1);
   std::vector<double> ms;
-  double sink = 0;
+  volatile double sink = 0;  // keeps the work from being optimized away
   for (int r = 0; r < 5; ++r) {
     Timer t;
     for (int k = 0; k < 4; ++k) sink += (a * b).trace();
@@ -290,7 +290,7 @@ double ReferenceWorkloadMs() {
     ms.push_back(t.ElapsedMs());
   }
   std::sort(ms.begin(), ms.end());
-  return ms[2] + 0 * sink;
+  return ms[2];
 }
 
 }  // namespace
