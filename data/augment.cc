@@ -64,13 +64,27 @@ void ColorJitter(const AugmentOptions& options, synth::Rng& rng, cv::Mat* image)
 
 }  // namespace
 
+namespace {
+
+double BaseScale(const AugmentOptions& options, int height) {
+  return options.resize_height > 0 ? static_cast<double>(options.resize_height) / height : 1.0;
+}
+
+}  // namespace
+
+cv::Size BaseResizeSize(const AugmentOptions& options, cv::Size image) {
+  const double base = BaseScale(options, image.height);
+  return cv::Size(static_cast<int>(std::lround(image.width * base)), static_cast<int>(std::lround(image.height * base)));
+}
+
 void Augment(const AugmentOptions& options, uint64_t seed, Frame* frame, std::vector<Corner>* corners) {
   BBC_CHECK(!frame->image.empty());
   synth::Rng rng(synth::HashCombine(seed, 0xa9));
   const int width = frame->image.cols, height = frame->image.rows;
-  const double base = options.resize_height > 0 ? static_cast<double>(options.resize_height) / height : 1.0;
-  const int out_w = options.crop_width > 0 ? options.crop_width : static_cast<int>(std::lround(width * base));
-  const int out_h = options.crop_height > 0 ? options.crop_height : static_cast<int>(std::lround(height * base));
+  const double base = BaseScale(options, height);
+  const cv::Size resized = BaseResizeSize(options, frame->image.size());
+  const int out_w = options.crop_width > 0 ? options.crop_width : resized.width;
+  const int out_h = options.crop_height > 0 ? options.crop_height : resized.height;
   double angle = 0.0, scale = 1.0;
   bool flip = false;
   double shift_x = 0.0, shift_y = 0.0;

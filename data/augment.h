@@ -41,6 +41,11 @@ struct AugmentOptions {
   std::string Validate() const;
 };
 
+// The size an image of `image` size has after the base resize (resize_height, aspect kept;
+// the whole image when resize_height is 0): the scale the network is trained and evaluated
+// at, and the input size a SLAM system should give it.
+cv::Size BaseResizeSize(const AugmentOptions& options, cv::Size image);
+
 // Augments `frame` in place (image, depth, camera) and moves `corners` with it (those that
 // leave the image are dropped; may be null). Deterministic by seed. With options.enabled
 // false: the base resize and a centre crop only.

@@ -16,6 +16,7 @@
 #include "tools/net_tools.h"
 #include <Eigen/Core>
 #include <opencv2/imgproc.hpp>
+#include "data/augment.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
 #include "mapping/pipeline.h"
@@ -47,27 +48,27 @@ struct CameraFile {
 };
 
 
-// The network side of a run: the model on the worker thread, at its training scale
-// (augment.resize_height of the config it carries) for images of `image_size`.
+// The network side of a run: the model on the worker thread, at its training scale (the
+// base resize of the config it carries, as training and evaluation apply it) for images of
+// `image_size`.
 SlamRun NetworkRun(const std::string& model, cv::Size image_size) {
   std::shared_ptr<Predictor> predictor(Predictor::Open(model));
-  int height = image_size.height;
+  cv::Size size = image_size;
   const auto it = predictor->info().metadata.find("bbc.config");
   if (it != predictor->info().metadata.end()) {
     ProjectConfig trained;
     LoadOptionsFromText(it->second, model + " (bbc.config)", {}, trained);
-    if (trained.augment.enabled) height = std::min(height, trained.augment.resize_height);
+    size = BaseResizeSize(trained.augment, image_size);
   }
-  const int width = static_cast<int>(std::lround(static_cast<double>(image_size.width) * height / image_size.height));
-  if (width < predictor->info().stride || height < predictor->info().stride) {
-    BBC_THROW() << model << ": network input " << width << "x" << height << " is smaller than the model's stride "
-                << predictor->info().stride;
+  if (size.width < predictor->info().stride || size.height < predictor->info().stride) {
+    BBC_THROW() << model << ": network input " << size.width << "x" << size.height
+                << " is smaller than the model's stride " << predictor->info().stride;
   }
   SlamRun run;
   run.predict = [predictor](int64_t, const cv::Mat& gray, const cv::Mat& sparse) {
     return predictor->Predict(gray, sparse);
   };
-  run.network_size = cv::Size(width, height);
+  run.network_size = size;
   run.model_name = model;
   return run;
 }

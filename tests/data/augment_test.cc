@@ -131,6 +131,28 @@ TEST(Augment, FlipsAboutHalfTheTimeAndDisabledIsACentreCrop) {
   EXPECT_EQ(a.image.size(), cv::Size(304, 228));
 }
 
+// The base resize's size is what Augment gives without a crop, with or without the random
+// part (the size bbc slam feeds the network: the training scale).
+TEST(Augment, BaseResizeSizeIsTheUncroppedOutput) {
+  AugmentOptions o;
+  o.resize_height = 120;
+  EXPECT_EQ(BaseResizeSize(o, cv::Size(320, 240)), cv::Size(160, 120));
+  o.resize_height = 250;
+  EXPECT_EQ(BaseResizeSize(o, cv::Size(640, 480)), cv::Size(333, 250));
+  o.resize_height = 0;
+  EXPECT_EQ(BaseResizeSize(o, cv::Size(640, 480)), cv::Size(640, 480));
+  o.resize_height = 250;
+  o.crop_width = o.crop_height = 0;
+  for (bool enabled : {false, true}) {
+    o.enabled = enabled;
+    o.max_scale = o.min_scale = 1.0;
+    o.rotation_deg = 0;
+    Frame frame = MakeFrame();
+    Augment(o, 3, &frame, nullptr);
+    EXPECT_EQ(frame.image.size(), BaseResizeSize(o, cv::Size(640, 480))) << enabled;
+  }
+}
+
 TEST(Augment, ColourJitterChangesOnlyColour) {
   Frame a = MakeFrame(), b = MakeFrame();
   AugmentOptions jitter;
