@@ -332,9 +332,32 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
     EXPECT_NE(r.code, 0) << c.args;
     EXPECT_EQ(Lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
-    if (!c.out.empty()) EXPECT_FALSE(fs::exists(c.out)) << c.out;
+    if (!c.out.empty()) {
+      EXPECT_FALSE(fs::exists(c.out)) << c.out;
+    }
   }
   EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html")) << "an existing output is kept";
+
+  // bbc ablate on one short sequence (the same model in every role: the table's shape and
+  // the runs are under test, not the variants).
+  const std::string model = dir + "/model/model.onnx";
+  const std::string ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + source +
+                             "/configs/demo.yaml --sequences 1 --frames 16 --model-qu " + model + " --model-b " + model;
+  const Result table = RunBbc(ablate + " --model-bc " + model + " --out " + dir + "/ablation");
+  ASSERT_EQ(table.code, 0) << table.err;
+  const std::string md = ReadFile(dir + "/ablation/ablation.md");
+  for (const char* row : {"| Sp (map points) |", "| Qu-R |", "| +B |", "| +B,C |", "| +full (LBA + GBA) |",
+                          "| +full,M (marginalization) |", "| linear fill (baseline) |",
+                          "| linear fill, +B,C's confident pixels |"}) {
+    EXPECT_NE(md.find(row), std::string::npos) << row;
+  }
+  EXPECT_EQ(ReadFile(dir + "/ablation/ablation.csv").rfind("row,seq0_depth_rmse_m,seq0_ape_m,mean_depth_rmse_m,mean_ape_m\n", 0), 0u);
+  EXPECT_TRUE(fs::is_regular_file(dir + "/ablation/runs/sequence_0_full_m/report.html"));
+  const Result missing = RunBbc(ablate + " --model-bc " + dir + "/none.onnx --out " + dir + "/ablation2");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_EQ(Lines(missing.err), 1) << missing.err;
+  EXPECT_NE(missing.err.find("none.onnx"), std::string::npos) << missing.err;
+  EXPECT_FALSE(fs::exists(dir + "/ablation2"));
 }
 
 }  // namespace
