@@ -3,7 +3,7 @@
 slam:
   # The bundled front end (frontend/odometry.h).
   frontend:
-    mode: rgbd              # rgbd (map points from the sensor depth) or gt-pose (ground-truth poses, triangulated points); mono is not built yet
+    mode: rgbd              # rgbd (map points from the sensor depth), mono (two-view initialization, free scale) or gt-pose (ground-truth poses, triangulated points)
     tracker:
       max_features: 300     # tracks kept at once
       min_distance: 8.0     # new corners keep this distance from every track, px
@@ -22,7 +22,11 @@ slam:
     min_depth: 0.1          # map points outside [min_depth, max_depth] are not made, m
     max_depth: 10.0
     depth_edge_ratio: 1.05  # rgbd: no point where the 3x3 sensor depth has a hole or spans more than this ratio
-    min_parallax_deg: 3.0   # gt-pose: least parallax of a triangulation
+    min_parallax_deg: 3.0   # gt-pose and mono: least parallax of a triangulation
+    mono_init_parallax_deg: 8.0  # mono: least median parallax of the initialization (smaller: bas-relief maps)
+    mono_scene_depth: 2.5   # mono: the initial points' median depth (sets the free scale), m
+    local_ba_window: 5      # mono: local bundle adjustment over this many keyframes (0 = off)
+    local_ba_iterations: 10 # mono: its iterations
   # The depth-weight optimizer (slam/optimizer.h; paper §4).
   optimizer:
     window: 8               # keyframes in the LBA window

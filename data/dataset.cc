@@ -25,6 +25,7 @@ void DatasetOptions::Visit(OptionsVisitor& v) {
   v.Field("association_tolerance", association_tolerance);
   v.Field("pose_tolerance", pose_tolerance);
   v.Field("intrinsics", intrinsics);
+  v.Field("depth_scale", depth_scale);
 }
 
 std::string DatasetOptions::Validate() const {
@@ -38,6 +39,8 @@ std::string DatasetOptions::Validate() const {
       .InRange("test_every", test_every, 2, 100000)
       .InRange("association_tolerance", association_tolerance, 0.0, 1.0)
       .InRange("pose_tolerance", pose_tolerance, 0.0, 1.0)
+      .Require(depth_scale >= 0, "depth_scale", depth_scale, "must be >= 0 (0 = the format's)")
+      .Require(depth_scale == 0 || kind == "tum", "depth_scale", depth_scale, "only the tum reader takes one (the other formats carry theirs)")
       .message();
 }
 

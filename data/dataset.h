@@ -50,6 +50,9 @@ struct DatasetOptions {
   // Intrinsics "fx fy cx cy" overriding the dataset's (TUM has none in its files; the
   // default there is the Freiburg camera named by the folder).
   std::string intrinsics;
+  // TUM: depth PNG units per metre (0 = the format's 5000; e.g. 1000 for a sensor that writes
+  // millimetres in the TUM layout). The other formats carry theirs and take 0 only.
+  double depth_scale = 0;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

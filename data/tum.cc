@@ -150,6 +150,7 @@ class TumDataset : public Dataset {
 
   size_t size() const override { return items_.size(); }
   std::string kind() const override { return "tum"; }
+  std::string ShapeKey() const override { return options_.intrinsics + "|" + std::to_string(options_.depth_scale); }
   size_t skipped() const override { return skipped_; }
 
   std::string FrameId(size_t index) const override {
@@ -163,7 +164,7 @@ class TumDataset : public Dataset {
     const std::string rgb_path = root_ + "/" + item.rgb.file;
     Frame frame;
     frame.image = ReadImage(rgb_path, -1);
-    frame.depth = ReadDepthPng(root_ + "/" + item.depth_file, kDepthScale);
+    frame.depth = ReadDepthPng(root_ + "/" + item.depth_file, options_.depth_scale > 0 ? options_.depth_scale : kDepthScale);
     const int w = frame.image.cols, h = frame.image.rows;
     if (auto camera = IntrinsicsOverride(options_, w, h)) {
       frame.camera = *camera;  // user intrinsics: the images are taken as undistorted

@@ -1,7 +1,8 @@
 # The bundled SLAM front end (docs/design.md, "SLAM integration"): feature tracking and the
-# visual odometry of `bbc slam`. No LibTorch, no Ceres in its headers.
+# visual odometry of `bbc slam`. No LibTorch, no Ceres in its headers (the local bundle
+# adjustment uses bbc_slam's reprojection factor and pose manifold privately).
 bbc_add_library(NAME bbc_frontend
   SRCS feature_tracker.cc odometry.cc
   HDRS feature_tracker.h odometry.h
   DEPS bbc_common
-  PRIVATE_DEPS opencv_video opencv_calib3d opencv_features2d opencv_imgproc)
+  PRIVATE_DEPS bbc_slam opencv_video opencv_calib3d opencv_features2d opencv_imgproc)

@@ -9,7 +9,11 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include <ceres/ceres.h>
+
 #include "common/check.h"
+#include "slam/optimizer.h"
+#include "slam/pose_manifold.h"
 
 namespace bbc {
 
@@ -27,12 +31,15 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Field("depth_edge_ratio", depth_edge_ratio);
   v.Field("max_depth", max_depth);
   v.Field("min_parallax_deg", min_parallax_deg);
+  v.Field("mono_init_parallax_deg", mono_init_parallax_deg);
+  v.Field("mono_scene_depth", mono_scene_depth);
+  v.Field("local_ba_window", local_ba_window);
+  v.Field("local_ba_iterations", local_ba_iterations);
 }
 
 std::string FrontendOptions::Validate() const {
   return Validator("slam.frontend")
       .OneOf("mode", mode, {"rgbd", "gt-pose", "mono"})
-      .Require(mode != "mono", "mode", mode, "not implemented yet (use rgbd or gt-pose)")
       .AtLeast("min_inliers", min_inliers, 6)
       .AtLeast("max_init_frames", max_init_frames, 1)
       .Positive("ransac_px", ransac_px)
@@ -44,6 +51,10 @@ std::string FrontendOptions::Validate() const {
       .Require(depth_edge_ratio == 0 || depth_edge_ratio >= 1, "depth_edge_ratio", depth_edge_ratio, "must be 0 or >= 1")
       .Require(max_depth > min_depth, "max_depth", max_depth, "must be > slam.frontend.min_depth")
       .InRange("min_parallax_deg", min_parallax_deg, 0.0, 90.0)
+      .InRange("mono_init_parallax_deg", mono_init_parallax_deg, 0.0, 90.0)
+      .Positive("mono_scene_depth", mono_scene_depth)
+      .AtLeast("local_ba_window", local_ba_window, 0)
+      .Positive("local_ba_iterations", local_ba_iterations)
       .Merge(tracker.Validate())
       .message();
 }
@@ -74,6 +85,28 @@ void PoseToRvecTvec(const Pose& T, cv::Mat* rvec, cv::Mat* tvec) {
   }
   cv::Rodrigues(R_cv, *rvec);
   *tvec = (cv::Mat_<double>(3, 1) << T.translation().x(), T.translation().y(), T.translation().z());
+}
+
+cv::Mat CameraMatrix(const PinholeCamera& camera) {
+  cv::Mat K(3, 3, CV_64F);
+  const Eigen::Matrix3d K_e = camera.K();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) K.at<double>(r, c) = K_e(r, c);
+  }
+  return K;
+}
+
+// Angle between the rays of two pixels, each in its own camera's frame (rotation ignored:
+// what the initialization's parallax test needs before any pose is known), degrees.
+double RayAngleDeg(const Eigen::Matrix3d& K_inv, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const double c = (K_inv * a.homogeneous()).normalized().dot((K_inv * b.homogeneous()).normalized());
+  return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
 }
 
 // Linear (DLT) triangulation from two views with T_cam_world poses, in world coordinates;
@@ -108,6 +141,17 @@ struct Odometry::Impl {
   FeatureTracker tracker;
   std::vector<FrontendPoint> points;
   std::vector<int64_t> keyframes;
+  // Each keyframe's segment and current pose (refined by the local BA).
+  std::vector<int> keyframe_segments;
+  std::unordered_map<int64_t, Pose> keyframe_poses;
+  // The frame at which the current (re)initialization began.
+  int64_t init_start = 0;
+  // mono: the initialization's reference frame (its tracks' pixels and its pose: the origin,
+  // or after lost tracking the predicted pose).
+  bool has_reference = false;
+  int64_t reference_frame = 0;
+  Pose reference_pose;
+  std::unordered_map<int64_t, Eigen::Vector2d> reference_uv;
   int lost = 0;
   int segment = 0;
   int64_t frames = 0;
@@ -121,7 +165,6 @@ struct Odometry::Impl {
   struct FirstObservation {
     int64_t frame = 0;
     Eigen::Vector2d uv;
-    Pose T_cam_world;
   };
   std::unordered_map<int64_t, FirstObservation> first_observation;
   // The last two poses, for the constant-velocity prediction.
@@ -134,6 +177,9 @@ struct Odometry::Impl {
   Impl(const FrontendOptions& o, const PinholeCamera& c) : options(o), camera(c), tracker(o.tracker) {}
 
   bool Rgbd() const { return options.mode == "rgbd"; }
+  bool Mono() const { return options.mode == "mono"; }
+  // The modes whose poses come from PnP on the map points.
+  bool Tracks() const { return options.mode != "gt-pose"; }
 
   Pose Predict() const {
     if (recent.empty()) return Pose::Identity();
@@ -164,7 +210,7 @@ struct Odometry::Impl {
       if (depth.cols != camera.width() || depth.rows != camera.height()) {
         BBC_THROW() << "frame " << index << ": depth is " << size_text(depth) << ", the camera " << camera_size;
       }
-    } else if (!gt.has_value()) {
+    } else if (!Tracks() && !gt.has_value()) {
       BBC_THROW() << "frame " << index << ": ground-truth pose missing (gt-pose mode needs one)";
     }
   }
@@ -202,11 +248,7 @@ struct Odometry::Impl {
     }
     *inliers_out = 0;
     if (static_cast<int>(object.size()) < options.min_inliers) return false;
-    cv::Mat K(3, 3, CV_64F);
-    const Eigen::Matrix3d K_e = camera.K();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) K.at<double>(r, c) = K_e(r, c);
-    }
+    const cv::Mat K = CameraMatrix(camera);
     cv::Mat rvec, tvec;
     PoseToRvecTvec(prediction, &rvec, &tvec);
     std::vector<int> inliers;
@@ -327,10 +369,11 @@ struct Odometry::Impl {
       const auto first = first_observation.find(t.id);
       if (first == first_observation.end() || first->second.frame == index) continue;
       const FirstObservation& f = first->second;
-      const Eigen::Vector3d ray1 = (f.T_cam_world.R().transpose() * (K_inv * f.uv.homogeneous())).normalized();
+      const Pose& T1 = keyframe_poses.at(f.frame);
+      const Eigen::Vector3d ray1 = (T1.R().transpose() * (K_inv * f.uv.homogeneous())).normalized();
       const Eigen::Vector3d ray2 = (R_world_cam * (K_inv * t.uv.homogeneous())).normalized();
       if (ray1.dot(ray2) > min_cos) continue;
-      const std::optional<Eigen::Vector3d> point = Triangulate(camera, f.T_cam_world, f.uv, T_cam_world, t.uv);
+      const std::optional<Eigen::Vector3d> point = Triangulate(camera, T1, f.uv, T_cam_world, t.uv);
       if (!point) continue;
       // In front of both cameras within the depth range, and reprojected within ransac_px.
       const auto fits = [&](const Pose& T, const Eigen::Vector2d& uv) {
@@ -338,7 +381,7 @@ struct Odometry::Impl {
         return in_cam.z() >= options.min_depth && in_cam.z() <= options.max_depth &&
                (camera.Project(in_cam) - uv).norm() < options.ransac_px;
       };
-      const bool good = fits(f.T_cam_world, f.uv) && fits(T_cam_world, t.uv);
+      const bool good = fits(T1, f.uv) && fits(T_cam_world, t.uv);
       if (!good) continue;
       FrontendPoint p;
       p.position = *point;
@@ -350,9 +393,15 @@ struct Odometry::Impl {
     }
   }
 
-  // The keyframe work: observations of tracked points, new corners, new points.
-  void MakeKeyframe(int64_t index, const Pose& T_cam_world, const cv::Mat& depth) {
+  void AddMapKeyframe(int64_t index, const Pose& T_cam_world) {
     keyframes.push_back(index);
+    keyframe_segments.push_back(segment);
+    keyframe_poses[index] = T_cam_world;
+  }
+
+  // The keyframe work: observations of tracked points, new corners, new points, local BA.
+  void MakeKeyframe(int64_t index, const Pose& T_cam_world, const cv::Mat& depth) {
+    AddMapKeyframe(index, T_cam_world);
     for (const Track& t : tracker.tracks()) {
       const auto it = point_of_track.find(t.id);
       if (it != point_of_track.end()) points[it->second].observations.emplace_back(index, t.uv);
@@ -365,13 +414,217 @@ struct Odometry::Impl {
       tracker.Detect();
       for (const Track& t : tracker.tracks()) {
         if (!point_of_track.count(t.id) && !first_observation.count(t.id)) {
-          first_observation[t.id] = FirstObservation{index, t.uv, T_cam_world};
+          first_observation[t.id] = FirstObservation{index, t.uv};
         }
       }
     }
-    keyframe_pose = T_cam_world;
+    LocalBundleAdjust();
+    keyframe_pose = keyframe_poses.at(index);
     keyframe_frame = index;
     keyframe_tracked = TrackedPoints();
+  }
+
+  // The local bundle adjustment of the file comment, after a keyframe was added.
+  void LocalBundleAdjust() {
+    if (options.local_ba_window <= 0 || !Mono()) return;
+    std::vector<int64_t> window;
+    for (size_t k = keyframes.size(); k-- > 0 && static_cast<int>(window.size()) < options.local_ba_window;) {
+      if (keyframe_segments[k] != segment) break;
+      window.push_back(keyframes[k]);
+    }
+    std::reverse(window.begin(), window.end());
+    const size_t held = 2;
+    if (window.size() <= held) return;
+    const std::unordered_set<int64_t> in_window(window.begin(), window.end());
+    std::vector<int> local;
+    for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+      const FrontendPoint& p = points[i];
+      if (p.segment != segment || p.observations.size() < 2) continue;
+      const bool seen = std::any_of(p.observations.begin(), p.observations.end(),
+                                    [&](const auto& o) { return in_window.count(o.first) > 0; });
+      if (seen) local.push_back(i);
+    }
+    if (local.empty()) return;
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    ceres::HuberLoss huber(options.ransac_px);
+    PoseManifold manifold;
+    std::unordered_map<int64_t, std::array<double, kPoseSize>> poses;
+    std::vector<Eigen::Vector3d> positions(local.size());
+    for (size_t j = 0; j < local.size(); ++j) {
+      positions[j] = points[local[j]].position;
+      for (const auto& [frame, uv] : points[local[j]].observations) {
+        auto it = poses.find(frame);
+        if (it == poses.end()) {
+          it = poses.emplace(frame, std::array<double, kPoseSize>{}).first;
+          PoseToBlock(keyframe_poses.at(frame), it->second.data());
+        }
+        problem.AddResidualBlock(new ReprojectionFactor(camera, uv, 1.0), &huber, it->second.data(), positions[j].data());
+      }
+    }
+    for (auto& [frame, block] : poses) {
+      problem.SetManifold(block.data(), &manifold);
+      const size_t at = std::find(window.begin(), window.end(), frame) - window.begin();
+      if (at < held || at >= window.size()) problem.SetParameterBlockConstant(block.data());
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::DENSE_SCHUR;
+    solver.max_num_iterations = options.local_ba_iterations;
+    solver.num_threads = 1;
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    if (!summary.IsSolutionUsable()) return;
+    for (const auto& [frame, block] : poses) {
+      if (in_window.count(frame)) keyframe_poses[frame] = PoseFromBlock(block.data());
+    }
+    // Observations that stay off their point are removed; a point without the newest
+    // keyframe's observation no longer tracks.
+    std::unordered_map<int, int64_t> track_of_point;
+    for (const auto& [track, point] : point_of_track) track_of_point[point] = track;
+    std::vector<int64_t> unlinked;
+    for (size_t j = 0; j < local.size(); ++j) {
+      FrontendPoint& p = points[local[j]];
+      if (!positions[j].allFinite()) continue;
+      p.position = positions[j];
+      auto& obs = p.observations;
+      obs.erase(std::remove_if(obs.begin(), obs.end(),
+                               [&](const auto& o) {
+                                 const Eigen::Vector3d c = keyframe_poses.at(o.first) * p.position;
+                                 return !(c.z() > 0) || (camera.Project(c) - o.second).norm() > 2 * options.ransac_px;
+                               }),
+                obs.end());
+      const bool current = !obs.empty() && obs.back().first == keyframes.back();
+      const auto track = track_of_point.find(local[j]);
+      if (!current && track != track_of_point.end()) unlinked.push_back(track->second);
+    }
+    for (int64_t id : unlinked) point_of_track.erase(id);
+  }
+
+  // Textureless start: none of the first max_init_frames frames of the sequence had
+  // min_inliers usable corners.
+  void CheckInitFrames(int64_t index, int usable) {
+    best_usable = std::max(best_usable, usable);
+    if (usable >= options.min_inliers || segment > 0 || index - init_start + 1 < options.max_init_frames) return;
+    std::ostringstream frames;
+    frames << (index == init_start ? "frame " + std::to_string(index)
+                                   : "frames " + std::to_string(init_start) + "-" + std::to_string(index));
+    BBC_THROW() << frames.str() << ": only " << best_usable << (Rgbd() ? " corners with depth" : " corners")
+                << ", at least " << options.min_inliers
+                << " needed (slam.frontend.min_inliers); is the sequence textureless?";
+  }
+
+  // mono: this frame becomes the initialization's reference (with enough corners).
+  void StartReference(int64_t index, const Pose& pose) {
+    tracker.Detect();
+    const int corners = static_cast<int>(tracker.tracks().size());
+    CheckInitFrames(index, corners);
+    has_reference = corners >= options.min_inliers;
+    reference_frame = index;
+    reference_pose = pose;
+    reference_uv.clear();
+    for (const Track& t : tracker.tracks()) reference_uv[t.id] = t.uv;
+  }
+
+  // mono: the two-view initialization of the file comment; true when the map starts here.
+  bool InitializeMono(int64_t index) {
+    if (!has_reference) {
+      StartReference(index, reference_pose);
+      return false;
+    }
+    std::vector<cv::Point2d> a, b;
+    std::vector<int64_t> ids;
+    std::vector<double> angles;
+    const Eigen::Matrix3d K_inv = camera.K().inverse();
+    for (const Track& t : tracker.tracks()) {
+      const auto it = reference_uv.find(t.id);
+      if (it == reference_uv.end()) continue;
+      a.emplace_back(it->second.x(), it->second.y());
+      b.emplace_back(t.uv.x(), t.uv.y());
+      ids.push_back(t.id);
+      angles.push_back(RayAngleDeg(K_inv, it->second, t.uv));
+    }
+    if (static_cast<int>(ids.size()) < options.min_inliers) {
+      // Too few tracks survived from the reference: start again from this frame.
+      StartReference(index, reference_pose);
+      return false;
+    }
+    if (Median(angles) < options.mono_init_parallax_deg) return false;
+    const cv::Mat K = CameraMatrix(camera);
+    cv::Mat mask;
+    cv::Mat E = cv::findEssentialMat(a, b, K, cv::RANSAC, 0.999, options.ransac_px, mask);
+    if (E.rows < 3 || E.cols != 3) return false;
+    E = E.rowRange(0, 3).clone();  // the first of the stacked solutions
+    cv::Mat R_cv, t_cv;
+    if (cv::recoverPose(E, a, b, K, R_cv, t_cv, mask) < options.min_inliers) return false;
+    // x_b = R x_a + t, |t| = 1: the pose of this frame relative to the reference.
+    cv::Mat rvec;
+    cv::Rodrigues(R_cv, rvec);
+    const Pose relative = PoseFromRvecTvec(rvec, t_cv);
+    struct Candidate {
+      size_t k;
+      Eigen::Vector3d in_reference;
+    };
+    std::vector<Candidate> candidates;
+    std::vector<double> depths, parallaxes;
+    const Pose identity = Pose::Identity();
+    for (size_t k = 0; k < ids.size(); ++k) {
+      if (!mask.at<uchar>(static_cast<int>(k))) continue;
+      const Eigen::Vector2d ua(a[k].x, a[k].y), ub(b[k].x, b[k].y);
+      const std::optional<Eigen::Vector3d> X = Triangulate(camera, identity, ua, relative, ub);
+      if (!X) continue;
+      const Eigen::Vector3d Xb = relative * *X;
+      if (!(X->z() > 0) || !(Xb.z() > 0)) continue;
+      if ((camera.Project(*X) - ua).norm() >= options.ransac_px || (camera.Project(Xb) - ub).norm() >= options.ransac_px) continue;
+      const Eigen::Vector3d centre_b = -(relative.R().transpose() * relative.translation());
+      const double cos_parallax = X->normalized().dot((*X - centre_b).normalized());
+      const double parallax = std::acos(std::clamp(cos_parallax, -1.0, 1.0)) * 180.0 / kPi;
+      parallaxes.push_back(parallax);
+      if (parallax < options.min_parallax_deg / 2) continue;
+      candidates.push_back({k, *X});
+      depths.push_back(X->z());
+    }
+    // The true parallax (the rays from the two centres, rotation removed) decides: a
+    // rotating camera passes the pixel test above with almost no baseline, and a small
+    // baseline gives a map whose depths do not match its translations (bas-relief).
+    if (Median(parallaxes) < options.mono_init_parallax_deg) return false;
+    if (static_cast<int>(candidates.size()) < options.min_inliers) return false;
+    // The map's scale: the points' median depth in the reference is mono_scene_depth.
+    const double scale = options.mono_scene_depth / Median(depths);
+    const Pose scaled(relative.rotation(), scale * relative.translation());
+    const Pose T_b = scaled * reference_pose;
+    const Pose reference_to_world = reference_pose.Inverse();
+    AddMapKeyframe(reference_frame, reference_pose);
+    AddMapKeyframe(index, T_b);
+    for (const Candidate& c : candidates) {
+      const Eigen::Vector3d X = scale * c.in_reference;
+      if (X.z() < options.min_depth || X.z() > options.max_depth) continue;
+      FrontendPoint p;
+      p.position = reference_to_world * X;
+      p.observations.emplace_back(reference_frame, Eigen::Vector2d(a[c.k].x, a[c.k].y));
+      p.observations.emplace_back(index, Eigen::Vector2d(b[c.k].x, b[c.k].y));
+      p.segment = segment;
+      point_of_track[ids[c.k]] = static_cast<int>(points.size());
+      points.push_back(std::move(p));
+    }
+    // The other tracks' baselines start at the reference; new corners' at this keyframe.
+    for (const Track& t : tracker.tracks()) {
+      const auto it = reference_uv.find(t.id);
+      if (!point_of_track.count(t.id) && it != reference_uv.end()) first_observation[t.id] = {reference_frame, it->second};
+    }
+    tracker.Detect();
+    for (const Track& t : tracker.tracks()) {
+      if (!point_of_track.count(t.id) && !first_observation.count(t.id)) first_observation[t.id] = {index, t.uv};
+    }
+    has_reference = false;
+    reference_uv.clear();
+    LocalBundleAdjust();
+    keyframe_pose = keyframe_poses.at(index);
+    keyframe_frame = index;
+    keyframe_tracked = TrackedPoints();
+    return true;
   }
 };
 
@@ -397,22 +650,30 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
   result.tracks = m.tracker.Track(gray);
   m.ForgetDeadTracks();
 
-  if (!m.initialized) {
+  if (!m.initialized && m.Mono()) {
+    if (!m.InitializeMono(index)) {
+      ++m.frames;
+      result.initialized = false;
+      result.tracks = 0;
+      return result;
+    }
+    m.initialized = true;
+    m.recent.clear();
+    result.T_cam_world = m.keyframe_poses.at(index);
+    result.keyframe = true;
+    result.tracks = static_cast<int>(m.tracker.tracks().size());
+    result.inliers = m.TrackedPoints();
+  } else if (!m.initialized) {
     const Pose T_cam_world = m.Rgbd() ? Pose::Identity() : *gt_T_cam_world;
     m.MakeKeyframe(index, T_cam_world, depth);
     const int usable = m.Rgbd() ? m.TrackedPoints() : static_cast<int>(m.tracker.tracks().size());
-    m.best_usable = std::max(m.best_usable, usable);
+    m.CheckInitFrames(index, usable);
     if (usable < m.options.min_inliers) {
-      if (index + 1 >= m.options.max_init_frames) {
-        std::ostringstream frames;
-        frames << (index == 0 ? "frame 0" : "frames 0-" + std::to_string(index));
-        BBC_THROW() << frames.str() << ": only " << m.best_usable << (m.Rgbd() ? " corners with depth" : " corners")
-                    << ", at least " << m.options.min_inliers
-                    << " needed (slam.frontend.min_inliers); is the sequence textureless?";
-      }
       // Not enough to start on: forget this frame and try the next one.
       m.points.clear();
       m.keyframes.clear();
+      m.keyframe_segments.clear();
+      m.keyframe_poses.clear();
       m.point_of_track.clear();
       m.first_observation.clear();
       m.tracker.Clear();
@@ -428,24 +689,34 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
     result.inliers = m.TrackedPoints();
   } else {
     const Pose prediction = m.Predict();
-    Pose T_cam_world = m.Rgbd() ? prediction : *gt_T_cam_world;
+    Pose T_cam_world = m.Tracks() ? prediction : *gt_T_cam_world;
     bool lost = result.tracks < m.options.min_inliers;
-    if (m.Rgbd() && !lost) lost = !m.SolvePose(prediction, &T_cam_world, &result.inliers);
-    if (!m.Rgbd()) result.inliers = m.DropOutlierTracks(T_cam_world);
+    if (m.Tracks() && !lost) lost = !m.SolvePose(prediction, &T_cam_world, &result.inliers);
+    if (!m.Tracks()) result.inliers = m.DropOutlierTracks(T_cam_world);
     if (lost) {
-      // rgbd keeps the prediction; a new segment starts at this frame, made a keyframe.
-      if (m.Rgbd()) T_cam_world = prediction;
+      // rgbd and mono keep the prediction; a new segment starts at this frame.
+      if (m.Tracks()) T_cam_world = prediction;
       ++m.lost;
       ++m.segment;
       m.tracker.Clear();
       m.point_of_track.clear();
       m.first_observation.clear();
       result.lost = true;
-      result.keyframe = true;
+      if (m.Mono()) {
+        // A new two-view initialization, its reference this frame at the predicted pose.
+        m.initialized = false;
+        m.init_start = index;
+        m.StartReference(index, T_cam_world);
+      } else {
+        result.keyframe = true;
+      }
     } else {
       result.keyframe = m.IsKeyframe(index, T_cam_world, result.inliers);
     }
-    if (result.keyframe) m.MakeKeyframe(index, T_cam_world, depth);
+    if (result.keyframe) {
+      m.MakeKeyframe(index, T_cam_world, depth);
+      T_cam_world = m.keyframe_poses.at(index);
+    }
     result.T_cam_world = T_cam_world;
   }
   m.recent.push_back(result.T_cam_world);
@@ -459,5 +730,11 @@ const std::vector<int64_t>& Odometry::keyframes() const { return impl_->keyframe
 int Odometry::lost_count() const { return impl_->lost; }
 int Odometry::segments() const { return impl_->segment + 1; }
 const FrontendOptions& Odometry::options() const { return impl_->options; }
+
+Pose Odometry::KeyframePose(int64_t frame) const {
+  const auto it = impl_->keyframe_poses.find(frame);
+  if (it == impl_->keyframe_poses.end()) BBC_THROW() << "front end: frame " << frame << " is not a keyframe";
+  return it->second;
+}
 
 }  // namespace bbc

@@ -12,16 +12,41 @@
 //            parallax is at least min_parallax_deg, and kept when in front of both cameras
 //            with a reprojection error below ransac_px in both. A track whose point later
 //            reprojects farther than ransac_px from it is dropped (the PnP outliers of rgbd).
+//   mono     two-view initialization: a reference frame with min_inliers corners, then the
+//            first frame whose tracks from it have a median parallax of
+//            mono_init_parallax_deg: essential matrix (RANSAC, ransac_px), recoverPose,
+//            triangulation of the inliers (cheirality, reprojection, parallax of
+//            min_parallax_deg / 2 each), a median parallax of the triangulated points of
+//            mono_init_parallax_deg, and at least min_inliers points. The map's scale is free: it is set so that the initial
+//            points' median depth in the reference is mono_scene_depth. The reference frame
+//            is the map's first keyframe (its pose the world's origin), though its
+//            FrameResult came before tracking started; the frames between it and the
+//            initialization have no pose. Then PnP tracking as rgbd, and new points
+//            triangulated at keyframes as gt-pose, with the estimated poses.
+//
+// Local bundle adjustment (mono, with local_ba_window > 0): at every keyframe the poses of
+// the last local_ba_window keyframes of the segment and the points they observe (with two or
+// more keyframe observations) by Ceres (reprojection, Huber at ransac_px); the two oldest
+// keyframes of the window are held constant (the gauge and the scale), as are the poses of
+// older keyframes that observe the points. Not in rgbd: a reprojection-only BA gives up the
+// sensor's metric scale (measured on the test clip of tests/frontend/odometry_test.cc: APE
+// 12.4 mm without, 24.2 mm with, Sim(3) scale 1.03 → 1.09; docs/design.md). Observations that
+// stay farther than 2 × ransac_px from their point afterwards are removed (a point left with
+// one observation no longer tracks). KeyframePose() gives a keyframe's refined pose: the
+// FrameResult of a keyframe is its pose after its own local BA, later ones move it.
 //
 // Keyframes: the first frame, then a frame whose tracked map points fall below
 // keyframe_tracked_ratio of those of the last keyframe, or that moved keyframe_translation
 // / keyframe_rotation_deg from it, or keyframe_max_gap frames after it. At a keyframe the
 // tracker is topped up with new corners.
 //
-// Lost tracking (rgbd: fewer than min_inliers PnP inliers; both modes: fewer than
-// min_inliers tracks): the frame keeps the constant-velocity prediction of its pose (rgbd;
-// gt-pose keeps the ground truth), is marked lost, the tracks are cleared and a new map
-// segment starts at the next keyframe (this frame). Points of earlier segments keep their indices and are not observed again.
+// Lost tracking (rgbd and mono: fewer than min_inliers PnP inliers; every mode: fewer than
+// min_inliers tracks): the frame keeps the constant-velocity prediction of its pose (gt-pose
+// keeps the ground truth), is marked lost, the tracks are cleared and a new map segment
+// starts: at this frame, made a keyframe (rgbd, gt-pose), or (mono) with a new two-view
+// initialization whose reference is this frame at its predicted pose (the frames until it
+// succeeds have no pose; a new monocular segment has its own scale). Points of earlier
+// segments keep their indices and are not observed again.
 // Sensor depth serves only to create rgbd map points; it never reaches the network.
 
 #include <Eigen/Core>
@@ -41,7 +66,7 @@
 namespace bbc {
 
 struct FrontendOptions {
-  // "rgbd" or "gt-pose" ("mono" is not built yet: Validate says so).
+  // "rgbd", "gt-pose" or "mono" (see the file comment).
   std::string mode = "rgbd";
   TrackerOptions tracker;
   // Fewer PnP inliers (rgbd) or tracks than this: lost. At least 6 (RANSAC's minimal
@@ -64,8 +89,20 @@ struct FrontendOptions {
   // rgbd: a track whose 3×3 sensor depth has a hole or spans more than this ratio (max/min)
   // sits on a depth edge and makes no point (0: no test).
   double depth_edge_ratio = 1.05;
-  // gt-pose: least parallax between the two rays of a triangulation.
+  // gt-pose and mono: least parallax between the two rays of a triangulation.
   double min_parallax_deg = 3.0;
+  // mono: the initialization's least median parallax (of the triangulated points, rotation
+  // removed). With a small baseline the rotation and the translation are confused and the
+  // map's depths do not match its translations (bas-relief): measured on a synthetic
+  // sequence (tests/mapping/pipeline_test.cc), the ratio of the trajectory's Sim(3) scale
+  // to the map points' depth scale was 1.29 at 3°, 0.88 at 5°, 1.00 at 8° (docs/design.md).
+  double mono_init_parallax_deg = 8.0;
+  // mono: the initial map's median depth (the scale of a monocular map is arbitrary; this
+  // keeps the network's sparse input in the depth range it was trained on).
+  double mono_scene_depth = 2.5;
+  // mono: local bundle adjustment window, keyframes (0 = off), and its iterations.
+  int local_ba_window = 5;
+  int local_ba_iterations = 10;
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.frontend.<key> = value: must be …".
   std::string Validate() const;
@@ -86,7 +123,8 @@ struct FrameResult {
   bool keyframe = false;
   // This frame lost tracking (its pose is the constant-velocity prediction).
   bool lost = false;
-  // False for the frames before tracking started (they have no pose).
+  // False for the frames before tracking started (they have no pose), and in mono for the
+  // frames of a re-initialization after lost tracking.
   bool initialized = true;
   // Tracks after KLT, and PnP inliers (rgbd; the tracks with map points in gt-pose).
   int tracks = 0;
@@ -112,8 +150,12 @@ class Odometry {
 
   // Every map point so far; indices are stable (points are never removed or reordered).
   const std::vector<FrontendPoint>& points() const;
-  // Frame indices of the keyframes, in order.
+  // Frame indices of the keyframes, in order (in mono the first is the initialization's
+  // reference frame).
   const std::vector<int64_t>& keyframes() const;
+  // A keyframe's current pose (after the local bundle adjustments so far); throws
+  // bbc::Error for a frame that is not a keyframe.
+  Pose KeyframePose(int64_t frame) const;
   // Times tracking was lost, and map segments (1 + lost).
   int lost_count() const;
   int segments() const;

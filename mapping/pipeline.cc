@@ -106,6 +106,21 @@ cv::Mat OutputDepth(const cv::Mat& depth, const cv::Mat& confident) {
   return out;
 }
 
+// The median of ground truth / depth over the pixels where both are positive (1 when none):
+// the per-image median scaling of monocular depth evaluation.
+double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
+  std::vector<double> ratios;
+  for (int y = 0; y < depth.rows; ++y) {
+    for (int x = 0; x < depth.cols; ++x) {
+      const float d = depth.at<float>(y, x), g = ground_truth.at<float>(y, x);
+      if (g > 1e-4f && d > 0) ratios.push_back(g / d);
+    }
+  }
+  if (ratios.empty()) return 1.0;
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return ratios[ratios.size() / 2];
+}
+
 // |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
   for (int y = 0; y < gt.rows; y += 2) {
@@ -145,14 +160,26 @@ std::string Fixed(double value, int digits) {
 // The estimate → ground truth transform from whole poses: Umeyama on the camera centres and
 // on points 0.5 m along each camera axis. Centres alone (evo's APE alignment) leave the
 // rotation about a short, nearly straight path free, which moves a mesh by metres.
+// With scale, the estimate's axis points are 0.5 m / s from its centres, s the scale of the
+// centres' alignment (the same points in both worlds).
 Similarity PoseAlignment(const std::vector<Pose>& estimate, const std::vector<Pose>& ground_truth, bool with_scale) {
+  double estimate_length = 0.5;
+  if (with_scale) {
+    std::vector<Eigen::Vector3d> src, dst;
+    for (size_t i = 0; i < estimate.size(); ++i) {
+      src.push_back(estimate[i].Inverse().translation());
+      dst.push_back(ground_truth[i].Inverse().translation());
+    }
+    const double s = Umeyama(src, dst, true).scale;
+    if (s > 0 && std::isfinite(s)) estimate_length = 0.5 / s;
+  }
   std::vector<Eigen::Vector3d> src, dst;
   for (size_t i = 0; i < estimate.size(); ++i) {
     const Pose e = estimate[i].Inverse(), g = ground_truth[i].Inverse();
     for (int axis = -1; axis < 3; ++axis) {
-      const Eigen::Vector3d offset = axis < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(0.5 * Eigen::Vector3d::Unit(axis));
-      src.push_back(e * offset);
-      dst.push_back(g * offset);
+      const Eigen::Vector3d unit = axis < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(Eigen::Vector3d::Unit(axis));
+      src.push_back(e * (estimate_length * unit));
+      dst.push_back(g * (0.5 * unit));
     }
   }
   return Umeyama(src, dst, with_scale);
@@ -174,6 +201,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
                 << " frame(s), at least 2 are needed (an empty folder, or no associated images?)";
   }
   const std::string& mode = options.frontend.mode;
+  // mono: the map's scale is free (docs/design.md, "SLAM integration").
+  const bool mono = mode == "mono";
   Timer total;
   StageClock clock;
 
@@ -251,11 +280,17 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     if (b.has_confidence()) WriteImage(dir + "/confidence/" + name, ColorizeConfidence(b.confidence));
     keyframe_lines += ToTumLine({kf.timestamp, kf.T_final}) + "\n";
     if (!kf.ground_truth.empty()) {
+      // mono: each stage's depth scaled by its median ratio to the ground truth before it
+      // is compared (median scaling; the map's scale is free).
+      const cv::Mat sparse = mono ? kf.sparse * MedianScale(kf.sparse, kf.ground_truth) : kf.sparse;
+      if (mono) {
+        for (auto& [stage, d] : depth) d = d * MedianScale(d, kf.ground_truth);
+      }
       const int valid = cv::countNonZero(kf.ground_truth > 1e-4f);
       if (valid > 0) confident_shares.push_back(cv::countNonZero((kf.ground_truth > 1e-4f) & mask) / double(valid));
-      all["Sp"].push_back(ComputeDepthMetrics(kf.sparse, kf.ground_truth, kf.sparse > 0));
+      all["Sp"].push_back(ComputeDepthMetrics(sparse, kf.ground_truth, sparse > 0));
       confident["Sp"].push_back(all["Sp"].back());
-      CollectErrors(kf.sparse, kf.ground_truth, kf.sparse > 0, &errors["Sp"]);
+      CollectErrors(sparse, kf.ground_truth, sparse > 0, &errors["Sp"]);
       for (const auto& [stage, d] : depth) {
         all[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth));
         confident[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth, mask));
@@ -334,7 +369,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     kf.w_fit = w.weights;
     Keyframe k;
     k.id = kf.index;
-    k.T_cam_world = kf.T_front;
+    k.T_cam_world = odometry.KeyframePose(kf.index);  // refined by the front end's local BA (mono)
     k.basis_depth = kf.bases.get();
     k.camera = net_camera;
     k.weights = w.weights;
@@ -493,7 +528,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
                      "bbc slam: every tracked frame, timestamp tx ty tz qx qy qz qw (camera to world)");
   WriteFileAtomic(dir + "/keyframes.txt",
                   "# bbc slam: keyframes with a dense depth, final poses (camera to world)\n" + keyframe_lines);
-  const bool with_scale = mode == "mono";
+  const bool with_scale = mono;
   Json metrics;
   metrics["mode"] = mode;
   metrics["frames"] = static_cast<int64_t>(frames);
@@ -529,6 +564,11 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     }
     table = MarkdownTable(rows) + "\nConfident pixels: " + Fixed(100 * confident_share, 1) + " % of the pixels with ground truth (C ≥ " +
              Fixed(min_conf, 2) + ").\n";
+    if (mono) {
+      table += "Monocular: each stage's depth of a keyframe is scaled by its median ratio to the ground truth before it is "
+               "compared (median scaling; the map's scale is free).\n";
+    }
+    metrics["depth_scaling"] = mono ? "median ratio to the ground truth per keyframe and stage" : "none";
   } else {
     table = MarkdownTable({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}});
   }

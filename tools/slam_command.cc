@@ -33,10 +33,12 @@ struct SlamConfig {
   void Visit(OptionsVisitor& v) { v.Section("slam", slam); }
 };
 
-// --camera FILE: the intrinsics of a sequence whose format has none.
+// --camera FILE: the intrinsics of a sequence whose format has none, and optionally the
+// depth PNGs' units per metre (tum only; absent or 0 = the format's 5000).
 struct CameraFile {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   int width = 0, height = 0;
+  double depth_scale = 0;
   void Visit(OptionsVisitor& v) {
     v.Field("fx", fx);
     v.Field("fy", fy);
@@ -44,6 +46,7 @@ struct CameraFile {
     v.Field("cy", cy);
     v.Field("width", width);
     v.Field("height", height);
+    v.Field("depth_scale", depth_scale);
   }
 };
 
@@ -113,6 +116,11 @@ void RunSlamCommand(const SlamCommandOptions& o) {
                                      {"height", camera.height}}) {
       if (!(value > 0)) BBC_THROW() << o.camera << ": " << key << " missing or not > 0";
     }
+    if (camera.depth_scale < 0) BBC_THROW() << o.camera << ": depth_scale " << camera.depth_scale << ": must be > 0 (or absent)";
+    if (camera.depth_scale > 0 && o.format != "tum") {
+      BBC_THROW() << o.camera << ": depth_scale is for --format tum (" << o.format << " carries its own)";
+    }
+    data.depth_scale = camera.depth_scale;
     camera_size = cv::Size(camera.width, camera.height);
     data.intrinsics = std::to_string(camera.fx) + " " + std::to_string(camera.fy) + " " + std::to_string(camera.cx) +
                       " " + std::to_string(camera.cy);
@@ -146,8 +154,8 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--format", options->format, "tum, euroc, scannet-sens, scannet-frames or native")
       ->capture_default_str();
   cmd->add_option("--model", options->model, "Exported model (model.onnx or model.pt)")->required();
-  cmd->add_option("--mode", options->mode, "rgbd or gt-pose (mono is not built yet); default: the config's");
-  cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height");
+  cmd->add_option("--mode", options->mode, "mono, rgbd or gt-pose; default: the config's");
+  cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height [, depth_scale (tum: PNG units per metre)]");
   cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();
   cmd->add_option("--set", options->overrides, "Override a config key, e.g. --set slam.optimizer.window=6")
       ->type_name("KEY=VALUE")

@@ -222,6 +222,25 @@ TEST(Tum, ReadsImagesAndDepthPixelByPixel) {
   EXPECT_EQ(Open(dir, "100 101 5.5 3.5")->Get(0).camera, PinholeCamera(100, 101, 5.5, 3.5, 12, 8));
 }
 
+// data.depth_scale: a sensor writing millimetres in the TUM layout; only tum takes one.
+TEST(Tum, DepthScaleOverridesTheFormatsFiveThousand) {
+  const std::string dir = Fresh("scale") + "/rgbd_dataset_freiburg3_scale";
+  WriteSequence(dir, "5.0 rgb/a.png\n", "5.0 depth/a.png\n", "");
+  DatasetOptions options;
+  options.kind = "tum";
+  options.path = dir;
+  options.depth_scale = 1000;
+  EXPECT_EQ(options.Validate(), "");
+  const Frame frame = OpenDataset(options)->Get(0);
+  EXPECT_FLOAT_EQ(frame.depth.at<float>(2, 3), (1000 + 300 + 14) / 1000.0f);
+  EXPECT_NE(OpenDataset(options)->Identity(), Open(dir)->Identity());
+  options.kind = "scannet-frames";
+  EXPECT_EQ(options.Validate(), "data.depth_scale = 1000: only the tum reader takes one (the other formats carry theirs)");
+  options.kind = "tum";
+  options.depth_scale = -1;
+  EXPECT_EQ(options.Validate(), "data.depth_scale = -1: must be >= 0 (0 = the format's)");
+}
+
 TEST(Tum, ErrorsNameTheFileAndLine) {
   const std::string root = Fresh("errors");
   const std::string dir = root + "/rgbd_dataset_freiburg1_bad";

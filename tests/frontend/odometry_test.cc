@@ -73,16 +73,21 @@ class OdometryTest : public ::testing::Test {
     const auto start = std::chrono::steady_clock::now();
     room_a_ = new Clip(RenderClip(0, 60));
     room_b_ = new Clip(RenderClip(1, 20));
+    long_a_ = new Clip(RenderClip(0, 120));
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    std::printf("rendered 80 frames of 160x120 (3x supersampled) in %.0f ms\n", ms);
+    std::printf("rendered 200 frames of 160x120 (3x supersampled) in %.0f ms\n", ms);
   }
   static void TearDownTestSuite() {
     delete room_a_;
     delete room_b_;
+    delete long_a_;
   }
   static Clip* room_a_;
   static Clip* room_b_;
+  // Room A for 4 s: the monocular initialization waits for parallax.
+  static Clip* long_a_;
 };
+Clip* OdometryTest::long_a_ = nullptr;
 Clip* OdometryTest::room_a_ = nullptr;
 Clip* OdometryTest::room_b_ = nullptr;
 
@@ -162,6 +167,53 @@ TEST_F(OdometryTest, RgbdPosesMatchTheGroundTruth) {
     }
   }
   EXPECT_GT(multi, 50);  // points are re-observed at later keyframes
+}
+
+// Monocular: two-view initialization, PnP tracking, triangulated points, local BA. The
+// scale is free, so the trajectory is compared after a Sim(3) alignment (Umeyama).
+TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
+  const Clip& clip = *long_a_;
+  FrontendOptions options = Small("mono");
+  Odometry odometry(options, clip.camera);
+  std::vector<Pose> estimate, truth;
+  int before = 0;
+  const cv::Mat no_depth;
+  for (size_t i = 0; i < clip.gray.size(); ++i) {
+    const FrameResult r = odometry.Process(clip.gray[i], no_depth, std::nullopt, i / 30.0);
+    if (!r.initialized) {
+      ++before;
+      EXPECT_TRUE(estimate.empty()) << "frame " << i << ": no pose after tracking started";
+      continue;
+    }
+    EXPECT_FALSE(r.lost) << "frame " << i;
+    estimate.push_back(r.T_cam_world);
+    truth.push_back(clip.T_cam_world[i]);
+  }
+  // The initialization waits for mono_init_parallax_deg (8°) of parallax: frame 42 here.
+  ASSERT_GE(estimate.size(), 60u);
+  EXPECT_GT(before, 0);
+  const ApeResult sim3 = ComputeApe(estimate, truth, /*with_scale=*/true);
+  // The map's scale: the initial points' median depth is mono_scene_depth.
+  std::printf("mono: started at frame %d, %zu frames, path %.3f m, APE Sim(3) rmse %.2f mm (%.2f %% of the path), "
+              "scale %.3f, %zu keyframes, %zu points\n",
+              before, estimate.size(), sim3.path_length, 1e3 * sim3.rmse, 100 * sim3.rmse / sim3.path_length,
+              sim3.alignment.scale, odometry.keyframes().size(), odometry.points().size());
+  EXPECT_GT(sim3.path_length, 0.2);
+  EXPECT_LT(sim3.rmse, 0.05 * sim3.path_length);
+  EXPECT_EQ(odometry.lost_count(), 0);
+  // Every point is in front of the keyframes that observe it and reprojects near each pixel.
+  ASSERT_GT(odometry.points().size(), 50u);
+  const std::vector<int64_t>& kf = odometry.keyframes();
+  for (const FrontendPoint& p : odometry.points()) {
+    ASSERT_GE(p.observations.size(), 1u);
+    for (const auto& [frame, uv] : p.observations) {
+      ASSERT_TRUE(std::binary_search(kf.begin(), kf.end(), frame));
+      const Eigen::Vector3d c = odometry.KeyframePose(frame) * p.position;
+      EXPECT_GT(c.z(), 0);
+      EXPECT_LE((clip.camera.Project(c) - uv).norm(), 2 * options.ransac_px + 1e-9);
+    }
+  }
+  EXPECT_THROW(odometry.KeyframePose(kf.back() + 1), Error);
 }
 
 TEST_F(OdometryTest, GtPoseTriangulatesPointsOnTheSurface) {
@@ -343,7 +395,7 @@ TEST_F(OdometryTest, MissingOrWrongInputsThrowNamingTheFrame) {
 TEST(FrontendOptionsTest, ValidateMessages) {
   EXPECT_EQ(FrontendOptions().Validate(), "");
   EXPECT_EQ(Mode("gt-pose").Validate(), "");
-  EXPECT_EQ(Mode("mono").Validate(), "slam.frontend.mode = mono: not implemented yet (use rgbd or gt-pose)");
+  EXPECT_EQ(Mode("mono").Validate(), "");
   EXPECT_EQ(Mode("stereo").Validate(), "slam.frontend.mode = 'stereo': must be one of rgbd, gt-pose, mono");
   FrontendOptions o;
   o.max_depth = 0.05;
@@ -354,8 +406,13 @@ TEST(FrontendOptionsTest, ValidateMessages) {
   o = FrontendOptions();
   o.min_inliers = 3;
   EXPECT_EQ(o.Validate(), "slam.frontend.min_inliers = 3: must be >= 6");
-  EXPECT_EQ(ErrorOf([] { Odometry odometry(Mode("mono"), PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),
-            "slam.frontend.mode = mono: not implemented yet (use rgbd or gt-pose)");
+  o = FrontendOptions();
+  o.local_ba_window = -1;
+  EXPECT_EQ(o.Validate(), "slam.frontend.local_ba_window = -1: must be >= 0");
+  o = FrontendOptions();
+  o.mono_scene_depth = 0;
+  EXPECT_EQ(ErrorOf([&] { Odometry odometry(o, PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),
+            "slam.frontend.mono_scene_depth = 0: must be > 0");
   EXPECT_EQ(ErrorOf([] { Odometry odometry{FrontendOptions(), PinholeCamera()}; }), "front end: camera of size 0x0");
 }
 

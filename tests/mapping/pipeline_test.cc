@@ -163,6 +163,36 @@ TEST(SlamPipeline, GtPoseModeOptimizationBeatsTheFitOfNoisyPoints) {
   EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.25) << s.table;
 }
 
+// Monocular: the map's scale is free; the trajectory is compared after Sim(3), the depths
+// after median scaling per keyframe, the mesh after the Sim(3) of the keyframes.
+TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
+  const auto sequence = OpenSequence(SequenceDir());
+  const std::string out = TempDir("mono") + "/out";
+  SlamOptions options;
+  options.frontend.mode = "mono";
+  options.mesh_samples = 20000;
+  const SlamSummary s = RunSlam(MakeRun(*sequence, out), options);
+  const Json m = s.metrics;
+  std::printf("%s\n", s.table.c_str());
+  EXPECT_EQ(m.at("ape").at("frames").at("alignment").get<std::string>(), "Sim(3)");
+  EXPECT_GT(m.at("frames_before_tracking").get<int>(), 0);  // the two-view initialization needs parallax
+  EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 0.05 * m.at("ape").at("frames").at("path_length").get<double>());
+  EXPECT_NE(m.at("depth_scaling").get<std::string>().find("median"), std::string::npos);
+  EXPECT_NE(s.table.find("Monocular"), std::string::npos);
+  EXPECT_GT(m.at("dense_keyframes").get<int>(), 2);
+  EXPECT_LT(StageRmse(m, "network fit"), 0.8 * StageRmse(m, "linear fill")) << s.table;
+  EXPECT_LT(StageRmse(m, "after GBA"), 0.8 * StageRmse(m, "linear fill")) << s.table;
+  // The mesh is written and measured, but no F-score is asserted: the monocular map's depths
+  // are ~10 % larger than its translations would make them (measured here: the map points'
+  // depth scale 1.09 against the trajectory's Sim(3) scale 0.99), so the keyframes' depths
+  // do not meet in the TSDF (F-score 0.02 here; rgbd 0.6). docs/design.md says so.
+  EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply"));
+  EXPECT_TRUE(m.at("mesh").contains("fscore"));
+  // The trajectory file has the tracked frames: those from the initialization on.
+  EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
+            sequence->size() - m.at("frames_before_tracking").get<size_t>());
+}
+
 // A sequence of constant grey frames with depth: nothing to track.
 class BlankSequence : public Dataset {
  public:

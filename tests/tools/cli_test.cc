@@ -318,7 +318,7 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
       {base + "--sequence " + seq + " --camera " + dir + "/camera.yaml --out " + dir + "/o2", "cy missing", dir + "/o2"},
       {"--quiet slam --config " + dir + "/bad.yaml --format tum --model " + dir + "/model/model.onnx --sequence " + seq +
            " --out " + dir + "/o3", "windw", dir + "/o3"},
-      {base + "--sequence " + seq + " --mode mono --out " + dir + "/o4", "not implemented", dir + "/o4"},
+      {base + "--sequence " + seq + " --mode stereo --out " + dir + "/o4", "must be one of rgbd, gt-pose, mono", dir + "/o4"},
       {base + "--sequence " + seq + " --out " + dir + "/out", "exists", ""},
       {"--quiet slam --config " + source + "/configs/slam.yaml --format tum --model " + seq + "/mesh.ply --sequence " +
            seq + " --out " + dir + "/o5",
