@@ -32,8 +32,15 @@ struct SlamCommandOptions {
 
 struct AblateCommandOptions {
   // Exported models: Qu et al.-R (no balance loss, no confidence), balanced training (+B),
-  // and balanced training with confidence (+B,C, and the optimization rows).
+  // and balanced training with confidence (+B,C, and the optimization rows). All three or
+  // none: with none, the three are trained (see train_config) and exported into out/models.
   std::string model_qu, model_b, model_bc;
+  // Training when no model is given: train_config (and its overrides) is the +B,C network;
+  // Qu-R adds net.confidence_head=false, loss.balance_weight=0, sparse.split=false, and +B
+  // the same with the config's balance weight. Its synth section renders the training set
+  // (the sparse-to-dense NYUv2 layout, as bbc demo does).
+  std::string train_config = "configs/demo.yaml";
+  std::vector<std::string> train_overrides;
   // Synthetic TUM sequences (rooms never seen in training: seeds seed, seed + 1, …).
   int sequences = 3;
   int seed = 101;

@@ -358,6 +358,29 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
   EXPECT_EQ(Lines(missing.err), 1) << missing.err;
   EXPECT_NE(missing.err.find("none.onnx"), std::string::npos) << missing.err;
   EXPECT_FALSE(fs::exists(dir + "/ablation2"));
+
+  // Without models bbc ablate trains the three variants (one step each on a 2-room world:
+  // the wiring is under test, not the networks) and exports them into models/.
+  const std::string train_ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + source +
+                                   "/configs/demo.yaml --train-config " + source +
+                                   "/configs/demo.yaml --sequences 1 --frames 12 --train-set synth.scenes=2 "
+                                   "--train-set synth.frames=4 --train-set synth.val_every=2 --train-set train.epochs=1";
+  const Result trained = RunBbc(train_ablate + " --out " + dir + "/ablation3");
+  ASSERT_EQ(trained.code, 0) << trained.err;
+  for (const char* name : {"qu2020_r", "balance_only", "bbcnet"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir + "/ablation3/models/" + std::string(name) + "/model.onnx")) << name;
+  }
+  EXPECT_NE(ReadFile(dir + "/ablation3/ablation.md").find("| +full,M (marginalization) |"), std::string::npos);
+  // A bad training key or only some of the models: one error line, nothing written.
+  for (const std::string& args : {train_ablate + " --train-set train.nosuch=1 --out " + dir + "/ablation4",
+                                  ablate + " --out " + dir + "/ablation4"}) {
+    const Result bad = RunBbc(args);
+    EXPECT_NE(bad.code, 0) << args;
+    EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+    EXPECT_FALSE(fs::exists(dir + "/ablation4"));
+  }
+  EXPECT_NE(RunBbc(train_ablate + " --train-set train.nosuch=1 --out " + dir + "/ablation4").err.find("--train-set train.nosuch"),
+            std::string::npos);
 }
 
 }  // namespace
