@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
@@ -141,6 +143,25 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   // An existing output is kept unless overwrite is asked for.
   EXPECT_THROW(RunSlam(MakeRun(*sequence, out), options), Error);
   EXPECT_TRUE(fs::is_regular_file(out + "/report.html"));
+
+  // report.html in a real headless browser (Debian's chromium, scripts/packages.txt): the
+  // page renders and its pictures load. A page whose images fail shows grey tables and
+  // broken-image icons only; the keyframe strip, error maps and plots are colourful.
+  const std::string shot = fs::path(out).parent_path().string() + "/report_screenshot.png";
+  const std::string command = "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1280,2400 "
+                              "--screenshot=" + shot + " file://" + fs::absolute(out).string() + "/report.html > " +
+                              shot + ".log 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command << "\n" << ReadFile(shot + ".log");
+  const cv::Mat page = cv::imread(shot, cv::IMREAD_COLOR);
+  ASSERT_FALSE(page.empty()) << shot;
+  EXPECT_EQ(page.cols, 1280);
+  cv::Mat hsv;
+  cv::cvtColor(page, hsv, cv::COLOR_BGR2HSV);
+  std::vector<cv::Mat> channels;
+  cv::split(hsv, channels);
+  const double colourful = cv::countNonZero(channels[1] > 80) / static_cast<double>(page.total());
+  std::printf("report screenshot: %dx%d, %.1f %% colourful pixels\n", page.cols, page.rows, 100 * colourful);
+  EXPECT_GT(colourful, 0.05) << shot;
 }
 
 // Triangulated map points are noisy (Sp: tens of cm): there the relative factors between the
