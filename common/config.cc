@@ -1,5 +1,7 @@
 #include "common/config.h"
 
+#include <filesystem>
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -24,7 +26,11 @@ void RecordOrigins(const YAML::Node& node, const std::string& prefix, const std:
   if (node.IsMap()) {
     for (const auto& item : node) {
       const std::string key = Join(prefix, item.first.as<std::string>());
-      origins[key] = file + ":" + std::to_string(item.first.Mark().line + 1);
+      const std::string here = file + ":" + std::to_string(item.first.Mark().line + 1);
+      // yaml-cpp keeps both entries of a repeated key and reads the first: a silent mistake.
+      const auto seen = origins.find(key);
+      if (seen != origins.end()) BBC_THROW() << here << ": key '" << key << "' given twice (first at " << seen->second << ")";
+      origins[key] = here;
       RecordOrigins(item.second, key, file, origins);
     }
   }
@@ -276,6 +282,7 @@ void LoadOptions(const std::string& path, const std::vector<std::string>& overri
                  const VisitFn& visit) {
   YAML::Node root(YAML::NodeType::Map);
   if (!path.empty()) {
+    if (std::filesystem::is_directory(path)) BBC_THROW() << path << ": is a folder, not a config file";
     try {
       root = YAML::LoadFile(path);
     } catch (const YAML::BadFile&) {

@@ -1,6 +1,8 @@
 // The `bbc` command line: thin CLI11 subcommands over the libraries.
 
 #include <CLI/CLI.hpp>
+#include <sstream>
+#include <limits>
 #include <cstdio>
 #include <functional>
 #include <opencv2/core/utility.hpp>
@@ -26,6 +28,35 @@
 #include "train/project_config.h"
 
 namespace bbc {
+
+namespace {
+
+// Numeric option checks with short messages: CLI11's PositiveNumber / NonNegativeNumber print
+// the double's 309-digit maximum as their bound, and CLI::Range lets NaN through (both of its
+// comparisons are false). `open` excludes the lower bound.
+CLI::Validator InRange(double lower, double upper, bool open = false) {
+  const auto text = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  const std::string rule = upper == std::numeric_limits<double>::infinity()
+                               ? std::string(open ? "> " : ">= ") + text(lower)
+                               : std::string("in ") + (open ? "(" : "[") + text(lower) + ", " + text(upper) + "]";
+  return CLI::Validator(
+      [=](std::string& input) {
+        double value = 0;
+        const bool ok = CLI::detail::lexical_cast(input, value) && (open ? value > lower : value >= lower) && value <= upper;
+        return ok ? std::string() : "must be " + rule + ", got " + input;
+      },
+      rule);
+}
+CLI::Validator Positive() { return InRange(0, std::numeric_limits<double>::infinity(), true); }
+CLI::Validator NonNegative() { return InRange(0, std::numeric_limits<double>::infinity()); }
+CLI::Validator UnitInterval() { return InRange(0, 1); }
+
+}  // namespace
+
 namespace {
 
 // --config and --set on a subcommand, resolved into a ProjectConfig.
@@ -77,8 +108,8 @@ int Main(int argc, char** argv) {
   int threads = 0;
   bool quiet = false;
   std::string log_level = "info";
-  app.add_option("--threads", threads, "Worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
+  // Bounded: pthreadpool hangs creating 100000 threads.
+  app.add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")->check(InRange(0, 1024));
   app.add_flag("--quiet", quiet, "No progress bars; warnings and errors only");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->capture_default_str();
@@ -159,7 +190,7 @@ int Main(int argc, char** argv) {
   int stats_stride = 1;
   stats_cmd->add_option("--stride", stats_stride, "Inspect every N-th frame")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   stats_cmd->callback([&] {
     run = [&] {
       const ProjectConfig config = data_config.Load(FlagOverrides(data_flags));
@@ -175,10 +206,12 @@ int Main(int argc, char** argv) {
   add_dataset_flags(fast_cmd);
   FastExtractOptions fast_options;
   std::string fast_out;
-  fast_cmd->add_option("--threshold", fast_options.threshold, "FAST threshold")->capture_default_str();
+  fast_cmd->add_option("--threshold", fast_options.threshold, "FAST threshold")
+      ->capture_default_str()
+      ->check(Positive());
   fast_cmd->add_option("--max-corners", fast_options.max_corners, "Corners kept per image")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   fast_cmd->add_option("--out", fast_out, "Cache file (.h5)")->required();
   fast_cmd->callback([&] {
     run = [&] {
@@ -200,7 +233,8 @@ int Main(int argc, char** argv) {
   int64_t train_max_steps = -1;
   train_cmd->add_option("--out", train_out, "Output folder")->capture_default_str();
   train_cmd->add_option("--resume", train_resume, "Checkpoint to resume from");
-  train_cmd->add_option("--max-steps", train_max_steps, "Stop after this many steps in total (checkpointed)");
+  train_cmd->add_option("--max-steps", train_max_steps, "Stop after this many steps in total (checkpointed)")
+      ->check(NonNegative());
   train_cmd->callback([&] {
     run = [&] { RunTrainCommand(train_config.Load(), train_out, train_resume, train_max_steps); };
   });
@@ -220,8 +254,10 @@ int Main(int argc, char** argv) {
   eval_cmd->add_option("--max-images", eval_flags[4].value, "Images to evaluate (0 = all)");
   eval_cmd->add_option("--split", eval_flags[5].value, "all, train or test");
   eval_cmd->add_option("--out", eval_out, "Output folder for eval.md and eval.csv")->capture_default_str();
+  bool eval_overwrite = false;
+  eval_cmd->add_flag("--overwrite", eval_overwrite, "Replace an existing eval.md / eval.csv");
   eval_cmd->callback([&] {
-    run = [&] { RunEvalCommand(eval_config.Load(FlagOverrides(eval_flags)), eval_model, eval_out); };
+    run = [&] { RunEvalCommand(eval_config.Load(FlagOverrides(eval_flags)), eval_model, eval_out, eval_overwrite); };
   });
 
   // bbc export
@@ -234,11 +270,17 @@ int Main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"onnx", "torchscript", "both"}));
   export_cmd->add_option("--out", export_out, "Output folder (model.onnx, model.pt)")->capture_default_str();
+  bool export_overwrite = false;
+  export_cmd->add_flag("--overwrite", export_overwrite, "Replace an existing model.onnx / model.pt");
   export_cmd->callback([&] {
     run = [&] {
-      BBC_CHECK(!export_checkpoint.empty() || !export_config.path.empty())
-          << "bbc export: give --checkpoint or --config";
-      RunExportCommand(export_config.Load(), export_checkpoint, export_format, export_out);
+      if (export_checkpoint.empty() && export_config.path.empty()) BBC_THROW() << "bbc export: give --checkpoint or --config";
+      // The checkpoint carries its own config; a second one would be ignored without a word.
+      if (!export_checkpoint.empty() && !export_config.path.empty()) {
+        BBC_THROW() << "bbc export: --config " << export_config.path << " with --checkpoint: the checkpoint carries "
+                    << "its own config; give one of them";
+      }
+      RunExportCommand(export_config.Load(), export_checkpoint, export_format, export_out, export_overwrite);
     };
   });
 
@@ -250,13 +292,16 @@ int Main(int argc, char** argv) {
   infer_cmd->add_option("--image", infer.image, "Image (converted to grey)")->required();
   infer_cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");
   infer_cmd->add_option("--depth", infer.depth_png, "Depth PNG to sample sparse points from (and to score against)");
-  infer_cmd->add_option("--depth-scale", infer.depth_scale, "Depth PNG units per metre")->capture_default_str();
+  infer_cmd->add_option("--depth-scale", infer.depth_scale, "Depth PNG units per metre")
+      ->capture_default_str()
+      ->check(Positive());
   infer_cmd->add_option("--protocol", infer_protocol, "fast or random (with --depth)")
       ->capture_default_str()
       ->check(CLI::IsMember({"fast", "random"}));
   infer_cmd->add_option("--seed", infer.seed, "Sampling seed")->capture_default_str();
   infer_cmd->add_option("--min-confidence", infer.fit.min_confidence, "Fit only points at least this confident")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(UnitInterval());
   infer_cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")->capture_default_str();
   infer_cmd->add_option("--mask-threshold", infer.confidence_threshold, "Confidence below this is masked in depth_masked.png")
       ->capture_default_str();
@@ -274,8 +319,9 @@ int Main(int argc, char** argv) {
   ConfigFlags info_config;
   info_config.Add(info_cmd, "configs/bbcnet_nyu.yaml");
   int info_height = 228, info_width = 304;
-  info_cmd->add_option("--height", info_height, "Input height")->capture_default_str()->check(CLI::PositiveNumber);
-  info_cmd->add_option("--width", info_width, "Input width")->capture_default_str()->check(CLI::PositiveNumber);
+  // Bounded: a 100000-pixel side ends in a LibTorch allocation backtrace.
+  info_cmd->add_option("--height", info_height, "Input height (at most 8192)")->capture_default_str()->check(InRange(1, 8192));
+  info_cmd->add_option("--width", info_width, "Input width (at most 8192)")->capture_default_str()->check(InRange(1, 8192));
   info_cmd->callback([&] {
     run = [&] { std::printf("%s\n", NetInfo(info_config.Load(), info_height, info_width).dump(2).c_str()); };
   });
@@ -288,7 +334,7 @@ int Main(int argc, char** argv) {
   std::string bench_synth_out = "bench/synth.json";
   bench_synth->add_option("--frames", bench_synth_options.frames, "Frames per configuration")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_synth->add_option("--out", bench_synth_out, "Result file")->capture_default_str();
   bench_synth->callback([&] {
     run = [&] {
@@ -310,10 +356,10 @@ int Main(int argc, char** argv) {
   std::string bench_data_out = "bench/data.json";
   bench_data->add_option("--samples", bench_data_options.samples, "Samples per configuration")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_data->add_option("--sens-frames", bench_data_options.sens_frames, "Frames of the streamed .sens")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_data->add_option("--out", bench_data_out, "Result file")->capture_default_str();
   bench_data->callback([&] {
     run = [&] {
@@ -331,7 +377,7 @@ int Main(int argc, char** argv) {
   bench_net->add_option("--batches", bench_net_options.batches, "Batch sizes")->capture_default_str();
   bench_net->add_option("--repeats", bench_net_options.repeats, "Timed repetitions")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_net->add_option("--out", bench_net_out, "Result file")->capture_default_str();
   bench_net->callback([&] {
     run = [&] {
@@ -347,7 +393,7 @@ int Main(int argc, char** argv) {
   std::string bench_train_out = "bench/train.json";
   bench_train->add_option("--configs", bench_train_options.configs, "Configs to measure")->capture_default_str();
   bench_train->add_option("--threads-list", bench_train_options.threads, "Thread counts")->capture_default_str();
-  bench_train->add_option("--steps", bench_train_options.steps, "Timed steps")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_train->add_option("--steps", bench_train_options.steps, "Timed steps")->capture_default_str()->check(Positive());
   bench_train->add_option("--out", bench_train_out, "Result file")->capture_default_str();
   bench_train->callback([&] {
     run = [&] {
@@ -376,7 +422,7 @@ int Main(int argc, char** argv) {
   std::string bench_optimizer_out = "bench/optimizer.json";
   bench_optimizer->add_option("--repeats", bench_optimizer_options.repeats, "Timed repetitions (median)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_optimizer->add_option("--part", bench_optimizer_options.part, "Which measurements: all, lba or gba")
       ->capture_default_str()
       ->check(CLI::IsMember({"all", "lba", "gba"}));
@@ -396,7 +442,7 @@ int Main(int argc, char** argv) {
   bench_runtime->add_option("--configs", bench_runtime_options.configs, "Configs to measure")->capture_default_str();
   bench_runtime->add_option("--repeats", bench_runtime_options.repeats, "Timed repetitions")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   bench_runtime->add_option("--out", bench_runtime_out, "Result file")->capture_default_str();
   bench_runtime->callback([&] {
     run = [&] {

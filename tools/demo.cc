@@ -1,6 +1,7 @@
 #include "tools/demo.h"
 
 #include <cstdio>
+#include <filesystem>
 
 #include "common/config.h"
 #include "common/file_util.h"
@@ -33,13 +34,15 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
 
   LogInfo("demo 2/5: training the tiny BBC-Net");
   const std::string train = options.out + "/train";
+  // The demo's own run of an earlier demo is replaced (bbc train refuses to mix two runs).
+  std::filesystem::remove_all(train);
   RunTrainCommand(config, train, "", -1);
 
   LogInfo("demo 3/5: evaluating on the held-out scenes");
   config.data.split = "test";
-  RunEvalCommand(config, train + "/checkpoints/best.pt", options.out + "/eval");
+  RunEvalCommand(config, train + "/checkpoints/best.pt", options.out + "/eval", /*overwrite=*/true);
   LogInfo("demo 4/5: exporting the best checkpoint to ONNX and TorchScript");
-  RunExportCommand(config, train + "/checkpoints/best.pt", "both", options.out + "/export");
+  RunExportCommand(config, train + "/checkpoints/best.pt", "both", options.out + "/export", /*overwrite=*/true);
 
   LogInfo("demo 5/5: SLAM (rgbd) with the exported model on a synthetic TUM sequence of an unseen room");
   SlamCommandOptions slam;

@@ -61,7 +61,21 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
               100.0 * s.data_wait_seconds / std::max(s.seconds, 1e-9), s.last_checkpoint.c_str());
 }
 
-void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& out) {
+namespace {
+
+// Refuses to replace the files of an earlier run unless asked to.
+void CheckNotThere(const std::vector<std::string>& paths, bool overwrite) {
+  if (overwrite) return;
+  for (const std::string& path : paths) {
+    if (std::filesystem::exists(path)) BBC_THROW() << path << ": exists (give --overwrite to replace it)";
+  }
+}
+
+}  // namespace
+
+void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& out,
+                    bool overwrite) {
+  CheckNotThere({out + "/eval.md", out + "/eval.csv"}, overwrite);
   // A checkpoint from bbc train, or an exported model (model.onnx / model.pt) run through
   // the runtime exactly as a SLAM system would.
   ProjectConfig trained;
@@ -119,6 +133,10 @@ void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, 
   ProgressBar progress("eval", static_cast<int64_t>(settings.size()) * images, "images");
   const auto rows = Evaluate(forward, *dataset, used, settings, used.eval.max_images, &progress);
   progress.Finish();
+  if (rows.empty() || rows[0].images == 0) {
+    BBC_THROW() << used.data.path << ": no frame could be evaluated (" << dataset->size()
+                << " in the split; every one unreadable, without valid depth or without enough sparse points)";
+  }
   CreateDirectories(out);
   const std::string markdown = EvalMarkdown(rows);
   WriteFileAtomic(out + "/eval.md", "# Evaluation of " + model_path + " on " + used.data.kind + " " +
@@ -208,7 +226,11 @@ Json ReferenceConvolution(int repeats) {
 }  // namespace
 
 void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint, const std::string& format,
-                      const std::string& out) {
+                      const std::string& out, bool overwrite) {
+  std::vector<std::string> targets;
+  if (format != "torchscript") targets.push_back(out + "/model.onnx");
+  if (format != "onnx") targets.push_back(out + "/model.pt");
+  CheckNotThere(targets, overwrite);
   ProjectConfig resolved = config;
   BBCNet model{nullptr};
   if (!checkpoint.empty()) {

@@ -31,7 +31,9 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
                      int64_t max_steps);
 // `bbc eval`: evaluates a checkpoint on config.data; writes eval.md and eval.csv into `out`
 // and prints the Markdown table.
-void RunEvalCommand(const ProjectConfig& config, const std::string& model, const std::string& out);
+// An existing eval.md / eval.csv in `out` is an error unless `overwrite`.
+void RunEvalCommand(const ProjectConfig& config, const std::string& model, const std::string& out,
+                    bool overwrite = false);
 
 struct TrainBenchmarkOptions {
   std::vector<std::string> configs;
@@ -47,8 +49,9 @@ Json RunTrainBenchmark(const TrainBenchmarkOptions& options);
 
 // `bbc export`: from a checkpoint, or (checkpoint empty) freshly initialized weights of
 // config.net seeded by config.train.seed; format onnx, torchscript or both.
+// An existing model file of `format` in `out` is an error unless `overwrite`.
 void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint, const std::string& format,
-                      const std::string& out);
+                      const std::string& out, bool overwrite = false);
 
 struct RuntimeBenchmarkOptions {
   std::vector<std::string> configs;

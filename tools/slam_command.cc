@@ -316,7 +316,11 @@ void RunAblateCommand(const AblateCommandOptions& input) {
   md += "\nDepth RMSE over the keyframes against the ground-truth depth: all pixels for Sp (at the map points), "
         "Qu-R, +B and the first linear-fill row; confident pixels (confidence > slam.optimizer.min_confidence) from "
         "+B,C on and in the last row (the fill on the pixels +B,C keeps). "
-        "APE: every frame of the front end, or the keyframes after GBA for the +full rows (SE(3) alignment).\n";
+        "APE: every frame of the front end, or the keyframes after GBA for the +full rows (" +
+        std::string(base.frontend.mode == "mono" ? "Sim(3) alignment; depths median-scaled per keyframe, the monocular "
+                                                   "map's scale being free"
+                                                 : "SE(3) alignment") +
+        "). Front end: " + base.frontend.mode + ".\n";
   WriteFileAtomic(staging.path() + "/ablation.md", md);
   WriteFileAtomic(staging.path() + "/ablation.csv", csv);
   staging.Commit();

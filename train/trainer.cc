@@ -1,5 +1,6 @@
 #include "train/trainer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -186,9 +187,16 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   Timer total_timer;
   Distributed dist(run.distributed);
   const int world = run.distributed.world_size, rank = run.distributed.rank;
-  if (dist.is_main()) {
-    CreateDirectories(run.out + "/checkpoints");
-    CreateDirectories(run.out + "/samples");
+  if (run.max_steps < -1) BBC_THROW() << "--max-steps " << run.max_steps << ": must be >= 0";
+  // A fresh run into a folder that holds one would mix the two (step files of both, a
+  // second step-0 row in train_log.csv, the config rewritten).
+  if (dist.is_main() && run.resume.empty()) {
+    for (const char* part : {"/train_log.csv", "/checkpoints"}) {
+      if (fs::exists(run.out + part)) {
+        BBC_THROW() << run.out << ": holds a training run already (" << part + 1 << "); resume it with --resume "
+                    << run.out << "/checkpoints/<checkpoint>.pt, or give another --out";
+      }
+    }
   }
 
   DatasetOptions train_data = config.data, val_data = config.data;
@@ -216,7 +224,13 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     LogInfo("train: resumed from " + run.resume + " at step " + std::to_string(state.step));
   }
   dist.BroadcastModel(*model);  // every rank starts from rank 0's weights
-  if (dist.is_main()) WriteFileAtomic(run.out + "/config.yaml", state.config_yaml);
+  // The output folders only now: a run that fails on its data or its --resume checkpoint
+  // leaves nothing behind.
+  if (dist.is_main()) {
+    CreateDirectories(run.out + "/checkpoints");
+    CreateDirectories(run.out + "/samples");
+    WriteFileAtomic(run.out + "/config.yaml", state.config_yaml);
+  }
 
   const size_t per_epoch = o.samples_per_epoch > 0 ? std::min<size_t>(o.samples_per_epoch, train_set->size())
                                                    : train_set->size();
@@ -245,7 +259,15 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
 
   ProgressBar progress("train", dist.is_main() ? stop_step - state.step : 0, "steps");
   std::string last_checkpoint = run.resume;
+  // The step checkpoints already there (a resumed run): train.keep_last counts them too.
   std::vector<std::string> kept;
+  if (dist.is_main()) {
+    for (const auto& entry : fs::directory_iterator(run.out + "/checkpoints")) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".pt") kept.push_back(entry.path().string());
+    }
+    std::sort(kept.begin(), kept.end());  // step_%08lld: by name is by step
+  }
   const auto save = [&](const std::string& name) {
     const std::string path = run.out + "/checkpoints/" + name;
     SaveCheckpoint(path, model, optimizer.get(), state);

@@ -106,6 +106,12 @@ TEST(Config, FileErrorsNameTheFile) {
   EXPECT_NE(LoadError(bad, {}).find("syntax.yaml:"), std::string::npos);
   EXPECT_NE(LoadError(WriteConfig("list.yaml", "- 1\n- 2\n"), {}).find("must be a map"),
             std::string::npos);
+  // A folder given as the config file, and a key given twice (yaml-cpp would read the first).
+  EXPECT_EQ(LoadError(testing::TempDir(), {}), testing::TempDir() + ": is a folder, not a config file");
+  const std::string twice = WriteConfig("twice.yaml", "seed: 1\ntrain:\n  epochs: 2\n  epochs: 3\n");
+  EXPECT_EQ(LoadError(twice, {}), twice + ":4: key 'train.epochs' given twice (first at " + twice + ":3)");
+  EXPECT_NE(LoadError(WriteConfig("twice_top.yaml", "seed: 1\nseed: 2\n"), {}).find("key 'seed' given twice"),
+            std::string::npos);
 }
 
 TEST(Config, YamlWriterRoundTrips) {

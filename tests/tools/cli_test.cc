@@ -198,6 +198,43 @@ TEST(Cli, TrainAndEvalErrorsAreOneLine) {
   EXPECT_EQ(missing.code, 1);
   EXPECT_EQ(Lines(missing.err), 1) << missing.err;
   EXPECT_NE(missing.err.find("nothing/dataset.json: cannot open"), std::string::npos) << missing.err;
+  // A run that fails on its config or its data leaves no folder behind.
+  EXPECT_FALSE(fs::exists(dir + "/t"));
+  EXPECT_FALSE(fs::exists(dir + "/t2"));
+  // Nor one that fails on its --resume checkpoint.
+  const Result resume = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml --resume " + dir + "/junk.pt --out " +
+                               dir + "/t3");
+  EXPECT_NE(resume.code, 0);
+  EXPECT_EQ(Lines(resume.err), 1) << resume.err;
+  EXPECT_FALSE(fs::exists(dir + "/t3"));
+}
+
+// Values that used to be accepted, or reported by a library: each one line naming the option.
+TEST(Cli, NonsenseValuesAreRefusedByName) {
+  const std::string dir = Fresh("nonsense");
+  const std::string source = BBC_SOURCE_DIR;
+  std::ofstream(dir + "/twice.yaml") << "train:\n  epochs: 2\n  epochs: 3\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"train --max-steps -5 --out " + dir + "/t", "--max-steps: must be >= 0, got -5"},
+      {"--threads 100000 info", "--threads: must be in [0, 1024], got 100000"},
+      {"info --height 100000", "--height: must be in [1, 8192], got 100000"},
+      {"infer --model m.onnx --image i.png --depth-scale 0 --out " + dir + "/i", "--depth-scale: must be > 0, got 0"},
+      {"infer --model m.onnx --image i.png --depth-scale nan --out " + dir + "/i", "--depth-scale: must be > 0, got nan"},
+      {"infer --model m.onnx --image i.png --min-confidence nan --out " + dir + "/i", "--min-confidence: must be in [0, 1]"},
+      {"data extract-fast --dataset native --path " + dir + " --threshold -5 --out " + dir + "/f.h5", "--threshold: must be > 0"},
+      {"export --checkpoint a.pt --config " + source + "/configs/tiny.yaml --out " + dir + "/e", "carries its own config"},
+      {"train --config " + dir + " --out " + dir + "/t", dir + ": is a folder, not a config file"},
+      {"train --config " + dir + "/twice.yaml --out " + dir + "/t", "key 'train.epochs' given twice"},
+  };
+  for (const auto& [args, needle] : cases) {
+    const Result r = RunBbc(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(Lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << "\n" << r.err;
+    EXPECT_LT(r.err.size(), 200u) << r.err;  // no 309-digit bounds
+  }
+  EXPECT_FALSE(fs::exists(dir + "/t"));
+  EXPECT_FALSE(fs::exists(dir + "/e"));
 }
 
 TEST(Cli, ExportAndInferWritePicturesAndRefuseBadInput) {
@@ -281,6 +318,38 @@ TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
   EXPECT_GT(rmse, 0.0);
   EXPECT_NEAR(EvalRmse(dir + "/eval_onnx/eval.csv"), rmse, 1e-4 * rmse);
   EXPECT_NEAR(EvalRmse(dir + "/eval_pt/eval.csv"), rmse, 1e-4 * rmse);
+
+  // Earlier work is not replaced without --overwrite: a fresh run into a folder with a run,
+  // an export onto a model, an evaluation onto a table. Each is one line, the files unchanged.
+  const std::string log_before = ReadFile(dir + "/train/train_log.csv");
+  const std::string csv_before = ReadFile(dir + "/eval_ckpt/eval.csv");
+  const std::string model_before = ReadFile(dir + "/model/model.onnx");
+  for (const std::string& args :
+       {"--quiet train --config " + source + "/configs/tiny.yaml" + data + " --max-steps 1 --out " + dir + "/train",
+        "--quiet export --checkpoint " + checkpoint + " --format onnx --out " + dir + "/model",
+        eval + checkpoint + " --out " + dir + "/eval_ckpt"}) {
+    const Result r = RunBbc(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_TRUE(r.err.find("holds a training run") != std::string::npos || r.err.find("--overwrite") != std::string::npos)
+        << r.err;
+  }
+  EXPECT_EQ(ReadFile(dir + "/train/train_log.csv"), log_before);
+  EXPECT_EQ(ReadFile(dir + "/eval_ckpt/eval.csv"), csv_before);
+  EXPECT_EQ(ReadFile(dir + "/model/model.onnx"), model_before);
+  EXPECT_EQ(RunBbc("--quiet export --checkpoint " + checkpoint + " --format onnx --overwrite --out " + dir + "/model").code, 0);
+  EXPECT_EQ(RunBbc(eval + checkpoint + " --overwrite --out " + dir + "/eval_ckpt").code, 0);
+  // Resuming applies train.keep_last to the step checkpoints of the first run too.
+  const Result resumed = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml" + data +
+                                " --set train.batch_size=2 --set train.keep_last=1 --max-steps 5 --resume " + checkpoint +
+                                " --out " + dir + "/train");
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  std::vector<std::string> steps;
+  for (const auto& e : fs::directory_iterator(dir + "/train/checkpoints")) {
+    if (e.path().filename().string().rfind("step_", 0) == 0) steps.push_back(e.path().filename().string());
+  }
+  ASSERT_EQ(steps.size(), 1u);
+  EXPECT_EQ(steps[0], "step_00000005.pt");
 }
 
 
