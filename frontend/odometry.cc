@@ -12,7 +12,7 @@
 #include <ceres/ceres.h>
 
 #include "common/check.h"
-#include "slam/optimizer.h"
+#include "slam/point_factors.h"
 #include "slam/pose_manifold.h"
 
 namespace bbc {

@@ -50,8 +50,12 @@
 // depths shrink); relative and sparse depth factors go through the robust loss. Pixels below
 // min_confidence give no factor. A step that would put a point behind a camera or a depth
 // below zero is rejected (such factors would switch off and cost nothing).
-
-#include <ceres/cost_function.h>
+//
+// Where the code is (docs/design.md, "SLAM side"): this class's options and core in
+// optimizer.cc; the point factors in point_factors.h; how keyframes and points become factors
+// in factor_collection.h (internal, like the rest of this list); the dense LBA solver in
+// dense_lm_solver.h; the marginalization of the leaving keyframe in marginalizer.cc (its Schur
+// complement, Marginalize(), in factors.h).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -68,6 +72,7 @@
 #include "common/pose.h"
 #include "runtime/basis_depth.h"
 #include "slam/factors.h"
+#include "slam/point_factors.h"
 
 namespace bbc {
 
@@ -175,48 +180,6 @@ struct SolveSummary {
   // False when the solve failed or could not be set up; the estimate is then unchanged.
   bool ok = false;
   std::string message;
-};
-
-// Reprojection factor r = (π(T_cam_world X) − observed) / sigma_px, analytic Jacobians.
-// Blocks: T_cam_world [7], point_in_world [3]. A point closer than 1e-3 m along the optical
-// axis (or behind the camera) gives residuals 0 and zero Jacobians.
-class ReprojectionFactor : public ceres::CostFunction {
- public:
-  ReprojectionFactor(const PinholeCamera& camera, const Eigen::Vector2d& observed, double sigma_px);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  PinholeCamera camera_;
-  Eigen::Vector2d observed_;
-  double sigma_px_;
-};
-
-// Scale anchor r_k = (|c_k − c_0| − d_k) / sigma, k = 1 … K−1, over the camera centres
-// c = −Rᵀt of K ≥ 2 pose blocks [7] (block 0 the reference). GBA's cost is otherwise invariant
-// to scaling translations, points and weights together, and the relative factors of
-// inconsistent bases prefer the smaller scale (their residuals, in metres, shrink with it), so
-// GBA keeps the metric scale the poses came with (from the VIO). One residual per anchored
-// keyframe, not one for their sum, so that no reconfiguration keeps the anchor and shrinks.
-class ScaleAnchorFactor : public ceres::CostFunction {
- public:
-  // distances[k − 1] = d_k.
-  ScaleAnchorFactor(std::vector<double> distances, double sigma);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  std::vector<double> distances_;
-  double sigma_;
-};
-
-// Point prior r = (X − X₀) / sigma. One block: point_in_world [3].
-class PointPriorFactor : public ceres::CostFunction {
- public:
-  PointPriorFactor(const Eigen::Vector3d& point0, double sigma);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  Eigen::Vector3d point0_;
-  double sigma_;
 };
 
 class DepthWeightOptimizer {
