@@ -1,5 +1,6 @@
 #include "common/file_util.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -22,7 +23,32 @@ std::string UniqueSuffix() {
   return std::to_string(::getpid()) + "-" + std::to_string(counter++);
 }
 
+// Whether `name` is `prefix` + "<pid>-<n>" of a process that no longer runs on this host (a
+// write or a staging folder that a kill -9 left behind). A pid of another host that shares
+// the folder would look dead too: the folders we write are per-machine run folders.
+bool LeftByDeadProcess(const std::string& name, const std::string& prefix) {
+  if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return false;
+  const std::string rest = name.substr(prefix.size());
+  const size_t dash = rest.find('-');
+  if (dash == 0 || dash == std::string::npos || rest.find_first_not_of("0123456789-") != std::string::npos) return false;
+  const long pid = std::stol(rest.substr(0, dash));
+  if (pid <= 0 || pid == ::getpid()) return false;
+  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+}
+
 }  // namespace
+
+int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix) {
+  std::error_code ec;
+  int removed = 0;
+  if (!fs::is_directory(folder, ec)) return 0;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (!LeftByDeadProcess(entry.path().filename().string(), prefix)) continue;
+    fs::remove_all(entry.path(), ec);
+    removed += !ec;
+  }
+  return removed;
+}
 
 void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   const fs::path target(path);
@@ -31,7 +57,9 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   if (!fs::is_directory(folder, ec)) {
     BBC_THROW() << path << ": cannot write: folder '" << folder.string() << "' does not exist";
   }
-  const fs::path temp = folder / ("." + target.filename().string() + ".tmp-" + UniqueSuffix());
+  const std::string temp_prefix = "." + target.filename().string() + ".tmp-";
+  RemoveStaleLeftovers(folder.string(), temp_prefix);
+  const fs::path temp = folder / (temp_prefix + UniqueSuffix());
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     if (!out) BBC_THROW() << path << ": cannot write: " << std::strerror(errno);
@@ -81,6 +109,21 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
                               ? fs::path(final_path_).parent_path()
                               : fs::path(".");
   CreateDirectories(parent.string());
+  // Leftovers of a killed run: its staging folders go; an old output it had moved aside
+  // just before it died comes back when the output itself is missing (else it goes too).
+  const std::string base = fs::path(final_path_).filename().string();
+  RemoveStaleLeftovers(parent.string(), base + ".partial-");
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    if (!LeftByDeadProcess(entry.path().filename().string(), base + ".old-")) continue;
+    if (!fs::exists(final_path_)) {
+      fs::rename(entry.path(), final_path_, ec);
+    } else {
+      fs::remove_all(entry.path(), ec);
+    }
+  }
+  if (fs::exists(final_path_, ec) && !replace_) {
+    BBC_THROW() << final_path_ << ": output folder exists (use --overwrite to replace it)";
+  }
   staging_path_ = final_path_ + ".partial-" + UniqueSuffix();
   CreateDirectories(staging_path_);
 }

@@ -18,6 +18,10 @@ std::string ReadFile(const std::string& path);
 // (for example when a parent is a regular file).
 void CreateDirectories(const std::string& path);
 
+// Removes the entries of `folder` named `prefix` + "<pid>-<n>" whose process no longer runs
+// (what WriteFileAtomic and StagingDir leave when killed); returns how many. Both call it.
+int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix);
+
 // An output folder built under a temporary sibling name ("<final>.partial-<pid>") and moved to
 // its final name by Commit(). If Commit() is never reached (an exception, a crash), the
 // destructor removes the partial folder and whatever stood at the final path before is left

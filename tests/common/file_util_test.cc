@@ -4,6 +4,9 @@
 
 #include "tests/test_support.h"
 
+#include <signal.h>
+
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 
@@ -25,6 +28,49 @@ TEST(WriteFileAtomic, WritesAndLeavesNoTemporary) {
   EXPECT_EQ(testing_support::CountEntries(folder), 1u);
   EXPECT_THROW(WriteFileAtomic(folder + "/missing/b.txt", "x"), Error);
   EXPECT_THROW(ReadFile(folder + "/nothing.txt"), Error);
+}
+
+// A pid no process has on this host (for leftovers of a "killed" run).
+long DeadPid() {
+  for (long pid = 4000000; pid > 1000; pid -= 7919) {
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) return pid;
+  }
+  return -1;
+}
+
+// What kill -9 leaves (a temporary file, a staging folder, an old output moved aside) is
+// cleaned up by the next write into the same place; what a live process has is not touched.
+TEST(Leftovers, OfDeadProcessesAreRemovedOrRestored) {
+  const long dead = DeadPid();
+  ASSERT_GT(dead, 0);
+  const std::string folder = Fresh("leftovers");
+  CreateDirectories(folder);
+  const std::string stale = folder + "/.a.txt.tmp-" + std::to_string(dead) + "-0";
+  const std::string live = folder + "/.a.txt.tmp-1-0";  // pid 1 runs
+  std::ofstream(stale) << "half";
+  std::ofstream(live) << "busy";
+  WriteFileAtomic(folder + "/a.txt", "whole");
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_EQ(ReadFile(folder + "/a.txt"), "whole");
+
+  // A staging folder of a dead run goes; an old output moved aside just before the crash
+  // comes back when the output is missing.
+  const std::string out = folder + "/run";
+  CreateDirectories(out + ".partial-" + std::to_string(dead) + "-3");
+  CreateDirectories(out + ".old-" + std::to_string(dead) + "-4");
+  std::ofstream(out + ".old-" + std::to_string(dead) + "-4/result.txt") << "days of work";
+  {
+    StagingDir staging(out, /*replace=*/true);
+    EXPECT_FALSE(fs::exists(out + ".partial-" + std::to_string(dead) + "-3"));
+    EXPECT_FALSE(fs::exists(out + ".old-" + std::to_string(dead) + "-4"));
+    EXPECT_EQ(ReadFile(out + "/result.txt"), "days of work");
+  }
+  // Not committed: the restored output stays.
+  EXPECT_EQ(ReadFile(out + "/result.txt"), "days of work");
+  // Without replace the restored output is "exists", as any other.
+  EXPECT_THROW(StagingDir(out, false), Error);
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".a.txt.tmp-"), 0);
 }
 
 TEST(CreateDirectories, FailsWhenAFileIsInTheWay) {
