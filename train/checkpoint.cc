@@ -1,11 +1,14 @@
 #include "train/checkpoint.h"
 
+#include <atomic>
+
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 
 #include "common/check.h"
+#include "common/file_util.h"
 #include "common/config.h"
 
 namespace bbc {
@@ -42,7 +45,13 @@ void SaveCheckpoint(const std::string& path, BBCNet& model, torch::optim::Optimi
   archive.write("best_val_rmse", Scalar(state.best_val_rmse));
   archive.write("config", torch::IValue(state.config_yaml));
   archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
-  const std::string temp = path + ".tmp-" + std::to_string(::getpid());
+  // One temporary name pattern for every checkpoint of the folder, so that what a killed run
+  // left is found and removed (RemoveStaleLeftovers) by the next save there.
+  const std::filesystem::path target(path);
+  const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
+  RemoveStaleLeftovers(folder, ".checkpoint.tmp-");
+  static std::atomic<int> counter{0};
+  const std::string temp = folder + "/.checkpoint.tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   try {
     archive.save_to(temp);
   } catch (const c10::Error& e) {

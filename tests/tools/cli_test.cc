@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 
@@ -21,10 +22,12 @@ struct Result {
   std::string out, err;
 };
 
-Result RunBbc(const std::string& args) {
+// Runs bbc with `args`; with `kill_after_seconds`, SIGKILL after that long (coreutils timeout).
+Result RunBbc(const std::string& args, const std::string& kill_after_seconds = "") {
   const std::string dir = testing::TempDir();
   const std::string out = dir + "/cli_stdout.txt", err = dir + "/cli_stderr.txt";
-  const std::string command = std::string(BBC_TOOL_PATH) + " " + args + " >" + out + " 2>" + err;
+  const std::string killer = kill_after_seconds.empty() ? "" : "timeout -s KILL " + kill_after_seconds + " ";
+  const std::string command = killer + std::string(BBC_TOOL_PATH) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(command.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -353,6 +356,67 @@ TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
 }
 
 
+// The loss of every step of a train_log.csv, the last row of a step winning (a resumed run
+// logs again the steps after its checkpoint).
+std::map<std::string, std::string> StepLosses(const std::string& csv) {
+  std::map<std::string, std::string> losses;
+  std::istringstream lines(ReadFile(csv));
+  std::string line;
+  std::getline(lines, line);  // header: step,epoch,lr,loss,…
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (cells.size() > 3) losses[cells[0]] = cells[3];
+  }
+  return losses;
+}
+
+// kill -9 at moments spread over a training run (every step writes a checkpoint, so some
+// kills land in checkpoint writing), then resume from the newest step checkpoint each time:
+// it always loads, and the finished run's losses equal an uninterrupted run's, step by step.
+TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
+  const std::string dir = Fresh("killed");
+  const std::string source = BBC_SOURCE_DIR;
+  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.scenes=1 --set synth.frames=12 "
+                   "--set synth.width=64 --set synth.height=48 --out " + dir + "/world").code, 0);
+  const std::string train = "--threads 1 --quiet train --config " + source + "/configs/tiny.yaml --set data.kind=native "
+                            "--set data.path=" + dir + "/world --set train.batch_size=2 --set train.samples_per_epoch=2 "
+                            "--set train.keep_last=2 --max-steps 16 ";
+  ASSERT_EQ(RunBbc(train + "--out " + dir + "/straight").code, 0);
+  const std::string out = dir + "/killed";
+  const auto newest = [&] {
+    std::string best;
+    if (!fs::exists(out + "/checkpoints")) return best;
+    for (const auto& e : fs::directory_iterator(out + "/checkpoints")) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("step_", 0) == 0 && name.size() == 16 && (best.empty() || e.path().string() > best)) best = e.path().string();
+    }
+    return best;
+  };
+  int killed = 0;
+  for (const char* seconds : {"1.0", "1.3", "1.6", "1.9", "2.2", "2.5", "2.8", "3.1", "3.4"}) {
+    const std::string resume = newest();
+    if (resume.empty()) fs::remove_all(out);  // killed before its first checkpoint: start afresh
+    const Result r = RunBbc(train + (resume.empty() ? "" : "--resume " + resume + " ") + "--out " + out, seconds);
+    killed += r.code != 0;
+    if (r.code == 0) break;
+  }
+  std::printf("killed %d times\n", killed);
+  EXPECT_GE(killed, 3);
+  const std::string resume = newest();
+  ASSERT_FALSE(resume.empty());
+  const Result last = RunBbc(train + "--resume " + resume + " --out " + out);
+  ASSERT_EQ(last.code, 0) << last.err;
+  EXPECT_EQ(newest(), out + "/checkpoints/step_00000016.pt");
+  EXPECT_EQ(StepLosses(out + "/train_log.csv"), StepLosses(dir + "/straight/train_log.csv"));
+  EXPECT_EQ(StepLosses(out + "/train_log.csv").size(), 16u);
+  // Nothing half-written is left: no temporary checkpoint files.
+  for (const auto& e : fs::directory_iterator(out + "/checkpoints")) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+}
+
 // `bbc slam` end to end through the CLI (an exported, freshly initialized tiny model: the
 // pipeline, not the network, is under test here), and its bad input: one line, non-zero
 // exit, nothing written.
@@ -406,6 +470,19 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
     }
   }
   EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html")) << "an existing output is kept";
+
+  // kill -9 during a run: no output folder (it is built under a staging name), and the next
+  // run into the same place removes the dead run's staging folder.
+  const Result killed = RunBbc(base + "--sequence " + seq + " --mode rgbd --out " + dir + "/killed", "0.7");
+  if (killed.code != 0) {
+    EXPECT_FALSE(fs::exists(dir + "/killed"));
+  } else {
+    EXPECT_TRUE(fs::is_regular_file(dir + "/killed/report.html"));  // it finished in time
+  }
+  ASSERT_EQ(RunBbc(base + "--sequence " + seq + " --mode rgbd --overwrite --out " + dir + "/killed").code, 0);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find("killed.partial-"), std::string::npos) << e.path();
+  }
 
   // bbc ablate on one short sequence (the same model in every role: the table's shape and
   // the runs are under test, not the variants).
