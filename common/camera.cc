@@ -10,9 +10,10 @@ namespace bbc {
 
 PinholeCamera::PinholeCamera(double fx, double fy, double cx, double cy, int width, int height)
     : fx_(fx), fy_(fy), cx_(cx), cy_(cy), width_(width), height_(height) {
-  BBC_CHECK(std::isfinite(fx) && fx > 0) << "fx = " << fx;
-  BBC_CHECK(std::isfinite(fy) && fy > 0) << "fy = " << fy;
-  BBC_CHECK(std::isfinite(cx) && std::isfinite(cy)) << "cx = " << cx << ", cy = " << cy;
+  if (!(std::isfinite(fx) && fx > 0)) BBC_THROW() << "camera: fx = " << fx << " (must be finite and > 0)";
+  if (!(std::isfinite(fy) && fy > 0)) BBC_THROW() << "camera: fy = " << fy << " (must be finite and > 0)";
+  if (!(std::isfinite(cx) && std::isfinite(cy)))
+    BBC_THROW() << "camera: cx = " << cx << ", cy = " << cy << " (must be finite)";
   BBC_CHECK_GT(width, 0);
   BBC_CHECK_GT(height, 0);
 }

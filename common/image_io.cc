@@ -66,7 +66,7 @@ cv::Mat ApplyMap(const cv::Mat& values, double lo, double hi, int colormap, bool
 }  // namespace
 
 void WriteImage(const std::string& path, const cv::Mat& image) {
-  BBC_CHECK(!image.empty()) << "empty image for " << path;
+  if (image.empty()) BBC_THROW() << "empty image for " << path;
   std::vector<uint8_t> buffer;
   bool ok = false;
   try {

@@ -14,8 +14,8 @@ namespace bbc {
 Pose::Pose(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation)
     : rotation_(rotation), translation_(translation) {
   const double norm = rotation.norm();
-  BBC_CHECK(std::isfinite(norm) && norm > 1e-12) << "quaternion norm " << norm;
-  BBC_CHECK(translation.allFinite()) << "translation " << translation.transpose();
+  if (!(std::isfinite(norm) && norm > 1e-12)) BBC_THROW() << "pose: quaternion of norm " << norm << " (not a rotation)";
+  if (!translation.allFinite()) BBC_THROW() << "pose: translation " << translation.transpose() << " (not finite)";
   rotation_.normalize();
 }
 

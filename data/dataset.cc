@@ -154,12 +154,13 @@ std::vector<std::string> ScanNetScans(const DatasetOptions& options) {
   if (!options.split_file.empty()) {
     // The official lists (scannetv2_train.txt, …): one scan id per line.
     std::ifstream in(options.split_file);
-    BBC_CHECK(in.good()) << options.split_file << ": cannot open the ScanNet scan list (data.split_file)";
+    if (!in.good()) BBC_THROW() << options.split_file << ": cannot open the ScanNet scan list (data.split_file)";
     std::string line;
     while (std::getline(in, line)) {
       line.erase(line.find_last_not_of(" \t\r") + 1);
       if (line.empty() || line[0] == '#') continue;
-      BBC_CHECK(is_scan(root / line)) << options.split_file << ": scan '" << line << "' is not under " << options.path;
+      if (!(is_scan(root / line)))
+        BBC_THROW() << options.split_file << ": scan '" << line << "' is not under " << options.path;
       names.push_back(line);
     }
   } else {
@@ -168,8 +169,9 @@ std::vector<std::string> ScanNetScans(const DatasetOptions& options) {
     }
     std::sort(names.begin(), names.end());
   }
-  BBC_CHECK(!names.empty()) << options.path << ": no ScanNet scan (sceneXXXX_XX/" << (sens ? "sceneXXXX_XX.sens" : "color/")
-                            << ") in the folder";
+  if (names.empty())
+    BBC_THROW() << options.path << ": no ScanNet scan (sceneXXXX_XX/" << (sens ? "sceneXXXX_XX.sens" : "color/")
+                << ") in the folder";
   std::vector<std::string> scans;
   for (const auto& n : names) scans.push_back((root / n).string());
   return scans;

@@ -8,8 +8,8 @@
 namespace bbc {
 
 cv::Mat ToGray(const cv::Mat& image) {
-  BBC_CHECK(image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3))
-      << "expected an 8-bit grey or BGR image, got type " << image.type();
+  if (!(image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3)))
+    BBC_THROW() << "expected an 8-bit grey or BGR image, got type " << image.type();
   if (image.channels() == 1) return image;
   cv::Mat gray;
   cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);

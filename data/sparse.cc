@@ -233,7 +233,7 @@ SparsePoints MakePoints(const std::vector<Pixel>& pixels, const cv::Mat& depth,
 SparseSample SampleSparse(const cv::Mat& gray, const cv::Mat& depth, const SparseOptions& options,
                           uint64_t seed, const std::vector<Corner>* corners, const std::string& source) {
   BBC_CHECK_EQ(depth.type(), CV_32FC1) << source;
-  BBC_CHECK(gray.size() == depth.size()) << source << ": image and depth sizes differ";
+  if (!(gray.size() == depth.size())) BBC_THROW() << source << ": image and depth sizes differ";
   if (options.protocol == "fast_or_random") {
     // One draw of its own stream picks the protocol; the chosen one then runs as usual.
     synth::Rng pick(synth::HashCombine(seed, 0x5eedfa57u));

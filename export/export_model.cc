@@ -31,8 +31,9 @@ class GraphBuilder {
 
   // Conv (no bias) + batch norm folded: w' = w·γ/σ, b' = β − μ·γ/σ, σ = √(var + ε).
   std::string ConvBnOp(ConvBn& m, const std::string& input) {
-    BBC_CHECK(m->bn) << "export: group normalization (net.norm = group) cannot be folded into the "
-                        "convolutions and ONNX opset 11 has no GroupNormalization; train with net.norm = batch";
+    if (!m->bn)
+      BBC_THROW() << "export: group normalization (net.norm = group) cannot be folded into the "
+                     "convolutions and ONNX opset 11 has no GroupNormalization; train with net.norm = batch";
     torch::NoGradGuard no_grad;
     const auto& conv = m->conv;
     const auto& bn = m->bn;
@@ -222,8 +223,8 @@ void WriteTorchScript(const ExportGraph& graph, const std::string& path) {
 }
 
 void ExportModel(BBCNet& model, const std::string& config_yaml, const std::string& format, const std::string& out_dir) {
-  BBC_CHECK(format == "onnx" || format == "torchscript" || format == "both")
-      << "--format must be onnx, torchscript or both, got '" << format << "'";
+  if (!(format == "onnx" || format == "torchscript" || format == "both"))
+    BBC_THROW() << "--format must be onnx, torchscript or both, got '" << format << "'";
   model->eval();
   const ExportGraph graph = BuildExportGraph(model, config_yaml);
   CreateDirectories(out_dir);

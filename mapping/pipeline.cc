@@ -191,8 +191,8 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   const std::string invalid = options_in.Validate();
   if (!invalid.empty()) throw Error(invalid);
   SlamOptions options = options_in;
-  BBC_CHECK(run.sequence != nullptr) << "slam: no sequence";
-  BBC_CHECK(run.predict != nullptr) << "slam: no network";
+  if (!(run.sequence != nullptr)) BBC_THROW() << "slam: no sequence";
+  if (!(run.predict != nullptr)) BBC_THROW() << "slam: no network";
   const Dataset& sequence = *run.sequence;
   size_t frames = sequence.size();
   if (options.max_frames > 0) frames = std::min(frames, static_cast<size_t>(options.max_frames));
@@ -347,9 +347,9 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   // A keyframe whose bases arrived: the single-frame fit, into the window, LBA.
   const auto add_to_optimizer = [&](KeyframeRecord& kf) {
     const BasisDepth& b = *kf.bases;
-    BBC_CHECK(b.size() == net_size) << "keyframe " << kf.index << ": the network returned " << b.size().width << "x"
-                                    << b.size().height << " bases for a " << net_size.width << "x"
-                                    << net_size.height << " input";
+    if (!(b.size() == net_size))
+      BBC_THROW() << "keyframe " << kf.index << ": the network returned " << b.size().width << "x" << b.size().height
+                  << " bases for a " << net_size.width << "x" << net_size.height << " input";
     if (num_bases == 0) num_bases = b.num_bases();
     BBC_CHECK_EQ(b.num_bases(), num_bases) << "keyframe " << kf.index << ": number of bases changed";
     WeightFitOptions fit;
@@ -408,7 +408,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     for (size_t i = 0; i < frames; ++i) {
       Frame frame = i == 0 ? std::move(first) : sequence.Get(i);
       const std::string source = "frame " + std::to_string(i) + " (" + frame.id + ")";
-      BBC_CHECK(frame.camera == camera) << source << ": the camera changed within the sequence";
+      if (!(frame.camera == camera)) BBC_THROW() << source << ": the camera changed within the sequence";
       if (mode == "gt-pose" && !frame.T_cam_world) {
         BBC_THROW() << source << ": no ground-truth pose (gt-pose mode needs one for every frame)";
       }

@@ -148,8 +148,9 @@ WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& 
     depths.push_back(p.depth);
   }
   fit.used = static_cast<int>(rows.size());
-  BBC_CHECK(fit.used > 0) << "FitWeights: no usable sparse depth point (" << points.size() << " given, "
-                          << fit.dropped << " outside the image, invalid or below the confidence threshold)";
+  if (!(fit.used > 0))
+    BBC_THROW() << "FitWeights: no usable sparse depth point (" << points.size() << " given, " << fit.dropped
+                << " outside the image, invalid or below the confidence threshold)";
   std::vector<double> w(rows.size(), 1.0);
   const int iterations = options.huber_delta > 0 ? options.huber_iterations : 1;
   for (int it = 0; it < iterations; ++it) {
@@ -172,12 +173,12 @@ WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& 
   double sq = 0;
   for (size_t k = 0; k < rows.size(); ++k) sq += std::pow(rows[k].dot(fit.weights) - depths[k], 2);
   fit.rms = std::sqrt(sq / rows.size());
-  BBC_CHECK(fit.weights.allFinite()) << "FitWeights: the fit is not finite (degenerate bases)";
+  if (!fit.weights.allFinite()) BBC_THROW() << "FitWeights: the fit is not finite (degenerate bases)";
   return fit;
 }
 
 std::vector<SparseDepthPoint> SparsePointsFromMap(const cv::Mat& sparse) {
-  BBC_CHECK(sparse.type() == CV_32FC1) << "sparse depth map must be CV_32FC1 metres";
+  if (!(sparse.type() == CV_32FC1)) BBC_THROW() << "sparse depth map must be CV_32FC1 metres";
   std::vector<SparseDepthPoint> points;
   for (int y = 0; y < sparse.rows; ++y) {
     const float* row = sparse.ptr<float>(y);

@@ -59,7 +59,7 @@ class OnnxPredictor : public Predictor {
     } catch (const cv::Exception& e) {
       throw Error(path + ": OpenCV DNN cannot load the model: " + e.msg);
     }
-    BBC_CHECK(!net_.empty()) << path << ": OpenCV DNN loaded an empty network";
+    if (net_.empty()) BBC_THROW() << path << ": OpenCV DNN loaded an empty network";
     net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
     net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
     outputs_ = {"bases"};
@@ -80,8 +80,9 @@ class OnnxPredictor : public Predictor {
                   std::to_string(image.rows) + ": " + e.msg);
     }
     const cv::Mat& bases = results.at(0);
-    BBC_CHECK(bases.dims == 4 && bases.size[1] == info_.num_bases && bases.size[2] == image.rows && bases.size[3] == image.cols)
-        << info_.path << ": unexpected output shape";
+    if (!(bases.dims == 4 && bases.size[1] == info_.num_bases && bases.size[2] == image.rows &&
+          bases.size[3] == image.cols))
+      BBC_THROW() << info_.path << ": unexpected output shape";
     for (int i = 0; i < info_.num_bases; ++i) {
       out->bases.push_back(cv::Mat(image.rows, image.cols, CV_32F, const_cast<float*>(bases.ptr<float>(0, i))).clone());
     }
@@ -112,22 +113,30 @@ std::unique_ptr<Predictor> Predictor::Open(const std::string& path) {
 }
 
 BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {
-  BBC_CHECK(!gray.empty()) << "Predict: empty image";
-  BBC_CHECK(gray.channels() == 1 && (gray.depth() == CV_8U || gray.depth() == CV_32F))
-      << "Predict: the image must be single-channel 8-bit or float grey, got type " << gray.type();
-  BBC_CHECK(sparse.type() == CV_32FC1) << "Predict: sparse depth must be CV_32FC1 metres, got type " << sparse.type();
-  BBC_CHECK(sparse.size() == gray.size()) << "Predict: sparse depth " << sparse.cols << "x" << sparse.rows
-                                          << " does not match the image " << gray.cols << "x" << gray.rows;
+  if (gray.empty()) BBC_THROW() << "Predict: empty image";
+  // OpenCV DNN's int arithmetic overflows far below a 12000×12000 input (3.7 GB of activations).
+  if (gray.cols > kMaxPredictSide || gray.rows > kMaxPredictSide) {
+    BBC_THROW() << "Predict: image " << gray.cols << "x" << gray.rows << " is larger than " << kMaxPredictSide
+                << " px on a side; resize it first";
+  }
+  if (!(gray.channels() == 1 && (gray.depth() == CV_8U || gray.depth() == CV_32F)))
+    BBC_THROW() << "Predict: the image must be single-channel 8-bit or float grey, got type " << gray.type();
+  if (!(sparse.type() == CV_32FC1))
+    BBC_THROW() << "Predict: sparse depth must be CV_32FC1 metres, got type " << sparse.type();
+  if (!(sparse.size() == gray.size()))
+    BBC_THROW() << "Predict: sparse depth " << sparse.cols << "x" << sparse.rows << " does not match the image "
+                << gray.cols << "x" << gray.rows;
   int points = 0;
   for (int y = 0; y < sparse.rows; ++y) {
     const float* row = sparse.ptr<float>(y);
     for (int x = 0; x < sparse.cols; ++x) {
-      BBC_CHECK(std::isfinite(row[x]) && row[x] >= 0) << "Predict: sparse depth at (" << x << ", " << y << ") is "
-                                                      << row[x] << " (must be finite and >= 0, 0 = none)";
+      if (!(std::isfinite(row[x]) && row[x] >= 0))
+        BBC_THROW() << "Predict: sparse depth at (" << x << ", " << y << ") is " << row[x]
+                    << " (must be finite and >= 0, 0 = none)";
       points += row[x] > 0;
     }
   }
-  BBC_CHECK(points > 0) << "Predict: the sparse depth has no points";
+  if (!(points > 0)) BBC_THROW() << "Predict: the sparse depth has no points";
   cv::Mat image;
   gray.convertTo(image, CV_32F);
   const int s = info_.stride;

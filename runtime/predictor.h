@@ -26,6 +26,9 @@ struct ModelInfo {
   std::map<std::string, std::string> metadata;
 };
 
+// The largest image side Predict() accepts.
+inline constexpr int kMaxPredictSide = 4096;
+
 class Predictor {
  public:
   // Picks the backend from the file's content (a zip archive is TorchScript, anything else

@@ -17,7 +17,7 @@ namespace bbc {
 
 std::vector<SparseDepthPoint> ReadSparseText(const std::string& path) {
   std::ifstream in(path);
-  BBC_CHECK(in.good()) << path << ": cannot open sparse point file";
+  if (!in.good()) BBC_THROW() << path << ": cannot open sparse point file";
   std::vector<SparseDepthPoint> points;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
@@ -27,17 +27,18 @@ std::vector<SparseDepthPoint> ReadSparseText(const std::string& path) {
     std::istringstream s(line);
     SparseDepthPoint p;
     std::string rest;
-    BBC_CHECK(static_cast<bool>(s >> p.u >> p.v >> p.depth) && !(s >> rest))
-        << path << ":" << number << ": expected 'u v depth', got '" << line << "'";
-    BBC_CHECK(std::isfinite(p.u) && std::isfinite(p.v) && std::isfinite(p.depth) && p.depth > 0)
-        << path << ":" << number << ": coordinates must be finite and the depth > 0";
+    if (!(static_cast<bool>(s >> p.u >> p.v >> p.depth) && !(s >> rest)))
+      BBC_THROW() << path << ":" << number << ": expected 'u v depth', got '" << line << "'";
+    if (!(std::isfinite(p.u) && std::isfinite(p.v) && std::isfinite(p.depth) && p.depth > 0))
+      BBC_THROW() << path << ":" << number << ": coordinates must be finite and the depth > 0";
     points.push_back(p);
   }
   return points;
 }
 
 void RunInfer(const InferOptions& o) {
-  BBC_CHECK(o.sparse_txt.empty() != o.depth_png.empty()) << "bbc infer: give exactly one of --sparse and --depth";
+  if (!(o.sparse_txt.empty() != o.depth_png.empty()))
+    BBC_THROW() << "bbc infer: give exactly one of --sparse and --depth";
   auto predictor = Predictor::Open(o.model);
   cv::Mat gray = ReadImage(o.image, cv::IMREAD_GRAYSCALE);
   std::vector<SparseDepthPoint> points;
@@ -46,14 +47,15 @@ void RunInfer(const InferOptions& o) {
     points = ReadSparseText(o.sparse_txt);
   } else {
     depth_gt = ReadDepthPng(o.depth_png, o.depth_scale);
-    BBC_CHECK(depth_gt.size() == gray.size()) << o.depth_png << ": depth " << depth_gt.cols << "x" << depth_gt.rows
-                                              << " does not match the image " << gray.cols << "x" << gray.rows;
+    if (!(depth_gt.size() == gray.size()))
+      BBC_THROW() << o.depth_png << ": depth " << depth_gt.cols << "x" << depth_gt.rows << " does not match the image "
+                  << gray.cols << "x" << gray.rows;
     const SparseSample sample = SampleSparse(gray, depth_gt, o.sparse, o.seed, nullptr, o.depth_png);
     for (size_t i = 0; i < sample.input.size(); ++i) {
       points.push_back({sample.input.uv[i].x(), sample.input.uv[i].y(), sample.input.depth[i]});
     }
   }
-  BBC_CHECK(!points.empty()) << "bbc infer: no sparse points";
+  if (points.empty()) BBC_THROW() << "bbc infer: no sparse points";
   const BasisDepth bd = predictor->Predict(gray, points);
   const WeightFit fit = FitWeights(bd, points, o.fit);
   const cv::Mat depth = bd.Depth(fit.weights);

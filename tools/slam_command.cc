@@ -208,8 +208,9 @@ std::array<std::string, 3> TrainAblationModels(const AblateCommandOptions& o, co
 
 void RunAblateCommand(const AblateCommandOptions& input) {
   AblateCommandOptions o = input;
-  BBC_CHECK(o.sequences >= 1 && o.sequences <= 100) << "--sequences " << o.sequences << ": must be in [1, 100]";
-  BBC_CHECK(o.frames >= 10) << "--frames " << o.frames << ": at least 10 are needed";
+  if (!(o.sequences >= 1 && o.sequences <= 100))
+    BBC_THROW() << "--sequences " << o.sequences << ": must be in [1, 100]";
+  if (!(o.frames >= 10)) BBC_THROW() << "--frames " << o.frames << ": at least 10 are needed";
   const int given = !o.model_qu.empty() + !o.model_b.empty() + !o.model_bc.empty();
   if (given != 0 && given != 3) {
     BBC_THROW() << "--model-qu, --model-b, --model-bc: give all three or none (none: they are trained)";
@@ -383,7 +384,7 @@ double ReferenceWorkloadMs() {
 }  // namespace
 
 Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
-  BBC_CHECK(o.frames >= 40 && o.paper_frames >= 10) << "bench slam: --frames >= 40 and --paper-frames >= 10";
+  if (!(o.frames >= 40 && o.paper_frames >= 10)) BBC_THROW() << "bench slam: --frames >= 40 and --paper-frames >= 10";
   std::filesystem::create_directories(o.scratch);
   ProjectConfig world;
   LoadOptions(o.synth_config, {}, world);

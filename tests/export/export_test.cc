@@ -212,6 +212,13 @@ TEST(Export, BadInputsGiveClearErrors) {
   cv::Mat nan_sparse = TestSparse(48, 64);
   nan_sparse.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(p->Predict(gray, nan_sparse), Error);
+  // Larger than kMaxPredictSide: a message before OpenCV DNN's overflow.
+  try {
+    p->Predict(TestImage(16, kMaxPredictSide + 16), TestSparse(16, kMaxPredictSide + 16));
+    ADD_FAILURE() << "no error for a too large image";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("larger than 4096 px on a side"), std::string::npos) << e.what();
+  }
   const BasisDepth ok = p->Predict(gray, TestSparse(48, 64));
   EXPECT_THROW(FitWeights(ok, {}), Error);  // zero sparse points
 }

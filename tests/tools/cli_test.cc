@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/file_util.h"
+#include "common/image_io.h"
 
 namespace fs = std::filesystem;
 
@@ -342,6 +343,21 @@ TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
   EXPECT_EQ(ReadFile(dir + "/model/model.onnx"), model_before);
   EXPECT_EQ(RunBbc("--quiet export --checkpoint " + checkpoint + " --format onnx --overwrite --out " + dir + "/model").code, 0);
   EXPECT_EQ(RunBbc(eval + checkpoint + " --overwrite --out " + dir + "/eval_ckpt").code, 0);
+  // A dataset in which no frame has valid depth: an error saying so, not a table of zeros.
+  fs::copy(dir + "/world", dir + "/no_depth", fs::copy_options::recursive);
+  for (const auto& e : fs::recursive_directory_iterator(dir + "/no_depth")) {
+    if (e.path().parent_path().filename() == "depth" && e.path().extension() == ".png") {
+      const cv::Mat depth = ReadDepthPng(e.path().string(), 1000.0);
+      WriteDepthPng(e.path().string(), cv::Mat::zeros(depth.size(), CV_32F), 1000.0);
+    }
+  }
+  const Result empty = RunBbc("--quiet eval --config " + source + "/configs/tiny.yaml --set data.kind=native --set data.path=" +
+                              dir + "/no_depth --protocol fast --noise off --split test --model " + checkpoint + " --out " +
+                              dir + "/eval_empty");
+  EXPECT_NE(empty.code, 0);
+  EXPECT_EQ(Lines(empty.err), 1) << empty.err;
+  EXPECT_NE(empty.err.find("no frame could be evaluated"), std::string::npos) << empty.err;
+  EXPECT_FALSE(fs::exists(dir + "/eval_empty"));
   // Resuming applies train.keep_last to the step checkpoints of the first run too.
   const Result resumed = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml" + data +
                                 " --set train.batch_size=2 --set train.keep_last=1 --max-steps 5 --resume " + checkpoint +
