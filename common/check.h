@@ -1,6 +1,6 @@
 #pragma once
 
-// Throwing checks for broken contracts (DESIGN §3, tier 1). A failed check throws
+// Throwing checks for broken contracts (docs/design.md, "Architecture", tier 1). A failed check throws
 // bbc::Error carrying the file, line, the expression and, for the comparison forms,
 // both values:
 //

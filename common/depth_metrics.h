@@ -1,6 +1,6 @@
 #pragma once
 
-// Depth-completion metrics as the peers compute them (DESIGN §8): per image over pixels with
+// Depth-completion metrics as the peers compute them (docs/design.md, "Metrics"): per image over pixels with
 // ground truth > 1e-4 m (no cap), then averaged over images.
 
 #include <opencv2/core.hpp>

@@ -1,7 +1,7 @@
 #pragma once
 
 // Rigid transform T_a_b: maps points from frame b to frame a, x_a = R x_b + t.
-// The project's camera pose is T_cam_world (DESIGN §3); name every variable
+// The project's camera pose is T_cam_world (docs/design.md, "Architecture"); name every variable
 // T_<to>_<from> so compositions read left to right: T_c_w = T_c_b * T_b_w.
 
 #include <Eigen/Core>

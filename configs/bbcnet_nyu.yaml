@@ -1,5 +1,5 @@
 # BBC-Net at paper scale (≈ 28.4 M parameters; the paper reports 28.59 M) for NYUv2.
-# The dataset (DESIGN §7; docs/formats.md).
+# The dataset (docs/formats.md; docs/formats.md).
 data:
   kind: nyu-h5            # dataset kind
   path: data/nyudepthv2  # the sparse-to-dense tree (train/, val/official/)

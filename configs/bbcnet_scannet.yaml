@@ -1,5 +1,5 @@
 # BBC-Net at paper scale (≈ 28.4 M parameters; the paper reports 28.59 M) for ScanNet.
-# The dataset (DESIGN §7; docs/formats.md).
+# The dataset (docs/formats.md; docs/formats.md).
 data:
   kind: scannet-sens      # dataset kind (or scannet-frames for exported scans)
   path: data/scannet/scans  # ScanNet's scans/ root (sceneXXXX_XX/sceneXXXX_XX.sens), or one scan

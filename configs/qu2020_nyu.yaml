@@ -1,5 +1,5 @@
 # Qu et al.-R (WACV 2020, re-implemented as the paper's baseline) at paper scale for NYUv2.
-# The dataset (DESIGN §7; docs/formats.md).
+# The dataset (docs/formats.md; docs/formats.md).
 data:
   kind: nyu-h5            # dataset kind
   path: data/nyudepthv2  # the sparse-to-dense tree (train/, val/official/)

@@ -1,5 +1,5 @@
 # Tiny BBC-Net (< 1 M parameters) for CPU tests and the bundled demo.
-# The dataset (DESIGN §7; docs/formats.md).
+# The dataset (docs/formats.md; docs/formats.md).
 data:
   kind: native            # dataset kind
   path: out/demo/preview  # any dataset; bbc demo uses its own

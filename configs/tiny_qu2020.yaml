@@ -1,5 +1,5 @@
 # Tiny Qu et al.-R baseline: the tiny network without confidence head and balance loss.
-# The dataset (DESIGN §7; docs/formats.md).
+# The dataset (docs/formats.md; docs/formats.md).
 data:
   kind: native            # dataset kind
   path: out/demo/preview  # any dataset; bbc demo uses its own

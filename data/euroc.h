@@ -1,6 +1,6 @@
 #pragma once
 
-// EuRoC ASL sequences (DESIGN §7): mav0/cam0 images with data.csv and sensor.yaml
+// EuRoC ASL sequences (docs/formats.md): mav0/cam0 images with data.csv and sensor.yaml
 // (T_BS, pinhole intrinsics, radial-tangential distortion: images are undistorted on
 // reading), and the ground truth mav0/state_groundtruth_estimate0/data.csv (quaternion in
 // w, x, y, z order, body frame), transformed to the camera frame. No depth.

@@ -2,7 +2,7 @@
 
 // NYUv2: the labeled .mat (MATLAB v7.3 = HDF5 with a 512-byte user block, reversed axes,
 // read one image at a time) with its splits.mat, and the sparse-to-dense h5 tree
-// (train/<scene>/<id>.h5, val/official/<id>.h5). DESIGN §7.
+// (train/<scene>/<id>.h5, val/official/<id>.h5). docs/formats.md.
 
 #include <memory>
 #include <string>

@@ -1,6 +1,6 @@
 #pragma once
 
-// ScanNet: the .sens stream (DESIGN §7; streamed, never held in memory) and the exported
+// ScanNet: the .sens stream (docs/formats.md; streamed, never held in memory) and the exported
 // frame folders (color/, depth/, pose/, intrinsic/). Colour is resized to the depth
 // resolution and the colour intrinsics scaled with it; frames whose camera-to-world pose
 // has non-finite entries (ScanNet's −inf) are skipped and counted.

@@ -1,6 +1,6 @@
 #pragma once
 
-// Sparse-depth protocols (DESIGN §6): FAST corners with spatial spread, uniformly random
+// Sparse-depth protocols (docs/design.md, "Sparse protocols"): FAST corners with spatial spread, uniformly random
 // valid pixels, or both; the paper's noise model; the disjoint input/fit split of balanced
 // training. Everything is deterministic by seed.
 

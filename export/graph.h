@@ -1,6 +1,6 @@
 #pragma once
 
-// The exported form of BBC-Net (DESIGN §10): a flat list of inference operations with batch
+// The exported form of BBC-Net (docs/design.md, "Export and runtime"): a flat list of inference operations with batch
 // norm folded into the convolutions, shared by the ONNX and the TorchScript writers so that
 // both files describe one graph. Torch-free.
 

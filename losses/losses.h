@@ -1,6 +1,6 @@
 #pragma once
 
-// The three training losses (paper Eq. (1)–(3), (8); DESIGN §5):
+// The three training losses (paper Eq. (1)–(3), (8); docs/design.md, "The least-squares fit and the losses"):
 //   L_d = ‖D_gt − D_pred‖ over valid ground truth (gt > 1e-4),
 //   L_c = ‖(D_gt − D_pred) ∘ C‖₁ + w0 ‖1/(C + 1)‖₁,
 //   L_b = log λmax(BᵀB) − log λmin(BᵀB) with eigenvalue gradients,

@@ -1,6 +1,6 @@
 #pragma once
 
-// BBC-Net (paper §III, DESIGN §4): grey image + sparse depth → N depth bases and a
+// BBC-Net (paper §III, docs/design.md, "The network"): grey image + sparse depth → N depth bases and a
 // non-negative confidence map, at the input resolution.
 
 #include <torch/torch.h>

@@ -1,6 +1,6 @@
 #pragma once
 
-// The differentiable least-squares layer (paper Eq. (4)–(6), DESIGN §5): the weights w of
+// The differentiable least-squares layer (paper Eq. (4)–(6), docs/design.md, "The least-squares fit and the losses"): the weights w of
 // the N bases that best explain K sparse depths, w = argmin ‖S − B w‖² + λ‖w‖², solved in
 // float64 by Cholesky on BᵀB + λI, batched with masks for varying K, with gradients into
 // the bases; D_pred = Σᵢ wᵢ Bᵢ. With fit.robust_iterations > 0 the problem is re-solved with

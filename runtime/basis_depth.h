@@ -1,6 +1,6 @@
 #pragma once
 
-// The SLAM side's view of one network prediction (DESIGN §9–10): N depth bases and a
+// The SLAM side's view of one network prediction (docs/design.md, "The SLAM maths"–10): N depth bases and a
 // confidence map at the input resolution; the dense depth is D(p) = Σᵢ wᵢ Bᵢ(p) with the
 // weights w fitted to sparse depths. No LibTorch.
 

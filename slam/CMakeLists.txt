@@ -1,4 +1,4 @@
-# The SLAM side's optimization (DESIGN §9): Ceres factors with analytic Jacobians and the
+# The SLAM side's optimization (docs/design.md, "The SLAM maths"): Ceres factors with analytic Jacobians and the
 # marginalization. No LibTorch; Ceres is public (the factors derive from ceres::CostFunction).
 find_package(Ceres 2.1 REQUIRED)
 # The headers in SRCS are internal to the library (built with it, not installed).

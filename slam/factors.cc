@@ -154,7 +154,7 @@ RowStatus PosedRelativeRow(double const* const* parameters, const double* b_i, i
   if (J[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[0]} = d_res_d_world * d_world_d_pose_i;
   if (J[1]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{J[1]} = d_res_d_cam_j * d_cam_j_d_pose_j;
   if (J[2]) {
-    // ∂r/∂w_i = (e₃ᵀ − ∇D_j J_π) R_ji π⁻¹(p) B_i(p)ᵀ / sigma (DESIGN §9).
+    // ∂r/∂w_i = (e₃ᵀ − ∇D_j J_π) R_ji π⁻¹(p) B_i(p)ᵀ / sigma (docs/design.md, "The SLAM maths").
     const double d_res_d_depth_i = d_res_d_world * d_world_d_cam_i * ray;
     for (int c = 0; c < ni; ++c) J[2][c] = d_res_d_depth_i * b_i[c];
   }

@@ -1,6 +1,6 @@
 #pragma once
 
-// The SLAM factors of DESIGN §9 as Ceres cost functions with analytic Jacobians, and the
+// The SLAM factors of docs/design.md, "The SLAM maths" as Ceres cost functions with analytic Jacobians, and the
 // marginalization that turns the factors of a leaving block into a marginal prior.
 //
 // Jacobians are w.r.t. the ambient parameters (a pose block has 7, see pose_manifold.h);
@@ -246,7 +246,7 @@ struct MarginalizeOptions {
   double min_cholesky_rcond = 1e-10;
 };
 
-// DESIGN §9: from the dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr of the factors touching
+// docs/design.md, "The SLAM maths": from the dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr of the factors touching
 // the leaving blocks, linearized at x₀ and ordered marginalized first (`marginalized_size`
 // rows), the Schur complement H* = H_rr − H_rm H_mm⁺ H_mr, b* = b_r − H_rm H_mm⁺ b_m (H_mm⁺ by
 // eigen-decomposition with small or negative eigenvalues dropped), factored as J₀ = Lᵀ,

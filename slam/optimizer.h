@@ -1,6 +1,6 @@
 #pragma once
 
-// The depth-weight optimizer of DESIGN §9 (issue 7): local bundle adjustment (LBA, the basis
+// The depth-weight optimizer of docs/design.md, "The SLAM maths" (issue 7): local bundle adjustment (LBA, the basis
 // weights of a sliding window of keyframes, poses constant), global bundle adjustment (GBA,
 // poses and weights, optionally map points) and the marginalization of keyframes that leave
 // the window into one marginal prior.
@@ -89,7 +89,7 @@ struct Keyframe {
   // Initial basis weights (size N), e.g. a single-frame fit (FitWeightsToPoints).
   Eigen::VectorXd weights;
   // Pixels of this keyframe that get relative depth factors, chosen by the caller (pixel
-  // selection, DESIGN §9).
+  // selection, docs/design.md, "The SLAM maths").
   std::vector<Eigen::Vector2d> samples;
 };
 

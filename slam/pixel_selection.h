@@ -1,6 +1,6 @@
 #pragma once
 
-// DESIGN §9, sample points for the relative factors: DSO-style gradient-based pixel
+// docs/design.md, "The SLAM maths", sample points for the relative factors: DSO-style gradient-based pixel
 // selection, written from the description (DSO itself is GPL).
 //
 // The gradient magnitude image gets a threshold per block (median of the block's gradient

@@ -1,6 +1,6 @@
 #pragma once
 
-// The pose parameter block of the SLAM factors (DESIGN §9): T_cam_world as 7 doubles,
+// The pose parameter block of the SLAM factors (docs/design.md, "The SLAM maths"): T_cam_world as 7 doubles,
 // translation (tx, ty, tz) then an Eigen quaternion (qx, qy, qz, qw), X_c = R X_w + t.
 // Its manifold is Ceres's ProductManifold<EuclideanManifold<3>, EigenQuaternionManifold>
 // (tangent: δt then δθ, 6), so every factor gives Jacobians w.r.t. the 7 ambient numbers

@@ -1,4 +1,4 @@
-// Gradient-based pixel selection (DESIGN §9, sample points of the relative factors): the
+// Gradient-based pixel selection (docs/design.md, "The SLAM maths", sample points of the relative factors): the
 // count meets the target on texture, the pixels are unique, inside the border, on strong
 // gradients and spread; flat regions get pixels only through the coarser levels and only if
 // they have a gradient; confidence gates; the seed decides; bad input throws.

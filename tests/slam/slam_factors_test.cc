@@ -1,4 +1,4 @@
-// The SLAM factors (DESIGN §9): every analytic Jacobian against central differences on the
+// The SLAM factors (docs/design.md, "The SLAM maths"): every analytic Jacobian against central differences on the
 // ambient parameters and in the manifold's tangent space, the basis gradient sampling, the
 // pose manifold's transforms and Minus, the degenerate cases, and the marginalization (the
 // Schur complement's factorization, and a linear problem whose reduced solve equals the
