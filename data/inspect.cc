@@ -11,12 +11,14 @@
 namespace bbc {
 
 Json ShowFrame(const Dataset& dataset, size_t index, const SparseOptions& sparse, uint64_t seed,
-               const std::string& out) {
+               const std::string& out_dir, bool overwrite) {
   if (index >= dataset.size()) {
     BBC_THROW() << "--index " << index << ": the dataset has " << dataset.size() << " frames";
   }
   const Frame frame = dataset.Get(index);
-  CreateDirectories(out);
+  // Written whole or not at all; an existing folder only with overwrite.
+  StagingDir staging(out_dir, overwrite);
+  const std::string out = staging.path();
   WriteImage(out + "/image.png", frame.image);
   Json j;
   j["id"] = frame.id;
@@ -40,17 +42,24 @@ Json ShowFrame(const Dataset& dataset, size_t index, const SparseOptions& sparse
   } else {
     WriteDepthPng(out + "/depth_mm.png", frame.depth, 1000.0);
     WriteImage(out + "/depth_color.png", ColorizeDepth(frame.depth));
-    const SparseSample sample = SampleSparse(ToGray(frame.image), frame.depth, sparse, seed, nullptr,
-                                             dataset.kind() + " frame " + frame.id);
-    for (size_t i = 0; i < sample.input.size(); ++i) {
-      const cv::Point p(static_cast<int>(std::lround(sample.input.uv[i].x())),
-                        static_cast<int>(std::lround(sample.input.uv[i].y())));
-      cv::circle(drawn, p, 3, sample.input.perturbed[i] ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 0), 1);
-    }
-    j["points"] = sample.input.size();
     j["protocol"] = sparse.protocol;
+    try {
+      const SparseSample sample = SampleSparse(ToGray(frame.image), frame.depth, sparse, seed, nullptr,
+                                               dataset.kind() + " frame " + frame.id);
+      for (size_t i = 0; i < sample.input.size(); ++i) {
+        const cv::Point p(static_cast<int>(std::lround(sample.input.uv[i].x())),
+                          static_cast<int>(std::lround(sample.input.uv[i].y())));
+        cv::circle(drawn, p, 3, sample.input.perturbed[i] ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 0), 1);
+      }
+      j["points"] = sample.input.size();
+    } catch (const Error& e) {
+      // The frame is still shown; the JSON line says why it has no points.
+      j["points"] = 0;
+      j["sparse_error"] = e.what();
+    }
   }
   WriteImage(out + "/sparse.png", drawn);
+  staging.Commit();
   return j;
 }
 

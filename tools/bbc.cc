@@ -178,11 +178,13 @@ int Main(int argc, char** argv) {
   show_cmd->add_option("--protocol", data_flags[2].value, "Sparse protocol: fast, random or mixed");
   show_cmd->add_option("--seed", show_seed, "Sampling seed")->capture_default_str();
   show_cmd->add_option("--out", show_out, "Output folder")->required();
+  bool show_overwrite = false;
+  show_cmd->add_flag("--overwrite", show_overwrite, "Replace an existing output folder");
   show_cmd->callback([&] {
     run = [&] {
       const ProjectConfig config = data_config.Load(FlagOverrides(data_flags));
       const auto dataset = OpenDataset(config.data);
-      std::printf("%s\n", ShowFrame(*dataset, show_index, config.sparse, show_seed, show_out).dump().c_str());
+      std::printf("%s\n", ShowFrame(*dataset, show_index, config.sparse, show_seed, show_out, show_overwrite).dump().c_str());
     };
   });
   CLI::App* stats_cmd = data_cmd->add_subcommand("stats", "Frame count, depth range, valid ratio");

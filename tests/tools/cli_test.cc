@@ -150,6 +150,16 @@ TEST(Cli, SynthFormatsAndDataCommands) {
   for (const char* file : {"image.png", "depth_mm.png", "depth_color.png", "sparse.png"}) {
     EXPECT_TRUE(fs::exists(dir + "/show/" + file)) << file;
   }
+  // An existing folder is kept unless --overwrite; too few points still show the frame.
+  const Result again = RunBbc("--quiet data show " + data + " --index 1 --out " + dir + "/show");
+  EXPECT_NE(again.code, 0);
+  EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.err;
+  const Result few = RunBbc("--quiet data show " + data + " --index 1 --protocol random --set sparse.random_points=1000000 "
+                            "--overwrite --out " + dir + "/show");
+  ASSERT_EQ(few.code, 0) << few.err;
+  EXPECT_NE(few.out.find("\"points\":0"), std::string::npos) << few.out;
+  EXPECT_NE(few.out.find("\"sparse_error\""), std::string::npos) << few.out;
+  EXPECT_TRUE(fs::exists(dir + "/show/sparse.png"));
   const Result stats = RunBbc("--quiet data stats " + data);
   ASSERT_EQ(stats.code, 0) << stats.err;
   EXPECT_NE(stats.out.find("\"frames\": 4"), std::string::npos) << stats.out;
@@ -166,6 +176,8 @@ TEST(Cli, SynthFormatsAndDataCommands) {
   EXPECT_EQ(corrupt.code, 1);
   EXPECT_EQ(Lines(corrupt.err), 1) << corrupt.err;
   EXPECT_NE(corrupt.err.find("train/synth_0000/00001.h5: not an HDF5 file"), std::string::npos) << corrupt.err;
+  EXPECT_FALSE(fs::exists(dir + "/show2"));
+  EXPECT_FALSE(fs::exists(dir + "/show3"));
   const Result unknown_kind = RunBbc("data stats --dataset kinect --path " + dir);
   EXPECT_EQ(unknown_kind.code, 1);
   EXPECT_NE(unknown_kind.err.find("data.kind = 'kinect': must be one of"), std::string::npos) << unknown_kind.err;
