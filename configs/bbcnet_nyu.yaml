@@ -90,6 +90,7 @@ train:
   samples_per_epoch: 0    # 0 = the whole training split
   val_samples: 0          # validation images per epoch (0 = all)
   keep_last: 2            # step checkpoints kept besides best.pt
+  max_rejected_share: 0.05  # unusable training images (named in the log) above this share of an epoch: an error
   sample_pictures: 2      # prediction pictures per epoch
   fast_cache: ""          # pre-extracted FAST corners (bbc data extract-fast)
 
@@ -102,3 +103,4 @@ eval:
   seed: 12345             # seed of the evaluation points
   input: real             # the network's sparse input: real, zero or shuffle (an ablation)
   fit_points: input       # fit to the input points (the protocol) or to disjoint ones
+  max_rejected_share: 0.05  # unusable images (named in the log) above this share of the split: an error

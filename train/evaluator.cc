@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "common/logging.h"
 #include "common/depth_fill.h"
 #include "common/image_io.h"
 #include "data/sample.h"
@@ -130,6 +131,7 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
     sparse.fit_includes_input = false;
     sparse.fit_points = sparse.InputPoints();
     RowAccumulator net, fill[2];
+    std::string first_rejection;
     for (size_t i = 0; i < count; ++i) {
       // max_images spread evenly over the split (every room, not the first one only); an
       // image's points depend on its index, not on how many are evaluated.
@@ -138,8 +140,12 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       Sample sample;
       try {
         sample = MakeSample(dataset, index, nullptr, geometry.get(), sparse, seed);
-      } catch (const Error&) {
-        ++row.rejected;  // e.g. fewer valid pixels than the random protocol needs
+      } catch (const Error& e) {
+        // e.g. fewer valid pixels than the random protocol needs, or an unreadable file: the
+        // first few are named, and more than eval.max_rejected_share of them is an error.
+        if (row.rejected < 3) LogWarning(std::string("eval: image skipped: ") + e.what());
+        if (row.rejected == 0) first_rejection = e.what();
+        ++row.rejected;
         if (progress != nullptr) progress->Advance();
         continue;
       }
@@ -169,6 +175,11 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       }
       ++row.images;
       if (progress != nullptr) progress->Advance();
+    }
+    if (row.rejected > config.eval.max_rejected_share * static_cast<double>(count)) {
+      BBC_THROW() << "evaluation: " << row.rejected << " of " << count << " images (" << row.protocol
+                  << (row.noise ? ", noise" : "") << ") could not be evaluated (first: " << first_rejection
+                  << "), more than eval.max_rejected_share = " << config.eval.max_rejected_share;
     }
     rows.push_back(net.Finish(row));
     for (int f = 0; f < 2; ++f) {

@@ -20,6 +20,7 @@ void TrainOptions::Visit(OptionsVisitor& v) {
   v.Field("samples_per_epoch", samples_per_epoch);
   v.Field("val_samples", val_samples);
   v.Field("keep_last", keep_last);
+  v.Field("max_rejected_share", max_rejected_share);
   v.Field("sample_pictures", sample_pictures);
   v.Field("fast_cache", fast_cache);
 }
@@ -44,6 +45,7 @@ std::string TrainOptions::Validate() const {
       .AtLeast("samples_per_epoch", samples_per_epoch, 0)
       .AtLeast("val_samples", val_samples, 0)
       .InRange("keep_last", keep_last, 1, 1000)
+      .InRange("max_rejected_share", max_rejected_share, 0.0, 1.0)
       .InRange("sample_pictures", sample_pictures, 0, 64)
       .message();
 }
@@ -56,6 +58,7 @@ void EvalOptions::Visit(OptionsVisitor& v) {
   v.Field("seed", seed);
   v.Field("input", input);
   v.Field("fit_points", fit_points);
+  v.Field("max_rejected_share", max_rejected_share);
 }
 
 std::string EvalOptions::Validate() const {
@@ -67,6 +70,7 @@ std::string EvalOptions::Validate() const {
       .AtLeast("seed", seed, 0)
       .OneOf("input", input, {"real", "zero", "shuffle"})
       .OneOf("fit_points", fit_points, {"input", "disjoint"})
+      .InRange("max_rejected_share", max_rejected_share, 0.0, 1.0)
       .message();
 }
 

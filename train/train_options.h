@@ -41,6 +41,10 @@ struct TrainOptions {
   int val_samples = 0;
   // Checkpoints kept besides best.pt.
   int keep_last = 3;
+  // Training images that cannot be used (unreadable, NaN, too few sparse points) are
+  // replaced by the next one; the first few are named in the log, and when more than this
+  // share of an epoch's samples needed replacing training stops with an error.
+  double max_rejected_share = 0.05;
   // Sample pictures (input, points, bases, confidence, depth, error) written per epoch.
   int sample_pictures = 2;
   // Pre-extracted FAST corners for the training split (bbc data extract-fast); "" = detect.
@@ -68,6 +72,9 @@ struct EvalOptions {
   // points) or "disjoint" (as many other points of the same protocol, never shown to the
   // network; a diagnostic of balanced training).
   std::string fit_points = "input";
+  // Images that cannot be evaluated are skipped; the first few are named in the log, and
+  // more than this share of the split is an error.
+  double max_rejected_share = 0.05;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

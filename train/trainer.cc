@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <numeric>
 
 #include "common/check.h"
@@ -242,6 +243,8 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   TrainSummary summary;
   summary.best_val_rmse = state.best_val_rmse;
   std::atomic<int64_t> rejected{0};
+  std::mutex first_rejection_mutex;
+  std::string first_rejection;
   const auto make_sample = [&](int64_t epoch, const std::vector<size_t>& order, size_t i) {
     // A training image without enough sparse points is replaced by the next one in the order.
     for (size_t attempt = 0; attempt < 16; ++attempt) {
@@ -250,7 +253,13 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
         return MakeSample(*train_set, index, cache.get(), &config.augment, config.sparse,
                           synth::HashCombine(synth::HashCombine(o.seed, epoch), i));
       } catch (const Error& e) {
-        if (attempt == 0) ++rejected;
+        if (attempt == 0) {
+          const int64_t n = ++rejected;
+          // The first few are named (the message names the file); past that only counted.
+          if (n <= 3) LogWarning(std::string("train: image replaced: ") + e.what());
+          std::lock_guard<std::mutex> lock(first_rejection_mutex);
+          if (first_rejection.empty()) first_rejection = e.what();
+        }
         if (attempt == 15) throw;
       }
     }
@@ -279,6 +288,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     const int64_t first = state.step % steps_per_epoch;
     const int64_t last = std::min(steps_per_epoch, stop_step - epoch * steps_per_epoch);
     const std::vector<size_t> order = Permutation(train_set->size(), o.seed, epoch);
+    const int64_t rejected_before = rejected;
     Prefetcher loader(last - first, o.workers, [&](int64_t k) {
       const int64_t b = first + k;
       std::vector<Sample> samples;
@@ -388,6 +398,12 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
       }
     }
     dist.Barrier();  // the other ranks wait for validation and the checkpoint
+    const int64_t drawn = (last - first) * o.batch_size, replaced = rejected - rejected_before;
+    if (replaced > o.max_rejected_share * drawn) {
+      BBC_THROW() << "train: " << replaced << " of " << drawn << " training images of epoch " << epoch + 1
+                  << " could not be used (first: " << first_rejection << "), more than train.max_rejected_share = "
+                  << o.max_rejected_share;
+    }
   }
   progress.Finish();
   summary.steps = state.step;

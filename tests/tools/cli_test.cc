@@ -368,7 +368,8 @@ TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
                               dir + "/eval_empty");
   EXPECT_NE(empty.code, 0);
   EXPECT_EQ(Lines(empty.err), 1) << empty.err;
-  EXPECT_NE(empty.err.find("no frame could be evaluated"), std::string::npos) << empty.err;
+  // More than eval.max_rejected_share of the images cannot be used: the first is named.
+  EXPECT_NE(empty.err.find("could not be evaluated (first: "), std::string::npos) << empty.err;
   EXPECT_FALSE(fs::exists(dir + "/eval_empty"));
   // Resuming applies train.keep_last to the step checkpoints of the first run too.
   const Result resumed = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml" + data +

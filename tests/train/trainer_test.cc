@@ -5,12 +5,14 @@
 #include "tests/test_support.h"
 #include "tests/train/micro_config.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <fstream>
 
 #include "common/check.h"
 #include "common/config.h"
+#include "common/image_io.h"
 #include "data/synth_dataset.h"
 #include "train/checkpoint.h"
 #include "train/evaluator.h"
@@ -116,6 +118,41 @@ TEST(Trainer, NonFiniteStepsAreSkippedThenStopTraining) {
   BBCNet model = LoadModel(run.out + "/checkpoints/step_00000004.pt", &stored);
   EXPECT_EQ(stored.net.encoder_channels, config.net.encoder_channels);
   EXPECT_EQ(ReadCheckpointState(run.out + "/checkpoints/step_00000004.pt").step, 4);
+}
+
+// Unusable training images (here: depth maps without a valid pixel) are replaced by the
+// next one; above train.max_rejected_share of an epoch training stops, naming the first.
+TEST(Trainer, TooManyUnusableImagesStopTrainingNamingTheFirst) {
+  torch::set_num_threads(1);
+  const std::string data = Fresh("unusable_data");
+  fs::copy(SmallDataset(), data, fs::copy_options::recursive);
+  // Frames 0 and 1 of the 9 training frames (frames 3, 7, 11 validate: test_every 4).
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(data + "/scene_0000/depth")) files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_EQ(files.size(), 12u);
+  for (int i : {0, 1}) {
+    const cv::Mat depth = ReadDepthPng(files[i], 1000.0);
+    WriteDepthPng(files[i], cv::Mat::zeros(depth.size(), CV_32F), 1000.0);
+  }
+  ProjectConfig config = SmallConfig();
+  config.data.path = data;
+  TrainRun run;
+  run.out = Fresh("unusable");
+  try {
+    Train(config, run);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("training images of epoch 1 could not be used (first: "), std::string::npos) << m;
+    EXPECT_NE(m.find("more than train.max_rejected_share = 0.05"), std::string::npos) << m;
+  }
+  // With the bound raised, the same data trains (the images are replaced).
+  config.train.max_rejected_share = 1.0;
+  run.out = Fresh("unusable_allowed");
+  const TrainSummary s = Train(config, run);
+  EXPECT_EQ(s.steps, 8);
+  EXPECT_GT(s.rejected, 0);
 }
 
 TEST(Checkpoint, BadFilesAreNamed) {
