@@ -30,6 +30,16 @@ class NativeDataset : public Dataset {
       const std::string dir = root_ + "/" + scene.name;
       scene.camera = PinholeCamera::FromString(ReadFile(dir + "/intrinsics.txt"), dir + "/intrinsics.txt");
       scene.poses = ReadTumTrajectory(dir + "/poses.txt");
+      // One pose per image: a shorter poses.txt would drop frames without a word.
+      for (const char* sub : {"rgb", "depth"}) {
+        size_t images = 0;
+        std::error_code ec;
+        for (const auto& e : std::filesystem::directory_iterator(dir + "/" + sub, ec)) images += e.path().extension() == ".png";
+        if (images != scene.poses.size()) {
+          BBC_THROW() << dir << "/poses.txt: " << scene.poses.size() << " poses for " << images << " images in " << sub
+                      << "/ (one pose line per frame)";
+        }
+      }
       scenes_.push_back(scene);
       for (size_t f = 0; f < scene.poses.size(); ++f) all.push_back({scenes_.size() - 1, f});
     }

@@ -48,6 +48,21 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
   }
   d.kind = "kinect";
   EXPECT_THROW(OpenDataset(d), Error);
+
+  // A poses.txt shorter than the images: an error naming it, not fewer frames.
+  d.kind = "native";
+  d.path = out;
+  const std::string poses = out + "/scene_0001/poses.txt";
+  std::string text = ReadFile(poses);
+  text.erase(text.find_last_of('\n', text.size() - 2) + 1);  // the last line
+  WriteFileAtomic(poses, text);
+  try {
+    OpenDataset(d);
+    FAIL() << "no error for a short poses.txt";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scene_0001/poses.txt: 4 poses for 5 images in rgb/"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
