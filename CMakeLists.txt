@@ -15,6 +15,15 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# Sanitizers for the whole build, e.g. -DBBC_SANITIZE="address;undefined" or "thread"
+# (docs/reliability.md says which tests run under them). Empty = none.
+set(BBC_SANITIZE "" CACHE STRING "Sanitizers (address, undefined, thread), ';'-separated")
+if(BBC_SANITIZE)
+  list(JOIN BBC_SANITIZE "," BBC_SANITIZE_FLAGS)
+  add_compile_options(-fsanitize=${BBC_SANITIZE_FLAGS} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${BBC_SANITIZE_FLAGS})
+endif()
+
 find_program(BBC_CCACHE ccache)
 if(BBC_CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${BBC_CCACHE})
