@@ -20,7 +20,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(BBC_SANITIZE "" CACHE STRING "Sanitizers (address, undefined, thread), ';'-separated")
 if(BBC_SANITIZE)
   list(JOIN BBC_SANITIZE "," BBC_SANITIZE_FLAGS)
-  add_compile_options(-fsanitize=${BBC_SANITIZE_FLAGS} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # Under ASan Eigen switches to its own aligned allocator (Eigen/src/Core/util/Memory.h
+  # excludes __SANITIZE_ADDRESS__), so Eigen objects that the uninstrumented libceres
+  # allocates and our code frees (ceres::GradientChecker's results) look like heap overflows:
+  # keep glibc's 16-byte aligned malloc, as in the normal build.
+  add_compile_options(-fsanitize=${BBC_SANITIZE_FLAGS} -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=${BBC_SANITIZE_FLAGS})
 endif()
 
