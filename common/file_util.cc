@@ -15,13 +15,13 @@
 namespace fs = std::filesystem;
 
 namespace bbc {
-namespace {
 
-// A name unique within this process and across processes.
 std::string UniqueSuffix() {
   static std::atomic<int> counter{0};
   return std::to_string(::getpid()) + "-" + std::to_string(counter++);
 }
+
+namespace {
 
 // Whether `name` is `prefix` + "<pid>-<n>" of a process that no longer runs on this host (a
 // write or a staging folder that a kill -9 left behind). A pid of another host that shares

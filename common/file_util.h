@@ -18,6 +18,10 @@ std::string ReadFile(const std::string& path);
 // (for example when a parent is a regular file).
 void CreateDirectories(const std::string& path);
 
+// "<pid>-<n>", unique within this process and across processes: the suffix of every
+// temporary name that RemoveStaleLeftovers recognizes.
+std::string UniqueSuffix();
+
 // Removes the entries of `folder` named `prefix` + "<pid>-<n>" whose process no longer runs
 // (what WriteFileAtomic and StagingDir leave when killed); returns how many. Both call it.
 int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix);

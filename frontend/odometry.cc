@@ -67,14 +67,19 @@ Eigen::Vector3d Centre(const Pose& T_cam_world) { return -(T_cam_world.R().trans
 
 double RotationDeg(const Pose& a, const Pose& b) { return a.rotation().angularDistance(b.rotation()) * 180.0 / kPi; }
 
-Pose PoseFromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
-  cv::Mat R_cv;
-  cv::Rodrigues(rvec, R_cv);
+// From a 3×3 rotation and a 3×1 translation (CV_64F), x_cam = R x_world + t.
+Pose PoseFromRt(const cv::Mat& R_cv, const cv::Mat& tvec) {
   Eigen::Matrix3d R;
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) R(r, c) = R_cv.at<double>(r, c);
   }
   return Pose(Eigen::Quaterniond(R), Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+}
+
+Pose PoseFromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat R_cv;
+  cv::Rodrigues(rvec, R_cv);
+  return PoseFromRt(R_cv, tvec);
 }
 
 void PoseToRvecTvec(const Pose& T, cv::Mat* rvec, cv::Mat* tvec) {
@@ -560,9 +565,7 @@ struct Odometry::Impl {
     cv::Mat R_cv, t_cv;
     if (cv::recoverPose(E, a, b, K, R_cv, t_cv, mask) < options.min_inliers) return false;
     // x_b = R x_a + t, |t| = 1: the pose of this frame relative to the reference.
-    cv::Mat rvec;
-    cv::Rodrigues(R_cv, rvec);
-    const Pose relative = PoseFromRvecTvec(rvec, t_cv);
+    const Pose relative = PoseFromRt(R_cv, t_cv);
     struct Candidate {
       size_t k;
       Eigen::Vector3d in_reference;

@@ -65,7 +65,6 @@ namespace {
 struct KeyframeRecord {
   int64_t index = 0;
   double timestamp = 0;
-  Pose T_front;
   std::optional<Pose> T_gt;
   cv::Mat image, gray, ground_truth, sparse;
   std::vector<SparseDepthPoint> points;
@@ -434,7 +433,6 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
         auto kf = std::make_unique<KeyframeRecord>();
         kf->index = static_cast<int64_t>(i);
         kf->timestamp = frame.timestamp;
-        kf->T_front = r.T_cam_world;
         kf->T_gt = frame.T_cam_world;
         cv::Mat bgr = frame.image.channels() == 3 ? frame.image : cv::Mat();
         if (bgr.empty()) cv::cvtColor(frame.image, bgr, cv::COLOR_GRAY2BGR);

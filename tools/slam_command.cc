@@ -149,6 +149,15 @@ void RunSlamCommand(const SlamCommandOptions& o) {
               summary.keyframes, summary.out.c_str());
 }
 
+namespace {
+
+// A repeatable "KEY=VALUE" config override option (--set, --train-set).
+void AddOverrideOption(CLI::App* cmd, const std::string& name, std::vector<std::string>& target, const std::string& help) {
+  cmd->add_option(name, target, help)->type_name("KEY=VALUE")->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+}  // namespace
+
 void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   CLI::App* cmd = app.add_subcommand("slam", "Run the SLAM integration demo on a sequence: trajectory, dense "
                                             "depths, TSDF mesh, metrics and report.html");
@@ -160,10 +169,7 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--mode", options->mode, "mono, rgbd or gt-pose; default: the config's");
   cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height [, depth_scale (tum: PNG units per metre)]");
   cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();
-  cmd->add_option("--set", options->overrides, "Override a config key, e.g. --set slam.optimizer.window=6")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  AddOverrideOption(cmd, "--set", options->overrides, "Override a config key, e.g. --set slam.optimizer.window=6");
   cmd->add_option("--out", options->out, "Output folder")->required();
   cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
   cmd->callback([&run, options] { run = [options] { RunSlamCommand(*options); }; });
@@ -340,20 +346,14 @@ void AddAblateCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--train-config", options->train_config,
                   "Without models: the +B,C network's training config (Qu-R and +B derive from it)")
       ->capture_default_str();
-  cmd->add_option("--train-set", options->train_overrides, "Without models: override a training config key")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  AddOverrideOption(cmd, "--train-set", options->train_overrides, "Without models: override a training config key");
   cmd->add_option("--sequences", options->sequences, "Synthetic sequences")->capture_default_str();
   cmd->add_option("--seed", options->seed, "Seed of the first sequence's room")->capture_default_str();
   cmd->add_option("--frames", options->frames, "Frames per sequence")->capture_default_str();
   cmd->add_option("--synth-config", options->synth_config, "Config whose synth section renders the sequences")
       ->capture_default_str();
   cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();
-  cmd->add_option("--set", options->overrides, "Override a SLAM config key")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  AddOverrideOption(cmd, "--set", options->overrides, "Override a SLAM config key");
   cmd->add_option("--out", options->out, "Output folder")->required();
   cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
   cmd->callback([&run, options] { run = [options] { RunAblateCommand(*options); }; });

@@ -1,9 +1,5 @@
 #include "train/checkpoint.h"
 
-#include <atomic>
-
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 
@@ -50,8 +46,7 @@ void SaveCheckpoint(const std::string& path, BBCNet& model, torch::optim::Optimi
   const std::filesystem::path target(path);
   const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
   RemoveStaleLeftovers(folder, ".checkpoint.tmp-");
-  static std::atomic<int> counter{0};
-  const std::string temp = folder + "/.checkpoint.tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const std::string temp = folder + "/.checkpoint.tmp-" + UniqueSuffix();
   try {
     archive.save_to(temp);
   } catch (const c10::Error& e) {
