@@ -289,7 +289,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     const int64_t last = std::min(steps_per_epoch, stop_step - epoch * steps_per_epoch);
     const std::vector<size_t> order = Permutation(train_set->size(), o.seed, epoch);
     const int64_t rejected_before = rejected;
-    Prefetcher loader(last - first, o.workers, [&](int64_t k) {
+    BatchPrefetcher loader(last - first, o.workers, [&](int64_t k) {
       const int64_t b = first + k;
       std::vector<Sample> samples;
       // This rank's share of the step's world × batch_size samples.
