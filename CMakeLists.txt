@@ -29,6 +29,19 @@ if(BBC_SANITIZE)
   add_link_options(-fsanitize=${BBC_SANITIZE_FLAGS})
 endif()
 
+# libFuzzer targets (fuzz/, docs/reliability.md): clang only, every library instrumented for
+# coverage, ASan and UBSan. scripts/fuzz.sh configures such a build in its own folder.
+option(BBC_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments the whole build)" OFF)
+option(BBC_FUZZ_TORCH "With BBC_FUZZ: also the checkpoint and model targets (builds the LibTorch libraries)" ON)
+if(BBC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BBC_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_program(BBC_CCACHE ccache)
 if(BBC_CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${BBC_CCACHE})
@@ -67,6 +80,11 @@ add_subdirectory(frontend)
 add_subdirectory(mesh)
 add_subdirectory(mapping)
 add_subdirectory(tools)
+
+if(BBC_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
+endif()
 
 if(BBC_BUILD_TESTS)
   enable_testing()

@@ -15,11 +15,18 @@
 
 namespace bbc {
 
-// The one exception type of the project. The CLI prints what() as one line.
+// The one exception type of the project. The CLI prints what() as one line: the message is
+// made one line here (control characters from echoed input, e.g. a key read from a corrupt
+// file, become \n / \xHH escapes; beyond 2000 characters it is cut with "…"), so no caller can
+// break that promise (docs/reliability.md).
 class Error : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& message);
+  explicit Error(const char* message) : Error(std::string(message)) {}
 };
+
+// `text` as it appears in an Error message (see Error).
+std::string OneLine(const std::string& text);
 
 namespace internal {
 

@@ -21,11 +21,21 @@ std::string Join(const std::string& prefix, const std::string& key) {
 // Where each leaf key of the merged tree came from ("cfg.yaml:12" or "--set a.b=1").
 using Origins = std::map<std::string, std::string>;
 
+// A mapping key as a name; YAML's complex keys ("? [a, b]: 1") and null keys are an error
+// (found by fuzz_config, docs/reliability.md: yaml-cpp's BadConversion escaped).
+std::string KeyName(const YAML::Node& key, const std::string& where) {
+  if (!key.IsScalar()) {
+    BBC_THROW() << where << ":" << key.Mark().line + 1 << ": keys must be plain names, not "
+                << (key.IsMap() ? "a map" : key.IsSequence() ? "a list" : "empty");
+  }
+  return key.Scalar();
+}
+
 void RecordOrigins(const YAML::Node& node, const std::string& prefix, const std::string& file,
                    Origins& origins) {
   if (node.IsMap()) {
     for (const auto& item : node) {
-      const std::string key = Join(prefix, item.first.as<std::string>());
+      const std::string key = Join(prefix, KeyName(item.first, file));
       const std::string here = file + ":" + std::to_string(item.first.Mark().line + 1);
       // yaml-cpp keeps both entries of a repeated key and reads the first: a silent mistake.
       const auto seen = origins.find(key);
@@ -67,7 +77,7 @@ class KeyCollector : public OptionsVisitor {
 void CheckKnownKeys(const YAML::Node& node, const std::string& prefix, const KeyCollector& known,
                     const Origins& origins) {
   for (const auto& item : node) {
-    const std::string key = Join(prefix, item.first.as<std::string>());
+    const std::string key = Join(prefix, KeyName(item.first, "config"));
     if (known.sections.count(key)) {
       if (!item.second.IsMap() && !item.second.IsNull()) {
         BBC_THROW() << OriginOf(origins, key) << ": '" << key << "' is a section and needs keys";

@@ -1,7 +1,12 @@
 #include "common/image_io.h"
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <cctype>
+#include <climits>
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -78,16 +83,109 @@ void WriteImage(const std::string& path, const cv::Mat& image) {
   WriteFileAtomic(path, std::string(buffer.begin(), buffer.end()));
 }
 
-cv::Mat ReadImage(const std::string& path, int flags) {
-  const std::string bytes = ReadFile(path);
+namespace {
+
+constexpr uint32_t kMaxEncodedSide = 16384;
+
+uint32_t BigEndian(const uint8_t* p, int bytes) {
+  uint32_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+void CheckSide(uint32_t width, uint32_t height, const char* format, const std::string& source) {
+  if (width < 1 || height < 1 || width > kMaxEncodedSide || height > kMaxEncodedSide) {
+    BBC_THROW() << source << ": " << format << " header says " << width << "×" << height
+                << " pixels, expected 1 … " << kMaxEncodedSide << " a side (corrupt file?)";
+  }
+}
+
+void CheckPng(const uint8_t* data, size_t size, const std::string& source) {
+  size_t at = 8;
+  bool first = true;
+  while (true) {
+    if (size - at < 12) BBC_THROW() << source << ": truncated PNG (ends before its IEND chunk)";
+    const uint32_t length = BigEndian(data + at, 4);
+    const uint8_t* type = data + at + 4;
+    for (int i = 0; i < 4; ++i) {
+      if (!std::isalpha(type[i])) BBC_THROW() << source << ": corrupt PNG (bad chunk name at byte " << at + 4 << ")";
+    }
+    const std::string name(reinterpret_cast<const char*>(type), 4);
+    if (length > size - at - 12) BBC_THROW() << source << ": truncated PNG (chunk " << name << " is cut off)";
+    const uint32_t crc = BigEndian(type + 4 + length, 4);
+    if (crc32(crc32(0L, Z_NULL, 0), type, length + 4) != crc) {
+      BBC_THROW() << source << ": corrupt PNG (CRC error in chunk " << name << ")";
+    }
+    if (first) {
+      if (name != "IHDR" || length != 13) BBC_THROW() << source << ": corrupt PNG (no IHDR chunk first)";
+      CheckSide(BigEndian(type + 4, 4), BigEndian(type + 8, 4), "PNG", source);
+      first = false;
+    }
+    if (name == "IEND") return;
+    at += 12 + length;
+  }
+}
+
+void CheckJpeg(const uint8_t* data, size_t size, const std::string& source) {
+  size_t at = 2;
+  bool frame = false;
+  while (true) {
+    if (at >= size || data[at] != 0xFF) BBC_THROW() << source << ": corrupt or truncated JPEG (no marker at byte " << at << ")";
+    while (at < size && data[at] == 0xFF) ++at;
+    if (at >= size) BBC_THROW() << source << ": truncated JPEG (ends in its header)";
+    const uint8_t marker = data[at++];
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) continue;  // no length
+    if (marker == 0xD9) BBC_THROW() << source << ": corrupt JPEG (end-of-image before any scan)";
+    if (size - at < 2) BBC_THROW() << source << ": truncated JPEG (ends in its header)";
+    const uint32_t length = BigEndian(data + at, 2);
+    if (length < 2 || length > size - at) BBC_THROW() << source << ": truncated JPEG (segment at byte " << at << " is cut off)";
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof) {
+      if (length < 8) BBC_THROW() << source << ": corrupt JPEG (short frame header)";
+      CheckSide(BigEndian(data + at + 5, 2), BigEndian(data + at + 3, 2), "JPEG", source);
+      frame = true;
+    }
+    if (marker == 0xDA) {
+      if (!frame) BBC_THROW() << source << ": corrupt JPEG (scan before the frame header)";
+      break;
+    }
+    at += length;
+  }
+  // The entropy-coded data runs to the end-of-image marker, the file's last two bytes (some
+  // writers pad after it: allow a few bytes).
+  size_t end = size;
+  while (end > at && size - end < 64 && !(data[end - 2] == 0xFF && data[end - 1] == 0xD9)) --end;
+  if (end - at < 2 || !(data[end - 2] == 0xFF && data[end - 1] == 0xD9)) {
+    BBC_THROW() << source << ": truncated JPEG (no end-of-image marker)";
+  }
+}
+
+}  // namespace
+
+void CheckEncodedImage(const uint8_t* data, size_t size, const std::string& source) {
+  static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (size >= 8 && std::memcmp(data, kPng, 8) == 0) return CheckPng(data, size, source);
+  if (size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) return CheckJpeg(data, size, source);
+}
+
+cv::Mat DecodeImage(const uint8_t* data, size_t size, int flags, const std::string& source) {
+  if (size == 0) BBC_THROW() << source << ": not a readable image (empty file)";
+  CheckEncodedImage(data, size, source);
   cv::Mat image;
   try {
-    image = cv::imdecode(std::vector<uint8_t>(bytes.begin(), bytes.end()), flags);
+    image = cv::imdecode(cv::Mat(1, static_cast<int>(std::min<size_t>(size, INT32_MAX)), CV_8UC1,
+                                 const_cast<uint8_t*>(data)),
+                         flags);
   } catch (const cv::Exception&) {
     image.release();
   }
-  if (image.empty()) BBC_THROW() << path << ": not a readable image (corrupt or unknown format)";
+  if (image.empty()) BBC_THROW() << source << ": not a readable image (corrupt or unknown format)";
   return image;
+}
+
+cv::Mat ReadImage(const std::string& path, int flags) {
+  const std::string bytes = ReadFile(path);
+  return DecodeImage(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), flags, path);
 }
 
 cv::Mat DepthToUint16(const cv::Mat& depth_m, double scale, const std::string& what) {

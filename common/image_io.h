@@ -2,6 +2,8 @@
 
 // Image and depth-map files, and the colour maps used for every picture we write.
 
+#include <cstddef>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -14,6 +16,16 @@ void WriteImage(const std::string& path, const cv::Mat& image);
 // Reads an image as stored (cv::IMREAD_UNCHANGED) unless `flags` says otherwise; throws
 // bbc::Error naming the path when it is missing or cannot be decoded.
 cv::Mat ReadImage(const std::string& path, int flags = -1);
+// Decodes an encoded image in memory as ReadImage does; `source` names it in errors.
+cv::Mat DecodeImage(const uint8_t* data, size_t size, int flags, const std::string& source);
+
+// The structure check DecodeImage runs before OpenCV sees the bytes (docs/reliability.md): a
+// PNG must hold its chunks whole with valid CRCs up to IEND, a JPEG its segments up to the
+// first scan and an end-of-image marker, and either must be 1 … 16384 pixels a side.
+// Truncated or corrupt files are one bbc::Error line naming `source` — before libpng /
+// libjpeg would print their own warnings or allocate what a corrupt header claims. Other
+// formats pass unchecked.
+void CheckEncodedImage(const uint8_t* data, size_t size, const std::string& source);
 
 // Depth PNG: uint16 with value = depth_m · scale (scale 1000 → millimetres, TUM uses 5000),
 // 0 = missing. `depth_m` is CV_32F metres with 0 = missing. Rounds to the nearest step.

@@ -13,7 +13,7 @@ Json ReadJsonFile(const std::string& path) {
   const std::string text = ReadFile(path);
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, and out_of_range for huge numbers
     BBC_THROW() << path << ": invalid JSON: " << e.what();
   }
 }

@@ -15,17 +15,25 @@ class NativeDataset : public Dataset {
   explicit NativeDataset(const DatasetOptions& options) : root_(options.path) {
     const std::string meta_path = root_ + "/dataset.json";
     const Json meta = ReadJsonFile(meta_path);
-    if (meta.value("format", "") != "bbc-synth-native") {
+    if (!meta.is_object() || !meta.contains("format") || meta["format"] != "bbc-synth-native") {
       BBC_THROW() << meta_path << ": not a bbc-synth-native dataset";
     }
-    depth_scale_ = meta.value("depth_scale", 0.0);
-    if (!(depth_scale_ > 0)) BBC_THROW() << meta_path << ": missing or bad depth_scale";
+    if (!meta.contains("depth_scale") || !meta["depth_scale"].is_number() ||
+        !(meta["depth_scale"].get<double>() > 0)) {
+      BBC_THROW() << meta_path << ": missing or bad depth_scale";
+    }
+    depth_scale_ = meta["depth_scale"].get<double>();
     if (!meta.contains("scenes") || !meta["scenes"].is_array()) {
       BBC_THROW() << meta_path << ": missing scene list";
     }
     std::vector<Item> all;
     for (const Json& name : meta["scenes"]) {
       Scene scene;
+      // A scene is a folder next to dataset.json.
+      if (!name.is_string() || name.get<std::string>().empty() || name.get<std::string>().find('/') != std::string::npos ||
+          name.get<std::string>() == "." || name.get<std::string>() == "..") {
+        BBC_THROW() << meta_path << ": scene names must be folder names, got " << name.dump();
+      }
       scene.name = name.get<std::string>();
       const std::string dir = root_ + "/" + scene.name;
       scene.camera = PinholeCamera::FromString(ReadFile(dir + "/intrinsics.txt"), dir + "/intrinsics.txt");

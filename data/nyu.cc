@@ -1,6 +1,7 @@
 #include "data/nyu.h"
 
 #include <matio.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cstring>
@@ -19,6 +20,93 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
+// splits.mat's v5 container, checked before matio reads it (docs/reliability.md, "Fuzzing"):
+// matio 1.5 allocates and clears sizes read from the file before it checks them against the
+// file (fuzz_nyu_mat: 6–8 GB, seconds of memset, from a 300-byte file). Here every data
+// element's size must fit inside its parent, a compressed element inflates to at most
+// kMaxMatElement bytes, and an array holds at most that many elements. Little endian only
+// (what MATLAB writes on every platform NYUv2 ships for).
+constexpr uint64_t kMaxMatElement = 64u << 20;
+
+uint32_t Le32(const uint8_t* p) { return p[0] | (p[1] << 8) | (p[2] << 16) | (uint32_t(p[3]) << 24); }
+
+void CheckMatElements(const uint8_t* data, uint64_t size, int depth, bool top, const std::string& path);
+
+// One MAT_T_MATRIX body: flags, dims, name, then the data sub-elements.
+void CheckMatMatrix(const uint8_t* data, uint64_t size, int depth, const std::string& path) {
+  if (depth > 8) BBC_THROW() << path << ": corrupt MAT file (arrays nested deeper than 8)";
+  uint64_t at = 0, elements = 1;
+  for (int field = 0; at < size; ++field) {
+    if (size - at < 8) BBC_THROW() << path << ": corrupt MAT file (truncated data element)";
+    uint32_t type = Le32(data + at), bytes = Le32(data + at + 4);
+    uint64_t header = 8, padded;
+    if (type >> 16) {  // small data element: size in the upper half, data in the tag
+      bytes = type >> 16, type &= 0xFFFF, header = 4;
+      if (bytes > 4) BBC_THROW() << path << ": corrupt MAT file (small element of " << bytes << " bytes)";
+      padded = 4;
+    } else {
+      padded = (uint64_t(bytes) + 7) / 8 * 8;
+    }
+    if (padded > size - at - header && bytes > size - at - header) {
+      BBC_THROW() << path << ": corrupt MAT file (a data element of " << bytes << " bytes overruns its array)";
+    }
+    if (field == 1) {  // dimensions: int32 each
+      if (type != MAT_T_INT32 || bytes % 4 != 0 || bytes < 8) BBC_THROW() << path << ": corrupt MAT file (bad dimensions)";
+      for (uint32_t d = 0; d < bytes / 4; ++d) {
+        elements *= Le32(data + at + header + 4 * d);
+        if (elements > kMaxMatElement) BBC_THROW() << path << ": corrupt MAT file (an array claims over " << kMaxMatElement << " elements)";
+      }
+    }
+    if (field >= 3 && type == MAT_T_MATRIX) CheckMatMatrix(data + at + header, bytes, depth + 1, path);
+    at += header + std::min<uint64_t>(padded, size - at - header);
+  }
+}
+
+void CheckMatElements(const uint8_t* data, uint64_t size, int depth, bool top, const std::string& path) {
+  uint64_t at = 0;
+  while (at < size) {
+    if (size - at < 8) BBC_THROW() << path << ": corrupt MAT file (truncated data element)";
+    const uint32_t type = Le32(data + at), bytes = Le32(data + at + 4);
+    if (bytes > size - at - 8) BBC_THROW() << path << ": corrupt MAT file (truncated: an element of " << bytes << " bytes)";
+    const uint8_t* body = data + at + 8;
+    if (top && type == MAT_T_COMPRESSED) {
+      std::vector<uint8_t> inflated(std::min<uint64_t>(kMaxMatElement, std::max<uint64_t>(64, uint64_t(bytes) * 64)));
+      z_stream z{};
+      if (inflateInit(&z) != Z_OK) BBC_THROW() << path << ": cannot inflate";
+      z.next_in = const_cast<uint8_t*>(body);
+      z.avail_in = bytes;
+      int status = Z_OK;
+      while (status == Z_OK) {
+        if (z.total_out == inflated.size()) {
+          if (inflated.size() >= kMaxMatElement) break;
+          inflated.resize(std::min<uint64_t>(kMaxMatElement, inflated.size() * 2));
+        }
+        z.next_out = inflated.data() + z.total_out;
+        z.avail_out = static_cast<uInt>(inflated.size() - z.total_out);
+        status = inflate(&z, Z_NO_FLUSH);
+      }
+      const uint64_t out = z.total_out;
+      inflateEnd(&z);
+      if (status != Z_STREAM_END) {
+        BBC_THROW() << path << ": corrupt MAT file (" << (status == Z_OK ? "a compressed element inflates past 64 MB" : "bad compressed data") << ")";
+      }
+      CheckMatElements(inflated.data(), out, depth, false, path);
+    } else if (type == MAT_T_MATRIX) {
+      CheckMatMatrix(body, bytes, depth, path);
+    }
+    at += 8 + (top && type == MAT_T_COMPRESSED ? bytes : (uint64_t(bytes) + 7) / 8 * 8);
+  }
+}
+
+void CheckMatV5(const std::string& path) {
+  const std::string bytes = ReadFile(path);
+  const auto* data = reinterpret_cast<const uint8_t*>(bytes.data());
+  if (bytes.size() < 128) BBC_THROW() << path << ": truncated MAT file (no 128-byte header)";
+  if (data[126] != 'I' || data[127] != 'M') BBC_THROW() << path << ": not a little-endian MATLAB file";
+  if (data[124] != 0x00 || data[125] != 0x01) return;  // v7.3 (HDF5): HDF5 checks its own structure
+  CheckMatElements(data + 128, bytes.size() - 128, 0, true, path);
+}
+
 // Indices (0-based) of the split, read from splits.mat (MATLAB v5, 1-based double vectors
 // trainNdxs / testNdxs) or from a text file of 1-based indices.
 std::vector<size_t> ReadSplit(const std::string& path, const std::string& split, size_t count) {
@@ -29,21 +117,35 @@ std::vector<size_t> ReadSplit(const std::string& path, const std::string& split,
   probe.read(head, 6);
   probe.close();
   if (std::strncmp(head, "MATLAB", 6) == 0) {
+    CheckMatV5(path);
     auto lock = h5::Lock();  // matio reads v7.3 files through HDF5
     mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
     if (mat == nullptr) BBC_THROW() << path << ": not a readable MATLAB file";
     const std::string name = split == "train" ? "trainNdxs" : "testNdxs";
-    matvar_t* var = Mat_VarRead(mat, name.c_str());
-    if (var == nullptr) {
+    // The header first: a corrupt size must not make matio allocate it.
+    matvar_t* info = Mat_VarReadInfo(mat, name.c_str());
+    if (info == nullptr) {
       Mat_Close(mat);
       BBC_THROW() << path << ": missing variable '" << name << "'";
     }
-    size_t n = 1;
-    for (int d = 0; d < var->rank; ++d) n *= var->dims[d];
-    if (var->class_type == MAT_C_DOUBLE && var->data != nullptr) {
-      values.assign(static_cast<const double*>(var->data), static_cast<const double*>(var->data) + n);
+    // A split lists at most every image once (NYUv2: 1449).
+    uint64_t n = 1;
+    bool sane = info->class_type == MAT_C_DOUBLE && info->rank >= 1 && info->rank <= 2;
+    for (int d = 0; sane && d < info->rank; ++d) {
+      sane = info->dims[d] <= count;
+      n *= info->dims[d];
     }
-    const bool ok = var->class_type == MAT_C_DOUBLE;
+    sane = sane && n <= count;
+    Mat_VarFree(info);
+    matvar_t* var = sane ? Mat_VarRead(mat, name.c_str()) : nullptr;
+    if (var == nullptr) {
+      Mat_Close(mat);
+      BBC_THROW() << path << ": '" << name << "' must be a double vector of at most " << count
+                  << " indices (corrupt file?)";
+    }
+    const bool ok = var->class_type == MAT_C_DOUBLE && var->data != nullptr && var->data_size == sizeof(double) &&
+                    var->nbytes >= n * sizeof(double);
+    if (ok) values.assign(static_cast<const double*>(var->data), static_cast<const double*>(var->data) + n);
     Mat_VarFree(var);
     Mat_Close(mat);
     if (!ok) BBC_THROW() << path << ": '" << name << "' must be a double vector";
@@ -120,6 +222,8 @@ class NyuMatDataset : public Dataset {
         depths.dims[1] != images.dims[2] || depths.dims[2] != images.dims[3]) {
       BBC_THROW() << path_ << ": 'depths' must be (N, width, height) matching 'images'";
     }
+    CheckImageSize(images.dims[2], images.dims[3], path_, "'images'");
+    if (images.dims[0] > 1000000) BBC_THROW() << path_ << ": 'images' claims " << images.dims[0] << " images (corrupt file?)";
     count_ = images.dims[0];
     width_ = static_cast<int>(images.dims[2]);
     height_ = static_cast<int>(images.dims[3]);
@@ -209,6 +313,7 @@ class NyuH5Dataset : public Dataset {
           depth.dims[1] != rgb.dims[2]) {
         BBC_THROW() << path << ": expected 'rgb' (3, H, W) and 'depth' (H, W)";
       }
+      CheckImageSize(rgb.dims[2], rgb.dims[1], path, "'rgb'");
       const int height = static_cast<int>(rgb.dims[1]), width = static_cast<int>(rgb.dims[2]);
       std::vector<uint8_t> planes(3 * static_cast<size_t>(width) * height);
       h5::ReadAll(file.id(), "rgb", path, H5T_NATIVE_UINT8, planes.data());

@@ -137,9 +137,8 @@ class ScanNetSensDataset : public Dataset {
     }
     uint32_t sizes[4];
     ReadBytes(in, sizes, sizeof(sizes), -1);
-    for (const uint32_t s : sizes) {
-      if (s == 0 || s > 32768) BBC_THROW() << path_ << ": bad image size " << s << " in the header";
-    }
+    CheckImageSize(sizes[0], sizes[1], path_, "the colour size in the header");
+    CheckImageSize(sizes[2], sizes[3], path_, "the depth size in the header");
     color_size_ = cv::Size(sizes[0], sizes[1]);
     depth_size_ = cv::Size(sizes[2], sizes[3]);
     depth_shift_ = Read<float>(in, -1);
@@ -258,15 +257,8 @@ class ScanNetSensDataset : public Dataset {
     // at half resolution, 2–3× faster than a full decode.
     const bool reduce = color_compression_ == 2 && 2 * depth_size_.width <= color_size_.width &&
                         2 * depth_size_.height <= color_size_.height;
-    try {
-      image = cv::imdecode(bytes, reduce ? cv::IMREAD_REDUCED_COLOR_2 : cv::IMREAD_COLOR);
-    } catch (const cv::Exception&) {
-      image.release();
-    }
-    if (image.empty()) {
-      BBC_THROW() << source << ": cannot decode the " << (color_compression_ == 1 ? "png" : "jpeg")
-                  << " colour image";
-    }
+    image = DecodeImage(bytes.data(), bytes.size(), reduce ? cv::IMREAD_REDUCED_COLOR_2 : cv::IMREAD_COLOR,
+                        source + " (" + (color_compression_ == 1 ? "png" : "jpeg") + " colour)");
     const cv::Size expected =
         reduce ? cv::Size((color_size_.width + 1) / 2, (color_size_.height + 1) / 2) : color_size_;
     if (image.size() != expected) {
@@ -277,8 +269,13 @@ class ScanNetSensDataset : public Dataset {
   }
 
   cv::Mat DecodeDepth(const std::vector<uchar>& bytes, const std::string& source) const {
-    cv::Mat raw(depth_size_, CV_16UC1);
     const uLongf expected = static_cast<uLongf>(depth_size_.area()) * 2;
+    // zlib deflates at most ~1032:1: fewer bytes cannot hold the image (checked before allocating).
+    if (depth_compression_ == 1 && bytes.size() < expected / 1100) {
+      BBC_THROW() << source << ": corrupt zlib depth (" << bytes.size() << " bytes cannot hold "
+                  << depth_size_.width << "×" << depth_size_.height << ")";
+    }
+    cv::Mat raw(depth_size_, CV_16UC1);
     if (depth_compression_ == 0) {
       if (bytes.size() != expected) {
         BBC_THROW() << source << ": raw depth has " << bytes.size() << " bytes, expected " << expected;

@@ -3,13 +3,13 @@
 option(BBC_RUNTIME_TORCHSCRIPT "Build the runtime's TorchScript backend (links LibTorch privately)" ON)
 find_package(OpenCV 4 REQUIRED COMPONENTS dnn)
 find_package(ONNX REQUIRED)
-set(srcs basis_depth.cc inference_worker.cc predictor.cc)
+set(srcs basis_depth.cc inference_worker.cc predictor.cc sparse_text.cc)
 if(BBC_RUNTIME_TORCHSCRIPT)
   list(APPEND srcs torchscript_backend.cc)
 endif()
 bbc_add_library(NAME bbc_runtime
   SRCS ${srcs}
-  HDRS basis_depth.h inference_worker.h predictor.h
+  HDRS basis_depth.h inference_worker.h predictor.h sparse_text.h
   DEPS bbc_common
   PRIVATE_DEPS opencv_dnn opencv_imgproc onnx nlohmann_json::nlohmann_json)
 if(BBC_RUNTIME_TORCHSCRIPT)

@@ -12,29 +12,9 @@
 #include "common/image_io.h"
 #include "common/json_io.h"
 #include "runtime/predictor.h"
+#include "runtime/sparse_text.h"
 
 namespace bbc {
-
-std::vector<SparseDepthPoint> ReadSparseText(const std::string& path) {
-  std::ifstream in(path);
-  if (!in.good()) BBC_THROW() << path << ": cannot open sparse point file";
-  std::vector<SparseDepthPoint> points;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream s(line);
-    SparseDepthPoint p;
-    std::string rest;
-    if (!(static_cast<bool>(s >> p.u >> p.v >> p.depth) && !(s >> rest)))
-      BBC_THROW() << path << ":" << number << ": expected 'u v depth', got '" << line << "'";
-    if (!(std::isfinite(p.u) && std::isfinite(p.v) && std::isfinite(p.depth) && p.depth > 0))
-      BBC_THROW() << path << ":" << number << ": coordinates must be finite and the depth > 0";
-    points.push_back(p);
-  }
-  return points;
-}
 
 void RunInfer(const InferOptions& o) {
   if (!(o.sparse_txt.empty() != o.depth_png.empty()))

@@ -29,7 +29,4 @@ struct InferOptions {
 // the metrics against it are part of result.json.
 void RunInfer(const InferOptions& options);
 
-// Reads "u v depth" lines; throws bbc::Error naming the file and line.
-std::vector<SparseDepthPoint> ReadSparseText(const std::string& path);
-
 }  // namespace bbc

@@ -51,5 +51,23 @@ TEST(Check, ThrowMacroGivesTheBareMessage) {
             "file.h5: missing dataset 'rgb'");
 }
 
+
+// Found by fuzz_config (docs/reliability.md): a YAML key with a newline in it made a two-line
+// error. Every Error is one line now, whatever the caller streamed into it.
+TEST(Error, IsAlwaysOneLine) {
+  EXPECT_STREQ(Error("a\nb\rc").what(), "a\\nb\\rc");
+  EXPECT_STREQ(Error(std::string("x\0y", 3)).what(), "x\\x00y");
+  EXPECT_STREQ(Error("tab\tkept").what(), "tab\tkept");
+  const std::string long_text(5000, 'z');
+  const std::string cut = Error(long_text).what();
+  EXPECT_LT(cut.size(), 2100u);
+  EXPECT_EQ(cut.substr(cut.size() - 3), "…");
+  try {
+    BBC_THROW() << "file.txt: got '" << "line one\nline two" << "'";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "file.txt: got 'line one\\nline two'");
+  }
+}
+
 }  // namespace
 }  // namespace bbc

@@ -145,5 +145,21 @@ TEST(Validator, ReportsTheFirstViolation) {
   EXPECT_EQ(Validator("x").AtLeast("k", 2.0, 2.0).message(), "");
 }
 
+
+// Reproducer of fuzz_config's finding: the unknown key echoed in the message held a newline.
+TEST(Config, KeysWithControlCharactersGiveOneLine) {
+  const std::string message =
+      LoadError(WriteConfig("control.yaml", "train:\n  \"epo\\nchs\\u0001\": 1\n"), {});
+  EXPECT_NE(message.find("unknown key 'train.epo\\nchs\\x01'"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos);
+  // fuzz_config's second finding: YAML's complex keys made yaml-cpp's BadConversion escape.
+  EXPECT_NE(LoadError(WriteConfig("complex.yaml", "? [a, b]\n: 1\n"), {}).find("complex.yaml:1: keys must be plain names, not a list"),
+            std::string::npos);
+  EXPECT_NE(LoadError(WriteConfig("complex2.yaml", "train:\n  ? {x: 1}\n  : 2\n"), {}).find("complex2.yaml:2: keys must be plain names, not a map"),
+            std::string::npos);
+  EXPECT_NE(LoadError(WriteConfig("nullkey.yaml", "train:\n  ? \n  : 2\n"), {}).find("keys must be plain names"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace bbc

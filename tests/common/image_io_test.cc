@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/check.h"
@@ -95,6 +97,53 @@ TEST(Montage, TilesInAGrid) {
   EXPECT_EQ(m.rows, 20);
   EXPECT_EQ(m.at<cv::Vec3b>(15, 5), cv::Vec3b(0, 0, 255));
   EXPECT_EQ(m.at<cv::Vec3b>(5, 25), cv::Vec3b(128, 128, 128));
+}
+
+
+// The structure check before decoding (docs/reliability.md): truncated / corrupt PNG and JPEG
+// files are one error line naming the file, and libpng / libjpeg print nothing of their own.
+std::string DecodeError(const std::string& bytes) {
+  testing::internal::CaptureStderr();
+  std::string message;
+  try {
+    DecodeImage(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), cv::IMREAD_UNCHANGED, "img");
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  const std::string printed = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(printed, "") << "the codec printed its own line";
+  return message;
+}
+
+std::string Encoded(const char* ext) {
+  cv::Mat image(20, 30, CV_8UC3);
+  cv::randu(image, 0, 255);
+  std::vector<uint8_t> bytes;
+  EXPECT_TRUE(cv::imencode(ext, image, bytes));
+  return std::string(bytes.begin(), bytes.end());
+}
+
+TEST(ImageStructure, TruncatedOrCorruptPngAndJpegAreOneCleanLine) {
+  const std::string png = Encoded(".png"), jpg = Encoded(".jpg");
+  EXPECT_EQ(DecodeError(png), "");
+  EXPECT_EQ(DecodeError(jpg), "");
+  EXPECT_EQ(DecodeError(png.substr(0, png.size() / 2)), "img: truncated PNG (chunk IDAT is cut off)");
+  EXPECT_EQ(DecodeError(png.substr(0, png.size() - 12)), "img: truncated PNG (ends before its IEND chunk)");
+  std::string flipped = png;
+  flipped[png.size() / 2] ^= 0x10;
+  EXPECT_EQ(DecodeError(flipped), "img: corrupt PNG (CRC error in chunk IDAT)");
+  std::string wide = png;  // IHDR width (bytes 16–19) = 100000, CRC fixed up
+  wide[17] = 0x01, wide[18] = char(0x86), wide[19] = char(0xA0);
+  const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(wide.data() + 12), 17);
+  for (int i = 0; i < 4; ++i) wide[29 + i] = char((crc >> (24 - 8 * i)) & 0xFF);
+  EXPECT_EQ(DecodeError(wide), "img: PNG header says 100000×20 pixels, expected 1 … 16384 a side (corrupt file?)");
+  EXPECT_EQ(DecodeError(jpg.substr(0, jpg.size() / 2)), "img: truncated JPEG (no end-of-image marker)");
+  for (size_t cut : {size_t(150), size_t(212), size_t(300)}) {
+    EXPECT_NE(DecodeError(jpg.substr(0, cut)).find("img: truncated JPEG ("), std::string::npos) << cut;
+  }
+  EXPECT_NE(DecodeError(jpg.substr(0, 30)).find("img: truncated JPEG"), std::string::npos);
+  EXPECT_EQ(DecodeError(""), "img: not a readable image (empty file)");
+  EXPECT_EQ(DecodeError("GIF89a junk"), "img: not a readable image (corrupt or unknown format)");
 }
 
 }  // namespace

@@ -65,5 +65,46 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
   }
 }
 
+
+// Found by fuzz_native (docs/reliability.md): a number too large for a double in dataset.json
+// escaped as nlohmann's out_of_range, a non-string scene name as type_error.
+TEST(NativeDataset, BadDatasetJsonIsOneErrorNamingIt) {
+  const std::string out = testing::TempDir() + "/native_bad_json";
+  fs::remove_all(out);
+  synth::SynthOptions options;
+  options.scenes = 1;
+  options.frames = 2;
+  options.width = 32;
+  options.height = 24;
+  synth::WriteSynthDataset(options, out, false);
+  DatasetOptions d;
+  d.kind = "native";
+  d.path = out;
+  const std::string json = ReadFile(out + "/dataset.json");
+  const auto error_with = [&](const std::string& text) {
+    WriteFileAtomic(out + "/dataset.json", text);
+    try {
+      OpenDataset(d);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_with("{\"format\": \"bbc-synth-native\", \"depth_scale\": 5996e869}").find("dataset.json: invalid JSON"),
+            std::string::npos);
+  EXPECT_NE(error_with("{\"format\": 7}").find("dataset.json: not a bbc-synth-native dataset"), std::string::npos);
+  EXPECT_NE(error_with("[1, 2]").find("dataset.json: not a bbc-synth-native dataset"), std::string::npos);
+  EXPECT_NE(error_with("{\"format\": \"bbc-synth-native\", \"depth_scale\": \"5000\", \"scenes\": []}")
+                .find("dataset.json: missing or bad depth_scale"),
+            std::string::npos);
+  for (const char* scenes : {"[5]", "[\"../scene_0000\"]", "[\"\"]", "[\"..\"]"}) {
+    const std::string message =
+        error_with(std::string("{\"format\": \"bbc-synth-native\", \"depth_scale\": 5000, \"scenes\": ") + scenes + "}");
+    EXPECT_NE(message.find("dataset.json: scene names must be folder names"), std::string::npos) << scenes << ": " << message;
+  }
+  WriteFileAtomic(out + "/dataset.json", json);
+  EXPECT_EQ(OpenDataset(d)->size(), 2u);
+}
+
 }  // namespace
 }  // namespace bbc

@@ -240,5 +240,68 @@ TEST(NyuH5, WriterLayoutAndEvalCrop) {
   EXPECT_TRUE(found);
 }
 
+
+// Found by fuzz_nyu_mat (docs/reliability.md): an image size read from a corrupt file was
+// allocated before anything checked it (8 GB). Sizes are bounded before any allocation.
+TEST(NyuH5, ImpossibleImageSizesAreErrorsBeforeAllocating) {
+  const std::string root = Fresh("h5_huge");
+  fs::create_directories(root + "/train/a");
+  const hsize_t rgb_dims[3] = {3, 1, 20000}, depth_dims[2] = {1, 20000};
+  const std::vector<uint8_t> rgb(3 * 20000, 7);
+  const std::vector<float> depth(20000, 1.0f);
+  WriteH5(root + "/train/a/00001.h5", &rgb, rgb_dims, H5T_STD_U8LE, &depth, depth_dims);
+  const auto train = OpenDataset(Options("nyu-h5", root, "train"));
+  const std::string message = ErrorOf([&] { train->Get(0); });
+  EXPECT_NE(message.find("00001.h5: 'rgb' is 20000×1, expected 1 … 16384 pixels a side"), std::string::npos)
+      << message;
+}
+
+
+// splits.mat's v5 container is checked before matio reads it (data/nyu.cc, CheckMatV5):
+// fuzz_nyu_mat found matio allocating and clearing 6–8 GB for sizes read from a 300-byte
+// corrupt file. Compressed splits (MATLAB's default) read as before.
+TEST(NyuMat, CorruptSplitsMatIsAnErrorBeforeMatioAllocates) {
+  const std::string dir = Fresh("mat_splits");
+  const std::string out = dir + "/data";
+  synth::WriteSynthFormat("nyu-mat", SmallSynth(), out, false);
+  const std::string mat_path = out + "/nyu_depth_v2_labeled.mat", splits = out + "/splits.mat";
+  const std::string good = ReadFile(splits);
+  {
+    mat_t* mat = Mat_CreateVer((dir + "/zipped.mat").c_str(), nullptr, MAT_FT_MAT5);
+    double train[] = {1, 2, 3, 4}, test[] = {5, 6};
+    size_t train_dims[2] = {4, 1}, test_dims[2] = {2, 1};
+    matvar_t* a = Mat_VarCreate("trainNdxs", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, train_dims, train, 0);
+    matvar_t* b = Mat_VarCreate("testNdxs", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, test_dims, test, 0);
+    Mat_VarWrite(mat, a, MAT_COMPRESSION_ZLIB);
+    Mat_VarWrite(mat, b, MAT_COMPRESSION_ZLIB);
+    Mat_VarFree(a), Mat_VarFree(b), Mat_Close(mat);
+  }
+  DatasetOptions zipped = Options("nyu-mat", mat_path, "test");
+  zipped.split_file = dir + "/zipped.mat";
+  EXPECT_EQ(OpenDataset(zipped)->size(), 2u);
+
+  const auto error_with = [&](const std::string& bytes) {
+    WriteFileAtomic(splits, bytes);
+    return ErrorOf([&] { OpenDataset(Options("nyu-mat", mat_path, "train")); });
+  };
+  EXPECT_NE(error_with(good.substr(0, good.size() - 20)).find("splits.mat: corrupt MAT file (truncated"), std::string::npos);
+  EXPECT_NE(error_with(good.substr(0, 100)).find("splits.mat: truncated MAT file (no 128-byte header)"), std::string::npos);
+  std::string huge = good;  // the first array's first dimension (after its tag, flags and dims tag)
+  huge[160] = huge[161] = huge[162] = char(0xFF), huge[163] = 0x7F;
+  EXPECT_NE(error_with(huge).find("splits.mat: corrupt MAT file (an array claims over"), std::string::npos)
+      << error_with(huge);
+  std::string overrun = good;  // the first array's size field
+  overrun[132] = overrun[133] = char(0xFF);
+  EXPECT_NE(error_with(overrun).find("splits.mat: corrupt MAT file (truncated: an element of"), std::string::npos)
+      << error_with(overrun);
+  const std::string zipped_bytes = ReadFile(dir + "/zipped.mat");
+  std::string bad_zip = zipped_bytes;
+  for (size_t k = 140; k < 150; ++k) bad_zip[k] = char(0xAA);
+  EXPECT_NE(error_with(bad_zip).find("splits.mat: corrupt MAT file (bad compressed data)"), std::string::npos)
+      << error_with(bad_zip);
+  WriteFileAtomic(splits, good);
+  EXPECT_EQ(OpenDataset(Options("nyu-mat", mat_path, "train"))->size(), 4u);
+}
+
 }  // namespace
 }  // namespace bbc

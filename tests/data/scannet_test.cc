@@ -189,6 +189,8 @@ struct SensSpec {
   int32_t color_compression = 0;  // 0 raw RGB, 1 png
   int32_t depth_compression = 1;  // 0 raw, 1 zlib, 2 occi
   bool corrupt_zlib = false;
+  // Depth blobs of 3 bytes (cannot hold any image larger than ~1000 pixels).
+  bool short_zlib = false;
   // Colour and depth share this size, so the reader does not resize.
   int width = 7, height = 5;
   // Camera-to-world of each frame.
@@ -259,6 +261,7 @@ std::string BuildSens(const SensSpec& spec, std::vector<size_t>* blob_starts = n
                 Z_OK);
       z.resize(length);
       depth = spec.corrupt_zlib ? std::string(length, 'x') : z;
+      if (spec.short_zlib) depth = "xyz";
     }
     AppendMatrix(&bytes, spec.poses[f]);
     Append(&bytes, DepthUs(k) + 1234);
@@ -373,6 +376,22 @@ TEST(ScanNet, BadSensFilesGiveOneErrorNamingTheFile) {
   const std::string bent_path = WriteBytes(dir + "/bent.sens", BuildSens(bent));
   EXPECT_ERROR_NAMES(OpenScanNetSens(At(bent_path)),
                      "bent.sens: frame 2: camera-to-world pose is not a rigid");
+
+  // Found by fuzzing (docs/reliability.md): sizes from a corrupt header are bounded before
+  // anything is allocated, and a depth blob too short for its image is refused unread.
+  SensSpec huge = ThreeFrames();
+  huge.width = 20000;
+  const std::string huge_path = WriteBytes(dir + "/huge.sens", BuildSens(huge));
+  EXPECT_ERROR_NAMES(OpenScanNetSens(At(huge_path)),
+                     "huge.sens: the colour size in the header is 20000×5, expected 1 … 16384 pixels a side");
+  fs::remove(huge_path);
+  SensSpec short_depth = ThreeFrames();
+  short_depth.width = 2000;
+  short_depth.short_zlib = true;
+  const std::string short_path = WriteBytes(dir + "/short.sens", BuildSens(short_depth));
+  EXPECT_ERROR_NAMES(OpenScanNetSens(At(short_path))->Get(0),
+                     "short.sens: frame 0: corrupt zlib depth (3 bytes cannot hold 2000×5)");
+  fs::remove(short_path);
 
   EXPECT_ERROR_NAMES(OpenScanNetSens(At(dir)), "expected exactly one .sens file");
   EXPECT_ERROR_NAMES(OpenScanNetSens(At(dir + "/none.sens")), "none.sens: no such");

@@ -11,6 +11,7 @@
 #include "common/check.h"
 #include "runtime/basis_depth.h"
 #include "runtime/inference_worker.h"
+#include "runtime/sparse_text.h"
 
 namespace bbc {
 namespace {
@@ -198,6 +199,31 @@ TEST(InferenceWorker, BoundedQueueDuplicateIdsAndShutdown) {
   EXPECT_THROW(worker->Wait(2), Error);
   EXPECT_THROW(worker->Submit(9, Gray(30), Sparse()), Error);
   worker.reset();  // a second shutdown in the destructor is harmless
+}
+
+
+// The sparse point text of `bbc infer --sparse` (runtime/sparse_text.h; fuzzed by
+// fuzz_sparse_text, docs/reliability.md).
+TEST(SparseText, ReadsPointsAndNamesTheBadLine) {
+  const auto points = ParseSparseText("# u v depth\n10 20 1.5\n\n  30.5 40.25 2.75 # note\r\n", "p.txt");
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_FLOAT_EQ(points[1].u, 30.5f);
+  EXPECT_FLOAT_EQ(points[1].depth, 2.75f);
+  const auto error_of = [](const std::string& text) {
+    try {
+      ParseSparseText(text, "p.txt");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("1 2 3\n1 2\n"), "p.txt:2: expected 'u v depth', got '1 2'");
+  EXPECT_EQ(error_of("1 2 3 4\n"), "p.txt:1: expected 'u v depth', got '1 2 3 4'");
+  EXPECT_EQ(error_of("1 2 -1\n"), "p.txt:1: coordinates must be finite and the depth > 0");
+  EXPECT_EQ(error_of("nan 2 1\n"), "p.txt:1: expected 'u v depth', got 'nan 2 1'");
+  EXPECT_EQ(error_of("1 2 1e999\n"), "p.txt:1: expected 'u v depth', got '1 2 1e999'");
+  EXPECT_EQ(error_of(std::string("1 2\0 3\n", 7)), "p.txt:1: expected 'u v depth', got '1 2\\x00 3'");
+  EXPECT_THROW(ReadSparseText(testing::TempDir() + "/no_such_points.txt"), Error);
 }
 
 }  // namespace

@@ -34,6 +34,11 @@ Result RunBbc(const std::string& args, const std::string& kill_after_seconds = "
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = ReadFile(out);
   r.err = ReadFile(err);
+  // A crash is never a clean refusal: a test that only checks code != 0 must not pass on one.
+  // (timeout's own exit 137 is how a requested kill shows up.)
+  if (kill_after_seconds.empty() && (WIFSIGNALED(status) || r.code >= 128)) {
+    ADD_FAILURE() << "bbc " << args << " died (status " << status << "): " << r.err;
+  }
   return r;
 }
 
@@ -223,6 +228,27 @@ TEST(Cli, TrainAndEvalErrorsAreOneLine) {
   EXPECT_NE(resume.code, 0);
   EXPECT_EQ(Lines(resume.err), 1) << resume.err;
   EXPECT_FALSE(fs::exists(dir + "/t3"));
+}
+
+// A corrupt HDF5 frame met by the data-loading workers: one line from us, nothing from HDF5
+// (the bad-input sweep saw HDF5's "infinite loop closing library" after such an error).
+TEST(Cli, CorruptHdf5FrameWithWorkersIsOneLine) {
+  const std::string dir = Fresh("h5_workers");
+  const std::string source = BBC_SOURCE_DIR;
+  const Result synth = RunBbc("--quiet synth --format nyu-h5 --set synth.scenes=2 --set synth.frames=10 "
+                              "--set synth.format_scale=0.25 --out " + dir + "/ds");
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  const std::string bad = dir + "/ds/train/synth_0000/00003.h5";
+  WriteFileAtomic(bad, ReadFile(bad).substr(0, 3000));
+  for (int workers : {1, 2, 3}) {
+    const Result train = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml --set data.kind=nyu-h5 --set data.path=" +
+                                dir + "/ds --set data.split=train --set train.max_rejected_share=0 --set train.workers=" +
+                                std::to_string(workers) + " --max-steps 4 --out " + dir + "/run" + std::to_string(workers));
+    EXPECT_EQ(train.code, 1) << workers;
+    EXPECT_EQ(Lines(train.err), 1) << workers << ": " << train.err;
+    EXPECT_NE(train.err.find("00003.h5: cannot open as HDF5"), std::string::npos) << train.err;
+    EXPECT_EQ(train.err.find("HDF5:"), std::string::npos) << train.err;
+  }
 }
 
 // Values that used to be accepted, or reported by a library: each one line naming the option.
