@@ -4,7 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 
 namespace bbc {
 
@@ -39,7 +39,7 @@ std::string AugmentOptions::Validate() const {
 
 namespace {
 
-void ColorJitter(const AugmentOptions& options, synth::Rng& rng, cv::Mat* image) {
+void ColorJitter(const AugmentOptions& options, Rng& rng, cv::Mat* image) {
   const double b = rng.Uniform(1 - options.brightness, 1 + options.brightness);
   const double c = rng.Uniform(1 - options.contrast, 1 + options.contrast);
   const double s = rng.Uniform(1 - options.saturation, 1 + options.saturation);
@@ -79,7 +79,7 @@ cv::Size BaseResizeSize(const AugmentOptions& options, cv::Size image) {
 
 void Augment(const AugmentOptions& options, uint64_t seed, Frame* frame, std::vector<Corner>* corners) {
   BBC_CHECK(!frame->image.empty());
-  synth::Rng rng(synth::HashCombine(seed, 0xa9));
+  Rng rng(HashCombine(seed, 0xa9));
   const int width = frame->image.cols, height = frame->image.rows;
   const double base = BaseScale(options, height);
   const cv::Size resized = BaseResizeSize(options, frame->image.size());

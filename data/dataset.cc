@@ -10,7 +10,7 @@
 #include "data/native.h"
 #include "data/nyu.h"
 #include "data/scannet.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 #include "data/tum.h"
 
 namespace bbc {
@@ -52,10 +52,10 @@ const std::vector<std::string>& DatasetKinds() {
 
 std::string Dataset::Identity() const {
   uint64_t h = 0x1d3a;
-  for (const char c : kind() + "|" + ShapeKey()) h = synth::HashCombine(h, static_cast<uint8_t>(c));
+  for (const char c : kind() + "|" + ShapeKey()) h = HashCombine(h, static_cast<uint8_t>(c));
   for (size_t i = 0; i < size(); ++i) {
-    for (const char c : FrameId(i)) h = synth::HashCombine(h, static_cast<uint8_t>(c));
-    h = synth::HashCombine(h, 0xff);
+    for (const char c : FrameId(i)) h = HashCombine(h, static_cast<uint8_t>(c));
+    h = HashCombine(h, 0xff);
   }
   // Content of the first and last frames: two datasets with the same file names differ.
   for (size_t i : {size_t{0}, size() - 1}) {
@@ -65,7 +65,7 @@ std::string Dataset::Identity() const {
       if (m.empty()) continue;
       const cv::Mat c = m.isContinuous() ? m : m.clone();
       const uint8_t* bytes = c.ptr<uint8_t>();
-      for (size_t k = 0; k < c.total() * c.elemSize(); k += 7) h = synth::HashCombine(h, bytes[k]);
+      for (size_t k = 0; k < c.total() * c.elemSize(); k += 7) h = HashCombine(h, bytes[k]);
     }
   }
   std::ostringstream s;

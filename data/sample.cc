@@ -1,7 +1,7 @@
 #include "data/sample.h"
 
 #include "common/check.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 
 namespace bbc {
 
@@ -14,9 +14,9 @@ Sample MakeSample(const Dataset& dataset, size_t index, const FastCache* cache,
   }
   std::vector<Corner> corners;
   if (cache != nullptr) corners = cache->Corners(index);
-  if (augment != nullptr) Augment(*augment, synth::HashCombine(seed, 1), &sample.frame, cache ? &corners : nullptr);
+  if (augment != nullptr) Augment(*augment, HashCombine(seed, 1), &sample.frame, cache ? &corners : nullptr);
   sample.gray = ToGray(sample.frame.image);
-  sample.sparse = SampleSparse(sample.gray, sample.frame.depth, sparse, synth::HashCombine(seed, 2),
+  sample.sparse = SampleSparse(sample.gray, sample.frame.depth, sparse, HashCombine(seed, 2),
                                cache != nullptr ? &corners : nullptr,
                                dataset.kind() + " frame " + sample.frame.id);
   return sample;

@@ -6,7 +6,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "common/check.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 
 namespace bbc {
 
@@ -169,7 +169,7 @@ std::vector<Pixel> FastPixels(const cv::Mat& gray, const cv::Mat& depth, const S
 
 // Exactly `count` distinct valid pixels not in `exclude`, uniformly.
 std::vector<Pixel> RandomPixels(const cv::Mat& depth, int count, const std::vector<Pixel>& exclude,
-                                synth::Rng& rng, const std::string& source, const std::string& protocol) {
+                                Rng& rng, const std::string& source, const std::string& protocol) {
   std::vector<int> valid;
   std::vector<char> excluded(depth.total(), 0);
   for (const Pixel& p : exclude) excluded[p.y() * depth.cols + p.x()] = 1;
@@ -193,7 +193,7 @@ std::vector<Pixel> RandomPixels(const cv::Mat& depth, int count, const std::vect
 }
 
 SparsePoints MakePoints(const std::vector<Pixel>& pixels, const cv::Mat& depth,
-                        const SparseOptions& options, synth::Rng& rng) {
+                        const SparseOptions& options, Rng& rng) {
   SparsePoints points;
   const size_t n = pixels.size();
   std::vector<size_t> order(n);
@@ -236,12 +236,12 @@ SparseSample SampleSparse(const cv::Mat& gray, const cv::Mat& depth, const Spars
   if (!(gray.size() == depth.size())) BBC_THROW() << source << ": image and depth sizes differ";
   if (options.protocol == "fast_or_random") {
     // One draw of its own stream picks the protocol; the chosen one then runs as usual.
-    synth::Rng pick(synth::HashCombine(seed, 0x5eedfa57u));
+    Rng pick(HashCombine(seed, 0x5eedfa57u));
     SparseOptions chosen = options;
     chosen.protocol = pick.Uniform() < options.random_share ? "random" : "fast";
     return SampleSparse(gray, depth, chosen, seed, chosen.protocol == "fast" ? corners : nullptr, source);
   }
-  synth::Rng rng(seed);
+  Rng rng(seed);
   const int input = options.InputPoints();
   const int total = input + (options.split ? options.fit_points : 0);
   std::vector<Pixel> pixels;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "common/random.h"
+
 namespace bbc::synth {
 
 enum class TextureKind {
@@ -107,23 +109,8 @@ struct SceneOptions {
 // A random room; identical for identical (seed, options).
 Scene GenerateScene(uint64_t seed, const SceneOptions& options = SceneOptions());
 
-// Small, deterministic, portable random numbers (std distributions differ between
-// standard libraries, this does not).
-class Rng {
- public:
-  explicit Rng(uint64_t seed);
-  uint64_t Next();
-  // Uniform in [lo, hi).
-  double Uniform(double lo = 0.0, double hi = 1.0);
-  // Uniform integer in [lo, hi].
-  int UniformInt(int lo, int hi);
-  double Normal();
-
- private:
-  uint64_t state_;
-};
-
-// 64-bit mix of several integers (splitmix64 finalizer), the basis of all procedural noise.
-uint64_t HashCombine(uint64_t a, uint64_t b);
+// The seeding utilities live in common/random.h; the synthetic world uses them unqualified.
+using ::bbc::HashCombine;
+using ::bbc::Rng;
 
 }  // namespace bbc::synth

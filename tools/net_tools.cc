@@ -76,48 +76,9 @@ void CheckNotThere(const std::vector<std::string>& paths, bool overwrite) {
 void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& out,
                     bool overwrite) {
   CheckNotThere({out + "/eval.md", out + "/eval.csv"}, overwrite);
-  // A checkpoint from bbc train, or an exported model (model.onnx / model.pt) run through
-  // the runtime exactly as a SLAM system would.
-  ProjectConfig trained;
-  BBCNet model{nullptr};
-  std::unique_ptr<Predictor> predictor;
-  const bool onnx = std::filesystem::path(model_path).extension() == ".onnx";
-  if (!onnx) {
-    try {
-      model = LoadModel(model_path, &trained);
-    } catch (const Error& checkpoint_error) {
-      try {
-        predictor = Predictor::Open(model_path);
-      } catch (const Error&) {
-        throw checkpoint_error;
-      }
-    }
-  } else {
-    predictor = Predictor::Open(model_path);
-  }
-  if (predictor) LoadOptionsFromText(predictor->info().metadata.at("bbc.config"), model_path + " (bbc.config)", {}, trained);
-  ForwardFn forward;
-  if (predictor) {
-    forward = [&](const torch::Tensor& gray, const torch::Tensor& sparse) {
-      const auto to_mat = [](const torch::Tensor& t) {
-        const torch::Tensor c = t.to(torch::kFloat).contiguous();
-        return cv::Mat(static_cast<int>(c.size(2)), static_cast<int>(c.size(3)), CV_32F, c.data_ptr<float>()).clone();
-      };
-      const BasisDepth bd = predictor->Predict(to_mat(gray), to_mat(sparse));
-      BBCNetOutput o;
-      std::vector<torch::Tensor> bases;
-      for (const cv::Mat& b : bd.bases) bases.push_back(torch::from_blob(b.data, {b.rows, b.cols}, torch::kFloat).clone());
-      o.bases = torch::stack(bases).unsqueeze(0);
-      if (bd.has_confidence()) {
-        const cv::Mat& c = bd.confidence;
-        o.confidence = torch::from_blob(c.data, {1, 1, c.rows, c.cols}, torch::kFloat).clone();
-      }
-      return o;
-    };
-  } else {
-    model->eval();
-    forward = [&](const torch::Tensor& gray, const torch::Tensor& sparse) { return model->forward(gray, sparse); };
-  }
+  const EvalModel model = OpenEvalModel(model_path);
+  const ProjectConfig& trained = model.trained;
+  const ForwardFn& forward = model.forward;
   // The network, fit and loss settings come from the model; data, sparse and eval from here.
   // The geometry (augment.resize_height) too: the frames are evaluated at the scale the
   // network was trained at (EvalGeometry).

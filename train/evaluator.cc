@@ -1,6 +1,8 @@
 #include "train/evaluator.h"
 
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -9,10 +11,13 @@
 #include "common/depth_fill.h"
 #include "common/image_io.h"
 #include "data/sample.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 #include "losses/losses.h"
 #include "net/least_squares_fit.h"
 #include "train/batch.h"
+#include "train/checkpoint.h"
+#include "common/config.h"
+#include "runtime/predictor.h"
 
 namespace bbc {
 
@@ -80,7 +85,7 @@ torch::Tensor AblateInput(const torch::Tensor& sparse, const std::string& input,
   }
   std::vector<float> depths;
   for (int64_t k : at) depths.push_back(d[k]);
-  synth::Rng rng(seed);
+  Rng rng(seed);
   for (size_t i = depths.size(); i > 1; --i) std::swap(depths[i - 1], depths[rng.Next() % i]);
   for (size_t i = 0; i < at.size(); ++i) d[at[i]] = depths[i];
   return out;
@@ -136,7 +141,7 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       // max_images spread evenly over the split (every room, not the first one only); an
       // image's points depend on its index, not on how many are evaluated.
       const size_t index = i * dataset.size() / count;
-      const uint64_t seed = synth::HashCombine(config.eval.seed, index * 2 + row.noise);
+      const uint64_t seed = HashCombine(config.eval.seed, index * 2 + row.noise);
       Sample sample;
       try {
         sample = MakeSample(dataset, index, nullptr, geometry.get(), sparse, seed);
@@ -152,7 +157,7 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       std::vector<Sample> one;
       one.push_back(sample);
       Batch batch = Collate(std::move(one));
-      const BBCNetOutput out = forward(batch.gray, AblateInput(batch.sparse, config.eval.input, synth::HashCombine(seed, 3)));
+      const BBCNetOutput out = forward(batch.gray, AblateInput(batch.sparse, config.eval.input, HashCombine(seed, 3)));
       FitPoints fit = {batch.fit.indices.to(device), batch.fit.depths.to(device), batch.fit.mask.to(device)};
       const FitResult result = FitWeights(GatherBases(out.bases, fit.indices), fit, config.fit);
       const torch::Tensor depth = CombineBases(out.bases, result.weights);
@@ -301,6 +306,50 @@ cv::Mat PredictionPicture(const EvalPicture& p) {
   for (const cv::Mat& t : tiles) height = std::max(height, t.rows);
   for (cv::Mat& t : tiles) cv::copyMakeBorder(t, t, 0, height - t.rows, 0, 0, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
   return MakeMontage(tiles, 4);
+}
+
+
+EvalModel OpenEvalModel(const std::string& path) {
+  EvalModel out;
+  std::shared_ptr<Predictor> predictor;
+  if (std::filesystem::path(path).extension() != ".onnx") {
+    try {
+      BBCNet model = LoadModel(path, &out.trained);
+      model->eval();
+      out.backend = "checkpoint";
+      out.forward = [model](const torch::Tensor& gray, const torch::Tensor& sparse) mutable {
+        return model->forward(gray, sparse);
+      };
+      return out;
+    } catch (const Error& checkpoint_error) {
+      try {
+        predictor = Predictor::Open(path);
+      } catch (const Error&) {
+        throw checkpoint_error;
+      }
+    }
+  } else {
+    predictor = Predictor::Open(path);
+  }
+  LoadOptionsFromText(predictor->info().metadata.at("bbc.config"), path + " (bbc.config)", {}, out.trained);
+  out.backend = predictor->info().backend;
+  out.forward = [predictor](const torch::Tensor& gray, const torch::Tensor& sparse) {
+    const auto to_mat = [](const torch::Tensor& t) {
+      const torch::Tensor c = t.to(torch::kFloat).contiguous();
+      return cv::Mat(static_cast<int>(c.size(2)), static_cast<int>(c.size(3)), CV_32F, c.data_ptr<float>()).clone();
+    };
+    const BasisDepth bd = predictor->Predict(to_mat(gray), to_mat(sparse));
+    BBCNetOutput o;
+    std::vector<torch::Tensor> bases;
+    for (const cv::Mat& b : bd.bases) bases.push_back(torch::from_blob(b.data, {b.rows, b.cols}, torch::kFloat).clone());
+    o.bases = torch::stack(bases).unsqueeze(0);
+    if (bd.has_confidence()) {
+      const cv::Mat& c = bd.confidence;
+      o.confidence = torch::from_blob(c.data, {1, 1, c.rows, c.cols}, torch::kFloat).clone();
+    }
+    return o;
+  };
+  return out;
 }
 
 }  // namespace bbc

@@ -74,6 +74,18 @@ std::vector<EvalRow> Evaluate(BBCNet& model, const Dataset& dataset, const Proje
                               int max_images, ProgressBar* progress = nullptr,
                               int pictures = 0, const PictureFn& picture = nullptr);
 
+// A model to evaluate, opened by its file: a training checkpoint from bbc train (the LibTorch
+// network), or an export (model.onnx / model.pt) run through the runtime exactly as a SLAM
+// system would (a file without the .onnx extension that is no checkpoint is tried as an
+// export; the checkpoint's error is reported when neither opens). `trained` is the config
+// it was trained with (stored in the checkpoint, or the export's bbc.config metadata).
+struct EvalModel {
+  ProjectConfig trained;
+  ForwardFn forward;  // keeps the network or the predictor alive
+  std::string backend;  // "checkpoint", "onnx" or "torchscript"
+};
+EvalModel OpenEvalModel(const std::string& path);
+
 // The paper's table (RMSE and δ1 per protocol × noise) and the full metrics, as Markdown.
 std::string EvalMarkdown(const std::vector<EvalRow>& rows);
 std::string EvalCsv(const std::vector<EvalRow>& rows);

@@ -15,7 +15,7 @@
 #include "common/plot.h"
 #include "common/progress.h"
 #include "common/timer.h"
-#include "data/synth_scene.h"
+#include "common/random.h"
 #include "losses/losses.h"
 #include "net/least_squares_fit.h"
 #include "train/batch.h"
@@ -70,7 +70,7 @@ torch::Device MakeDevice(const std::string& name) {
 std::vector<size_t> Permutation(size_t n, int seed, int64_t epoch) {
   std::vector<size_t> p(n);
   std::iota(p.begin(), p.end(), 0);
-  synth::Rng rng(synth::HashCombine(static_cast<uint64_t>(seed), 0xe0000 + epoch));
+  Rng rng(HashCombine(static_cast<uint64_t>(seed), 0xe0000 + epoch));
   for (size_t i = n; i > 1; --i) std::swap(p[i - 1], p[rng.Next() % i]);
   return p;
 }
@@ -251,7 +251,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
       const size_t index = order[(i + attempt) % order.size()];
       try {
         return MakeSample(*train_set, index, cache.get(), &config.augment, config.sparse,
-                          synth::HashCombine(synth::HashCombine(o.seed, epoch), i));
+                          HashCombine(HashCombine(o.seed, epoch), i));
       } catch (const Error& e) {
         if (attempt == 0) {
           const int64_t n = ++rejected;
