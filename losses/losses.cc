@@ -2,6 +2,7 @@
 
 #include "common/check.h"
 #include "net/bbcnet.h"
+#include "net/tensor_check.h"
 
 namespace bbc {
 namespace {

@@ -7,6 +7,7 @@
 
 #include "common/check.h"
 #include "common/depth_fill.h"
+#include "net/tensor_check.h"
 
 namespace bbc {
 namespace {
@@ -26,20 +27,6 @@ void FlopScope::Add(int64_t flops) {
   if (g_flops != nullptr) *g_flops += flops;
 }
 
-void CheckShape(const torch::Tensor& t, std::vector<int64_t> expected, const char* what) {
-  bool ok = t.defined() && t.dim() == static_cast<int64_t>(expected.size());
-  for (size_t i = 0; ok && i < expected.size(); ++i) ok = expected[i] < 0 || t.size(i) == expected[i];
-  if (ok) return;
-  std::ostringstream s;
-  s << what << ": expected shape [";
-  for (size_t i = 0; i < expected.size(); ++i) s << (i ? ", " : "") << (expected[i] < 0 ? std::string("*") : std::to_string(expected[i]));
-  s << "], got " << (t.defined() ? "[" : "undefined");
-  if (t.defined()) {
-    for (int64_t i = 0; i < t.dim(); ++i) s << (i ? ", " : "") << t.size(i);
-    s << "]";
-  }
-  throw Error(s.str());
-}
 
 ConvBnImpl::ConvBnImpl(int in, int out, int kernel, int stride, bool relu_, const std::string& norm)
     : relu(relu_) {

@@ -79,7 +79,4 @@ TORCH_MODULE(BBCNet);
 // map, zeros for a map without points. On the CPU, in float; returned on sparse's device.
 torch::Tensor InputFill(const torch::Tensor& sparse, const std::string& kind);
 
-// Throws bbc::Error with the expected and actual shapes; -1 matches any size.
-void CheckShape(const torch::Tensor& t, std::vector<int64_t> expected, const char* what);
-
 }  // namespace bbc

@@ -13,18 +13,29 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
-TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
-  const std::string out = testing::TempDir() + "/native_reader";
+// A fresh native dataset in `out`, written by the synthetic world.
+synth::SynthOptions WriteNative(const std::string& out, int scenes, int frames, int width, int height) {
   fs::remove_all(out);
   synth::SynthOptions options;
-  options.scenes = 2;
-  options.frames = 5;
-  options.width = 40;
-  options.height = 30;
+  options.scenes = scenes;
+  options.frames = frames;
+  options.width = width;
+  options.height = height;
   synth::WriteSynthDataset(options, out, false);
+  return options;
+}
+
+DatasetOptions NativeAt(const std::string& path) {
   DatasetOptions d;
   d.kind = "native";
-  d.path = out;
+  d.path = path;
+  return d;
+}
+
+TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
+  const std::string out = testing::TempDir() + "/native_reader";
+  const synth::SynthOptions options = WriteNative(out, 2, 5, 40, 30);
+  DatasetOptions d = NativeAt(out);
   const auto all = OpenDataset(d);
   ASSERT_EQ(all->size(), 10u);
   EXPECT_EQ(all->FrameId(7), "scene_0001/000002");
@@ -70,16 +81,8 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
 // escaped as nlohmann's out_of_range, a non-string scene name as type_error.
 TEST(NativeDataset, BadDatasetJsonIsOneErrorNamingIt) {
   const std::string out = testing::TempDir() + "/native_bad_json";
-  fs::remove_all(out);
-  synth::SynthOptions options;
-  options.scenes = 1;
-  options.frames = 2;
-  options.width = 32;
-  options.height = 24;
-  synth::WriteSynthDataset(options, out, false);
-  DatasetOptions d;
-  d.kind = "native";
-  d.path = out;
+  WriteNative(out, 1, 2, 32, 24);
+  const DatasetOptions d = NativeAt(out);
   const std::string json = ReadFile(out + "/dataset.json");
   const auto error_with = [&](const std::string& text) {
     WriteFileAtomic(out + "/dataset.json", text);

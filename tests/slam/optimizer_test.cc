@@ -22,6 +22,7 @@
 #include "data/synth_scene.h"
 #include "runtime/basis_depth.h"
 #include "slam/optimizer.h"
+#include "tests/support/jacobians.h"
 #include "slam/pose_manifold.h"
 
 namespace bbc {
@@ -712,27 +713,7 @@ TEST(ReprojectionFactor, JacobiansMatchNumericAndBehindIsZero) {
     const double* params[] = {pose.data(), point.data()};
     double* jacobians[] = {J_pose.data(), J_point.data()};
     ASSERT_TRUE(factor.Evaluate(params, r.data(), jacobians));
-    const double h = 1e-6;
-    const auto eval = [&](const Eigen::Matrix<double, kPoseSize, 1>& p, const Eigen::Vector3d& x) {
-      Eigen::Vector2d out;
-      const double* ps[] = {p.data(), x.data()};
-      factor.Evaluate(ps, out.data(), nullptr);
-      return out;
-    };
-    for (int i = 0; i < kPoseSize; ++i) {
-      Eigen::Matrix<double, kPoseSize, 1> p = pose, m = pose;
-      p[i] += h;
-      m[i] -= h;
-      EXPECT_LE(((eval(p, point) - eval(m, point)) / (2 * h) - J_pose.col(i)).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, J_pose.col(i).norm()))
-          << "pose column " << i << " trial " << trial;
-    }
-    for (int i = 0; i < 3; ++i) {
-      Eigen::Vector3d p = point, m = point;
-      p[i] += h;
-      m[i] -= h;
-      EXPECT_LE(((eval(pose, p) - eval(pose, m)) / (2 * h) - J_point.col(i)).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, J_point.col(i).norm()))
-          << "point column " << i << " trial " << trial;
-    }
+    testing_support::ExpectJacobiansMatchNumeric(factor, {pose, point}, {}, "reprojection trial " + std::to_string(trial), 1e-5);
   }
   // Behind the camera: zeros, finite.
   Eigen::Matrix<double, kPoseSize, 1> pose;
@@ -779,15 +760,7 @@ TEST(ScaleAnchorFactor, JacobiansMatchNumeric) {
   const Eigen::Vector2d r = eval(poses, &J);
   const Eigen::Vector3d c0 = TransformToWorld(poses[0].data(), Eigen::Vector3d::Zero());
   EXPECT_NEAR(r[0], ((TransformToWorld(poses[1].data(), Eigen::Vector3d::Zero()) - c0).norm() - 0.7) / 0.01, 1e-9);
-  const double h = 1e-7;
-  for (int b = 0; b < 3; ++b)
-    for (int i = 0; i < kPoseSize; ++i) {
-      auto p = poses, m = poses;
-      p[b][i] += h;
-      m[b][i] -= h;
-      const Eigen::Vector2d numeric = (eval(p, nullptr) - eval(m, nullptr)) / (2 * h);
-      EXPECT_LE((numeric - J[b].col(i)).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, numeric.norm())) << "block " << b << " column " << i;
-    }
+  testing_support::ExpectJacobiansMatchNumeric(factor, {poses[0], poses[1], poses[2]}, {}, "scale anchor", 1e-5);
 }
 
 TEST(PointPriorFactor, ResidualAndJacobian) {
