@@ -143,8 +143,12 @@ std::vector<size_t> ReadSplit(const std::string& path, const std::string& split,
       BBC_THROW() << path << ": '" << name << "' must be a double vector of at most " << count
                   << " indices (corrupt file?)";
     }
-    const bool ok = var->class_type == MAT_C_DOUBLE && var->data != nullptr && var->data_size == sizeof(double) &&
-                    var->nbytes >= n * sizeof(double);
+    // The variable as read must be what its header said: real doubles, n of them (a complex
+    // variable's data is matio's {Re, Im} pair of pointers, not doubles — found by fuzz_nyu_mat).
+    uint64_t read_n = var->rank >= 1 ? 1 : 0;
+    for (int d = 0; d < var->rank; ++d) read_n *= var->dims[d];
+    const bool ok = var->class_type == MAT_C_DOUBLE && !var->isComplex && var->data != nullptr &&
+                    var->data_size == sizeof(double) && read_n == n && var->nbytes >= n * sizeof(double);
     if (ok) values.assign(static_cast<const double*>(var->data), static_cast<const double*>(var->data) + n);
     Mat_VarFree(var);
     Mat_Close(mat);

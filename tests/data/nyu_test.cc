@@ -294,6 +294,10 @@ TEST(NyuMat, CorruptSplitsMatIsAnErrorBeforeMatioAllocates) {
   overrun[132] = overrun[133] = char(0xFF);
   EXPECT_NE(error_with(overrun).find("splits.mat: corrupt MAT file (truncated: an element of"), std::string::npos)
       << error_with(overrun);
+  std::string complex = good;  // the first array's flags: complex (fuzz_nyu_mat: a heap overflow)
+  complex[145] = char(complex[145] | 0x08);
+  EXPECT_NE(error_with(complex).find("splits.mat: 'trainNdxs' must be a double vector"), std::string::npos)
+      << error_with(complex);
   const std::string zipped_bytes = ReadFile(dir + "/zipped.mat");
   std::string bad_zip = zipped_bytes;
   for (size_t k = 140; k < 150; ++k) bad_zip[k] = char(0xAA);
