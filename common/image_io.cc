@@ -85,19 +85,10 @@ void WriteImage(const std::string& path, const cv::Mat& image) {
 
 namespace {
 
-constexpr uint32_t kMaxEncodedSide = 16384;
-
 uint32_t BigEndian(const uint8_t* p, int bytes) {
   uint32_t v = 0;
   for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
   return v;
-}
-
-void CheckSide(uint32_t width, uint32_t height, const char* format, const std::string& source) {
-  if (width < 1 || height < 1 || width > kMaxEncodedSide || height > kMaxEncodedSide) {
-    BBC_THROW() << source << ": " << format << " header says " << width << "×" << height
-                << " pixels, expected 1 … " << kMaxEncodedSide << " a side (corrupt file?)";
-  }
 }
 
 void CheckPng(const uint8_t* data, size_t size, const std::string& source) {
@@ -118,7 +109,7 @@ void CheckPng(const uint8_t* data, size_t size, const std::string& source) {
     }
     if (first) {
       if (name != "IHDR" || length != 13) BBC_THROW() << source << ": corrupt PNG (no IHDR chunk first)";
-      CheckSide(BigEndian(type + 4, 4), BigEndian(type + 8, 4), "PNG", source);
+      CheckImageSize(BigEndian(type + 4, 4), BigEndian(type + 8, 4), source, "the PNG header's size");
       first = false;
     }
     if (name == "IEND") return;
@@ -142,7 +133,7 @@ void CheckJpeg(const uint8_t* data, size_t size, const std::string& source) {
     const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (sof) {
       if (length < 8) BBC_THROW() << source << ": corrupt JPEG (short frame header)";
-      CheckSide(BigEndian(data + at + 5, 2), BigEndian(data + at + 3, 2), "JPEG", source);
+      CheckImageSize(BigEndian(data + at + 5, 2), BigEndian(data + at + 3, 2), source, "the JPEG header's size");
       frame = true;
     }
     if (marker == 0xDA) {
@@ -161,6 +152,13 @@ void CheckJpeg(const uint8_t* data, size_t size, const std::string& source) {
 }
 
 }  // namespace
+
+void CheckImageSize(uint64_t width, uint64_t height, const std::string& source, const std::string& what) {
+  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide) {
+    BBC_THROW() << source << ": " << what << " is " << width << "×" << height << ", expected 1 … "
+                << kMaxImageSide << " pixels a side (corrupt header?)";
+  }
+}
 
 void CheckEncodedImage(const uint8_t* data, size_t size, const std::string& source) {
   static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};

@@ -19,6 +19,13 @@ cv::Mat ReadImage(const std::string& path, int flags = -1);
 // Decodes an encoded image in memory as ReadImage does; `source` names it in errors.
 cv::Mat DecodeImage(const uint8_t* data, size_t size, int flags, const std::string& source);
 
+// The largest image side any reader accepts from a file's header (the real datasets' largest is
+// ScanNet's 1296 px colour): a corrupt size field is an error before anything is allocated.
+constexpr uint64_t kMaxImageSide = 16384;
+// Throws bbc::Error "<source>: <what> is W×H, expected 1 … 16384 pixels a side (corrupt
+// header?)" unless both sides are in 1 … kMaxImageSide.
+void CheckImageSize(uint64_t width, uint64_t height, const std::string& source, const std::string& what);
+
 // The structure check DecodeImage runs before OpenCV sees the bytes (docs/reliability.md): a
 // PNG must hold its chunks whole with valid CRCs up to IEND, a JPEG its segments up to the
 // first scan and an end-of-image marker, and either must be 1 … 16384 pixels a side.

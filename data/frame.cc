@@ -16,13 +16,6 @@ cv::Mat ToGray(const cv::Mat& image) {
   return gray;
 }
 
-void CheckImageSize(uint64_t width, uint64_t height, const std::string& source, const std::string& what) {
-  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide) {
-    BBC_THROW() << source << ": " << what << " is " << width << "×" << height << ", expected 1 … "
-                << kMaxImageSide << " pixels a side (corrupt header?)";
-  }
-}
-
 void ValidateFrame(const Frame& frame, const std::string& source) {
   if (frame.image.empty()) BBC_THROW() << source << ": empty image";
   if (frame.image.depth() != CV_8U || (frame.image.channels() != 1 && frame.image.channels() != 3)) {

@@ -3,7 +3,6 @@
 // One frame of any dataset: what every reader returns.
 
 #include <opencv2/core.hpp>
-#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -30,13 +29,6 @@ struct Frame {
 
 // 8-bit grey of an 8-bit BGR or grey image.
 cv::Mat ToGray(const cv::Mat& image);
-
-// The largest image side a reader accepts from a file's header (the real datasets' largest is
-// ScanNet's 1296 px colour): a corrupt size field is an error before anything is allocated.
-constexpr uint64_t kMaxImageSide = 16384;
-// Throws bbc::Error naming `source` and `what` (e.g. "'images'") unless both sides are in
-// 1 … kMaxImageSide.
-void CheckImageSize(uint64_t width, uint64_t height, const std::string& source, const std::string& what);
 
 // Checks a frame's invariants (sizes agree, depth is CV_32F, finite, non-negative); throws
 // bbc::Error naming `source` and the first violation. Readers call it on what they return.

@@ -13,6 +13,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
+#include "common/image_io.h"
 #include "data/hdf5_util.h"
 
 namespace fs = std::filesystem;
@@ -47,7 +48,7 @@ void CheckMatMatrix(const uint8_t* data, uint64_t size, int depth, const std::st
     } else {
       padded = (uint64_t(bytes) + 7) / 8 * 8;
     }
-    if (padded > size - at - header && bytes > size - at - header) {
+    if (bytes > size - at - header) {  // the last element may lack its padding
       BBC_THROW() << path << ": corrupt MAT file (a data element of " << bytes << " bytes overruns its array)";
     }
     if (field == 1) {  // dimensions: int32 each

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/check.h"
+
 namespace bbc::fuzz {
 
 // This process's scratch folder (under $TMPDIR, else /tmp), removed at exit.
@@ -51,14 +53,10 @@ class DatasetUnderFuzz {
   int replaced_ = -1;
 };
 
+// Aborts with "FUZZ FINDING: what" (libFuzzer reports it as a crash); whether a message is
+// one non-empty line.
 void FailWithMessage(const std::string& what);
 bool IsOneLine(const std::string& message);
-
-}  // namespace bbc::fuzz
-
-#include "common/check.h"
-
-namespace bbc::fuzz {
 
 template <class F>
 void ExpectCleanError(F&& fn) {

@@ -136,7 +136,7 @@ TEST(ImageStructure, TruncatedOrCorruptPngAndJpegAreOneCleanLine) {
   wide[17] = 0x01, wide[18] = char(0x86), wide[19] = char(0xA0);
   const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(wide.data() + 12), 17);
   for (int i = 0; i < 4; ++i) wide[29 + i] = char((crc >> (24 - 8 * i)) & 0xFF);
-  EXPECT_EQ(DecodeError(wide), "img: PNG header says 100000×20 pixels, expected 1 … 16384 a side (corrupt file?)");
+  EXPECT_EQ(DecodeError(wide), "img: the PNG header's size is 100000×20, expected 1 … 16384 pixels a side (corrupt header?)");
   EXPECT_EQ(DecodeError(jpg.substr(0, jpg.size() / 2)), "img: truncated JPEG (no end-of-image marker)");
   for (size_t cut : {size_t(150), size_t(212), size_t(300)}) {
     EXPECT_NE(DecodeError(jpg.substr(0, cut)).find("img: truncated JPEG ("), std::string::npos) << cut;
