@@ -10,6 +10,8 @@
 # fixed before) and appends its figures to out/fuzz/history.tsv. Targets: native nyu_mat nyu_h5 scannet_sens scannet_frames tum euroc
 # sparse_text config checkpoint model (default: all). BBC_FUZZ_NO_BUILD=1 runs the targets
 # already in build-fuzz/ (a long campaign keeps running while the sources change).
+# BBC_FUZZ_RUNS=N stops each target after N executions as well (whichever comes first: a
+# campaign that aims at an execution count does not depend on what else the machine runs).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 seconds=${1:-60}
@@ -53,7 +55,7 @@ for t in "${targets[@]}"; do
   malloc_limit=2048
   echo "fuzz_$t: ${seconds} s" >&2
   set +e
-  build-fuzz/fuzz/fuzz_$t -max_total_time="$seconds" -timeout=10 -rss_limit_mb=8192 -detect_leaks=0 \
+  build-fuzz/fuzz/fuzz_$t -max_total_time="$seconds" -runs="${BBC_FUZZ_RUNS:--1}" -timeout=10 -rss_limit_mb=8192 -detect_leaks=0 \
     -malloc_limit_mb=$malloc_limit -print_final_stats=1 -artifact_prefix="out/fuzz/findings/$t-" \
     "$corpus" > "out/fuzz/logs/$t.log" 2>&1
   rc=$?
