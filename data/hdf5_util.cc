@@ -141,6 +141,11 @@ namespace {
 // - A dataset whose storage was never allocated would be read as its fill value, for which
 //   HDF5 allocates and clears a buffer sized from the fill-value and layout messages — hundreds
 //   of MB for a 20 kB file (fuzz_nyu_h5). No real dataset file has an unwritten array.
+// - A compact or contiguous dataset must store at least its extent × element bytes: HDF5 1.10
+//   copies the extent out of a compact dataset's buffer whatever the buffer's size (a layout
+//   message turned from version 3 into 2 read as compact with 0 bytes: a NULL read in
+//   H5D__compact_readvv, fuzz_nyu_h5). Virtual datasets (which read other files, named inside
+//   this one) are refused: no format we read uses them.
 constexpr uint64_t kMaxChunkBytes = uint64_t{256} << 20;
 
 void CheckBeforeRead(hid_t dataset, const std::string& name, const std::string& path) {
@@ -150,7 +155,12 @@ void CheckBeforeRead(hid_t dataset, const std::string& name, const std::string& 
     BBC_THROW() << path << ": dataset '" << name << "' has elements of " << element << " bytes (corrupt type?)";
   }
   const Handle dcpl(H5Dget_create_plist(dataset));
-  if (dcpl.valid() && H5Pget_layout(dcpl.id()) == H5D_CHUNKED) {
+  const H5D_layout_t layout = dcpl.valid() ? H5Pget_layout(dcpl.id()) : H5D_LAYOUT_ERROR;
+  if (layout != H5D_COMPACT && layout != H5D_CONTIGUOUS && layout != H5D_CHUNKED) {
+    BBC_THROW() << path << ": dataset '" << name << "' has a " << (layout == H5D_VIRTUAL ? "virtual" : "corrupt")
+                << " storage layout (only compact, contiguous and chunked datasets are read)";
+  }
+  if (layout == H5D_CHUNKED) {
     hsize_t chunk[32];
     const int rank = H5Pget_chunk(dcpl.id(), 32, chunk);
     uint64_t bytes = element;
@@ -163,6 +173,15 @@ void CheckBeforeRead(hid_t dataset, const std::string& name, const std::string& 
   if (H5Dget_space_status(dataset, &status) < 0 || status == H5D_SPACE_STATUS_NOT_ALLOCATED ||
       status == H5D_SPACE_STATUS_ERROR) {
     BBC_THROW() << path << ": dataset '" << name << "' has no stored data (truncated or corrupt?)";
+  }
+  if (layout != H5D_CHUNKED) {  // a chunked dataset stores its chunks compressed: no bound
+    const Handle space(H5Dget_space(dataset));
+    const hssize_t values = space.valid() ? H5Sget_simple_extent_npoints(space.id()) : -1;
+    const hsize_t stored = H5Dget_storage_size(dataset);
+    if (values < 0 || stored / element < static_cast<hsize_t>(values)) {
+      BBC_THROW() << path << ": dataset '" << name << "' stores " << stored << " bytes for " << values << " values of "
+                  << element << " bytes (truncated or corrupt?)";
+    }
   }
 }
 

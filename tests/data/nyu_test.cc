@@ -18,16 +18,9 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
-std::string Fresh(const std::string& name) { return testing_support::FreshDir("nyu_" + name, true); }
+using testing_support::ErrorOf;
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string Fresh(const std::string& name) { return testing_support::FreshDir("nyu_" + name, true); }
 
 synth::SynthOptions SmallSynth() {
   synth::SynthOptions o;
@@ -298,6 +291,44 @@ TEST(NyuH5, HugeChunksAreAnErrorBeforeHdf5AllocatesThem) {
   const hsize_t chunk[2] = {8200, 8200};  // 8200² floats: 269 MB per chunk
   const std::string message = DeclaredDepthError("h5_chunks", H5T_IEEE_F32LE, chunk);
   EXPECT_NE(message.find("00001.h5: dataset 'depth' has chunks of more than 256 MB (corrupt layout?)"), std::string::npos)
+      << message;
+}
+
+// A compact dataset (its values inside the object header) whose buffer is smaller than its
+// extent: HDF5 1.10 copied the extent out of it anyway (fuzz_nyu_h5: a NULL read inside
+// H5D__compact_readvv). The depth is written compact, then its layout message's size is cut
+// to 0 bytes, as a corrupt file can say.
+TEST(NyuH5, CompactDataSmallerThanItsExtentIsAnErrorBeforeTheRead) {
+  const std::string root = Fresh("h5_compact");
+  fs::create_directories(root + "/train/a");
+  const std::string path = root + "/train/a/00001.h5";
+  const hsize_t rgb_dims[3] = {3, 2, 4}, dims[2] = {2, 4};
+  const std::vector<uint8_t> rgb(3 * 8, 7);
+  WriteH5(path, &rgb, rgb_dims, H5T_STD_U8LE, nullptr, nullptr);
+  const std::vector<float> depth = {1.25f, 1.5f, 1.75f, 2.0f, 2.25f, 2.5f, 2.75f, 3.0f};
+  {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_layout(dcpl, H5D_COMPACT);
+    const hid_t d = H5Dcreate2(file, "depth", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    EXPECT_GE(H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, depth.data()), 0);
+    H5Dclose(d), H5Pclose(dcpl), H5Sclose(space), H5Fclose(file);
+  }
+  const auto train = OpenDataset(Options("nyu-h5", root, "train"));
+  const Frame frame = train->Get(0);  // whole, it reads
+  EXPECT_FLOAT_EQ(frame.depth.at<float>(1, 3), 3.0f);
+  // The compact layout message (version 3): 03 00 <size, 2 bytes> <the 32 bytes of data>.
+  std::string bytes = ReadFile(path);
+  const std::string data(reinterpret_cast<const char*>(depth.data()), depth.size() * sizeof(float));
+  const size_t at = bytes.find(std::string("\x03\x00\x20\x00", 4) + data);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bytes.find(data, at + 5), std::string::npos);  // one copy: the patch is the dataset's
+  bytes[at + 2] = 0;
+  WriteFileAtomic(path, bytes);
+  const std::string message = ErrorOf([&] { OpenDataset(Options("nyu-h5", root, "train"))->Get(0); });
+  EXPECT_NE(message.find("00001.h5: dataset 'depth' stores 0 bytes for 8 values of 4 bytes (truncated or corrupt?)"),
+            std::string::npos)
       << message;
 }
 
