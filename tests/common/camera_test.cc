@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "common/check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 TEST(PinholeCamera, ProjectUnprojectRoundTrip) {
   const PinholeCamera camera(518.8, 519.4, 325.6, 253.7, 640, 480);
@@ -43,7 +46,7 @@ TEST(PinholeCamera, CropShiftsThePrincipalPoint) {
   EXPECT_DOUBLE_EQ(crop.cy(), 120.8);
   const Eigen::Vector3d point(0.1, 0.2, 1.5);
   EXPECT_LT((crop.Project(point) - (camera.Project(point) - Eigen::Vector2d(8, 6))).norm(), 1e-9);
-  EXPECT_THROW(camera.Cropped(100, 0, 304, 228), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { camera.Cropped(100, 0, 304, 228); }, "crop (100, 0, 304×228) of a 320×240 image"));
 }
 
 TEST(PinholeCamera, ContainsUsesPixelCentres) {
@@ -63,8 +66,9 @@ TEST(PinholeCamera, TextRoundTripAndErrors) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("intrinsics.txt"), std::string::npos);
   }
-  EXPECT_THROW(PinholeCamera::FromString("-5 5 1 1 10 10", "x"), Error);
-  EXPECT_THROW(PinholeCamera(0, 1, 0, 0, 10, 10), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { PinholeCamera::FromString("-5 5 1 1 10 10", "x"); },
+                              "x: expected intrinsics 'fx fy cx cy width height', got '-5 5 1 1 10 10'"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { PinholeCamera(0, 1, 0, 0, 10, 10); }, "camera: fx = 0 (must be finite and > 0)"));
 }
 
 }  // namespace

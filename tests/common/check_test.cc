@@ -2,17 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_support.h"
+
 namespace bbc {
 namespace {
 
-std::string MessageOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing_support::ErrorOf;
 
 TEST(Check, PassingChecksDoNotThrow) {
   EXPECT_NO_THROW(BBC_CHECK(1 + 1 == 2) << "never");
@@ -23,7 +18,7 @@ TEST(Check, PassingChecksDoNotThrow) {
 
 TEST(Check, FailureCarriesExpressionValuesAndUserText) {
   const int bases = 3, num_bases = 4;
-  const std::string message = MessageOf([&] { BBC_CHECK_EQ(bases, num_bases) << "keyframe " << 7; });
+  const std::string message = ErrorOf([&] { BBC_CHECK_EQ(bases, num_bases) << "keyframe " << 7; });
   EXPECT_NE(message.find("bases == num_bases"), std::string::npos) << message;
   EXPECT_NE(message.find("(3 vs. 4)"), std::string::npos) << message;
   EXPECT_NE(message.find("keyframe 7"), std::string::npos) << message;
@@ -35,20 +30,19 @@ TEST(Check, MixedSignComparisonsCompareValues) {
   const size_t big = 5;
   // A naive int/size_t comparison would convert -1 to a huge unsigned value.
   EXPECT_NO_THROW(BBC_CHECK_LT(negative, big));
-  EXPECT_FALSE(MessageOf([&] { BBC_CHECK_GT(negative, big); }).empty());
-  EXPECT_FALSE(MessageOf([&] { BBC_CHECK_EQ(negative, static_cast<unsigned>(-1)); }).empty());
+  EXPECT_FALSE(ErrorOf([&] { BBC_CHECK_GT(negative, big); }).empty());
+  EXPECT_FALSE(ErrorOf([&] { BBC_CHECK_EQ(negative, static_cast<unsigned>(-1)); }).empty());
 }
 
 TEST(Check, EveryComparisonFailsWhenItShould) {
-  EXPECT_FALSE(MessageOf([] { BBC_CHECK_NE(2, 2); }).empty());
-  EXPECT_FALSE(MessageOf([] { BBC_CHECK_LE(3, 2); }).empty());
-  EXPECT_FALSE(MessageOf([] { BBC_CHECK_GE(1.0, 2.0); }).empty());
-  EXPECT_FALSE(MessageOf([] { BBC_CHECK(false); }).empty());
+  EXPECT_FALSE(ErrorOf([] { BBC_CHECK_NE(2, 2); }).empty());
+  EXPECT_FALSE(ErrorOf([] { BBC_CHECK_LE(3, 2); }).empty());
+  EXPECT_FALSE(ErrorOf([] { BBC_CHECK_GE(1.0, 2.0); }).empty());
+  EXPECT_FALSE(ErrorOf([] { BBC_CHECK(false); }).empty());
 }
 
 TEST(Check, ThrowMacroGivesTheBareMessage) {
-  EXPECT_EQ(MessageOf([] { BBC_THROW() << "file.h5: missing dataset 'rgb'"; }),
-            "file.h5: missing dataset 'rgb'");
+  EXPECT_EQ(ErrorOf([] { BBC_THROW() << "file.h5: missing dataset 'rgb'"; }), "file.h5: missing dataset 'rgb'");
 }
 
 

@@ -6,9 +6,12 @@
 #include <random>
 
 #include "common/check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 cv::Mat RandomPoints(cv::Size size, int count, uint32_t seed, double (*depth)(int, int)) {
   std::mt19937 rng(seed);
@@ -77,9 +80,12 @@ TEST(DepthFill, LinearReproducesAPlaneInsideTheHullAndIsNearestOutside) {
 }
 
 TEST(DepthFill, RefusesAnEmptyMapAndWrongTypes) {
-  EXPECT_THROW(FillSparseDepth(cv::Mat(10, 10, CV_32F, cv::Scalar(0)), FillKind::kLinear), Error);
-  EXPECT_THROW(FillSparseDepth(cv::Mat(10, 10, CV_8U, cv::Scalar(1)), FillKind::kNearest), Error);
-  EXPECT_THROW(ParseFillKind("cubic", "eval.baselines"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FillSparseDepth(cv::Mat(10, 10, CV_32F, cv::Scalar(0)), FillKind::kLinear); },
+                              "sparse depth fill: the 10×10 map has no point"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FillSparseDepth(cv::Mat(10, 10, CV_8U, cv::Scalar(1)), FillKind::kNearest); },
+                              "sparse depth fill: expected a CV_32FC1 map"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { ParseFillKind("cubic", "eval.baselines"); },
+                              "eval.baselines = 'cubic': must be nearest or linear"));
   EXPECT_EQ(ParseFillKind("linear"), FillKind::kLinear);
 }
 

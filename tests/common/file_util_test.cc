@@ -17,6 +17,8 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
+using testing_support::ThrowsErrorWith;
+
 std::string Fresh(const std::string& name) { return testing_support::FreshDir("file_util_" + name, false); }
 
 TEST(WriteFileAtomic, WritesAndLeavesNoTemporary) {
@@ -26,8 +28,10 @@ TEST(WriteFileAtomic, WritesAndLeavesNoTemporary) {
   WriteFileAtomic(folder + "/a.txt", "second");
   EXPECT_EQ(ReadFile(folder + "/a.txt"), "second");
   EXPECT_EQ(testing_support::CountEntries(folder), 1u);
-  EXPECT_THROW(WriteFileAtomic(folder + "/missing/b.txt", "x"), Error);
-  EXPECT_THROW(ReadFile(folder + "/nothing.txt"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { WriteFileAtomic(folder + "/missing/b.txt", "x"); },
+                              "missing/b.txt: cannot write: folder '"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadFile(folder + "/nothing.txt"); },
+                              "nothing.txt: cannot open: No such file or directory"));
 }
 
 // A pid no process has on this host (for leftovers of a "killed" run).
@@ -69,7 +73,8 @@ TEST(Leftovers, OfDeadProcessesAreRemovedOrRestored) {
   // Not committed: the restored output stays.
   EXPECT_EQ(ReadFile(out + "/result.txt"), "days of work");
   // Without replace the restored output is "exists", as any other.
-  EXPECT_THROW(StagingDir(out, false), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { StagingDir(out, false); }, "run: output folder exists (use --overwrite to replace it)"));
   EXPECT_EQ(RemoveStaleLeftovers(folder, ".a.txt.tmp-"), 0);
 }
 
@@ -109,7 +114,8 @@ TEST(StagingDir, CommitReplacesOnlyWhenAllowed) {
     staging.Commit();
   }
   EXPECT_EQ(ReadFile(out + "/a.txt"), "a");
-  EXPECT_THROW(StagingDir(out, false), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { StagingDir(out, false); }, "out: output folder exists (use --overwrite to replace it)"));
   {
     StagingDir staging(out, true);
     WriteFileAtomic(staging.path() + "/b.txt", "b");

@@ -1,16 +1,18 @@
 #include "common/image_io.h"
 
 #include <gtest/gtest.h>
-
 #include <zlib.h>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/check.h"
 #include "common/file_util.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 cv::Mat RampDepth() {
   cv::Mat depth(48, 64, CV_32F);
@@ -45,7 +47,9 @@ TEST(DepthPng, RoundTripWithinHalfAStep) {
 TEST(DepthPng, RejectsUnstorableDepths) {
   cv::Mat depth = RampDepth();
   depth.at<float>(1, 1) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(WriteDepthPng(testing::TempDir() + "/nan.png", depth, 1000), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { WriteDepthPng(testing::TempDir() + "/nan.png", depth, 1000); },
+      "nan.png: depth nan m at pixel (1, 1) cannot be stored as uint16 with scale 1000 (range 0 … 65.535 m)"));
   depth = RampDepth();
   depth.at<float>(1, 1) = 14.0f;  // > 65535 / 5000
   try {
@@ -59,7 +63,8 @@ TEST(DepthPng, RejectsUnstorableDepths) {
 TEST(DepthPng, ReadErrorsNameTheFile) {
   const std::string dir = testing::TempDir();
   WriteFileAtomic(dir + "/corrupt.png", "\x89PNG\r\n\x1a\n garbage");
-  EXPECT_THROW(ReadDepthPng(dir + "/corrupt.png", 1000), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadDepthPng(dir + "/corrupt.png", 1000); },
+                              "corrupt.png: truncated PNG (ends before its IEND chunk)"));
   WriteImage(dir + "/color8.png", cv::Mat(8, 8, CV_8UC3, cv::Scalar(1, 2, 3)));
   try {
     ReadDepthPng(dir + "/color8.png", 1000);
@@ -69,7 +74,8 @@ TEST(DepthPng, ReadErrorsNameTheFile) {
               std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(ReadDepthPng(dir + "/missing.png", 1000), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadDepthPng(dir + "/missing.png", 1000); },
+                              "missing.png: cannot open: No such file or directory"));
 }
 
 TEST(Colorize, InvalidIsBlackAndRangeMatters) {

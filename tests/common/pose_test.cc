@@ -6,9 +6,12 @@
 #include <fstream>
 
 #include "common/check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 Pose RandomPose(int k) {
   const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3 + k, Eigen::Vector3d(1, k, 2).normalized()));
@@ -35,13 +38,13 @@ TEST(Pose, MatrixRoundTripAndValidation) {
   EXPECT_TRUE(Pose::FromMatrix(pose.ToMatrix()).IsApprox(pose, 1e-12));
   Eigen::Matrix4d scaled = pose.ToMatrix();
   scaled.topLeftCorner<3, 3>() *= 1.1;
-  EXPECT_THROW(Pose::FromMatrix(scaled), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { Pose::FromMatrix(scaled); }, "not a rigid transform"));
   Eigen::Matrix4d mirrored = Eigen::Matrix4d::Identity();
   mirrored(0, 0) = -1;
-  EXPECT_THROW(Pose::FromMatrix(mirrored), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { Pose::FromMatrix(mirrored); }, "not a rigid transform"));
   Eigen::Matrix4d infinite = Eigen::Matrix4d::Identity();
   infinite(0, 3) = -std::numeric_limits<double>::infinity();
-  EXPECT_THROW(Pose::FromMatrix(infinite), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { Pose::FromMatrix(infinite); }, "not a rigid transform"));
 }
 
 TEST(Pose, TumLineHoldsCameraToWorld) {
@@ -79,8 +82,10 @@ TEST(Pose, TumFilesSkipCommentsAndNameBadLines) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("tum_test.txt:5"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(FromTumLine("0 0 0 0 0 0 0 0", "zero quaternion"), Error);
-  EXPECT_THROW(ReadTumTrajectory(testing::TempDir() + "/missing.txt"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FromTumLine("0 0 0 0 0 0 0 0", "zero quaternion"); },
+                              "zero quaternion: quaternion norm 0 is not 1"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadTumTrajectory(testing::TempDir() + "/missing.txt"); },
+                              "missing.txt: cannot open trajectory file"));
 }
 
 TEST(Pose, InterpolationBetweenNeighboursOrNearestWithinTolerance) {

@@ -8,11 +8,14 @@
 #include "common/file_util.h"
 #include "data/sample.h"
 #include "data/synth_dataset.h"
+#include "tests/test_support.h"
 
 namespace fs = std::filesystem;
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 std::string MakeNative(const std::string& name, int seed) {
   const std::string out = testing::TempDir() + "/fast_cache_" + name;
@@ -61,10 +64,12 @@ TEST(FastCache, StoresTheCornersAndChecksTheIdentity) {
     EXPECT_NE(m.find("fast.h5: FAST cache made for dataset '" + dataset->Identity()), std::string::npos) << m;
     EXPECT_NE(m.find(other->Identity()), std::string::npos) << m;
   }
-  EXPECT_THROW((void)FastCache(cache_path, *Open(root, "train")), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FastCache(cache_path, *Open(root, "train")); },
+                              "fast.h5: FAST cache made for dataset 'native:4:"));
   WriteFileAtomic(root + "/corrupt.h5", "garbage");
-  EXPECT_THROW((void)FastCache(root + "/corrupt.h5", *dataset), Error);
-  EXPECT_THROW((void)FastCache(root + "/missing.h5", *dataset), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FastCache(root + "/corrupt.h5", *dataset); },
+                              "corrupt.h5: not an HDF5 file (or truncated/corrupt)"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FastCache(root + "/missing.h5", *dataset); }, "missing.h5: cannot open"));
 }
 
 TEST(MakeSample, UsesTheCacheThroughAugmentation) {

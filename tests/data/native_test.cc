@@ -7,11 +7,14 @@
 #include "common/check.h"
 #include "common/file_util.h"
 #include "data/synth_dataset.h"
+#include "tests/test_support.h"
 
 namespace fs = std::filesystem;
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 // A fresh native dataset in `out`, written by the synthetic world.
 synth::SynthOptions WriteNative(const std::string& out, int scenes, int frames, int width, int height) {
@@ -58,7 +61,9 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
     EXPECT_NE(std::string(e.what()).find("dataset.json"), std::string::npos);
   }
   d.kind = "kinect";
-  EXPECT_THROW(OpenDataset(d), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { OpenDataset(d); },
+      "data.kind = 'kinect': must be one of native, nyu-mat, nyu-h5, scannet-sens, scannet-frames, tum, euroc"));
 
   // A poses.txt shorter than the images: an error naming it, not fewer frames.
   d.kind = "native";

@@ -23,17 +23,10 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
-std::string Fresh(const std::string& name) { return testing_support::FreshDir("scannet_" + name, true); }
+using testing_support::ErrorOf;
+using testing_support::ThrowsErrorWith;
 
-template <class Fn>
-std::string ErrorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Fresh(const std::string& name) { return testing_support::FreshDir("scannet_" + name, true); }
 
 #define EXPECT_ERROR_NAMES(statement, text) \
   EXPECT_NE(ErrorOf([&] { statement; }).find(text), std::string::npos) << ErrorOf([&] { statement; })
@@ -153,7 +146,8 @@ TEST(ScanNet, ScansRootAndOfficialListOpenSeveralScans) {
   }
   DatasetOptions empty = At(out);
   empty.kind = "scannet-sens";
-  EXPECT_THROW(OpenDataset(empty), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { OpenDataset(empty); },
+                              "scannet_scans_root: no ScanNet scan (sceneXXXX_XX/sceneXXXX_XX.sens) in the folder"));
 }
 
 TEST(ScanNet, FramesRoundTrip) {

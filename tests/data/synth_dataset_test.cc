@@ -20,6 +20,8 @@ namespace fs = std::filesystem;
 namespace bbc::synth {
 namespace {
 
+using testing_support::ThrowsErrorWith;
+
 SynthOptions Small() {
   SynthOptions o;
   o.scenes = 2;
@@ -107,7 +109,8 @@ TEST(SynthDataset, ExistingOutputIsKeptUnlessOverwriting) {
   const std::string out = Fresh("existing");
   CreateDirectories(out);
   WriteFileAtomic(out + "/keep.txt", "mine");
-  EXPECT_THROW(WriteSynthDataset(Small(), out, false), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { WriteSynthDataset(Small(), out, false); },
+                              "synth_dataset_existing: output folder exists (use --overwrite to replace it)"));
   EXPECT_EQ(ReadFile(out + "/keep.txt"), "mine");
   SynthOptions bad = Small();
   bad.width = -3;

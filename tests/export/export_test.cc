@@ -22,6 +22,8 @@
 namespace bbc {
 namespace {
 
+using testing_support::ThrowsErrorWith;
+
 using testing_support::FreshDir;
 
 ProjectConfig Config(const std::string& name, const std::vector<std::string>& overrides = {}) {
@@ -296,13 +298,17 @@ TEST(Export, BadInputsGiveClearErrors) {
   ExportModel(net, "", "onnx", dir);
   auto p = Predictor::Open(dir + "/model.onnx");
   const cv::Mat gray = TestImage(48, 64);
-  EXPECT_THROW(p->Predict(gray, TestSparse(32, 64)), Error);                    // size mismatch
-  EXPECT_THROW(p->Predict(cv::Mat(), cv::Mat()), Error);                        // empty
-  EXPECT_THROW(p->Predict(cv::Mat(48, 64, CV_8UC3), TestSparse(48, 64)), Error);  // colour
-  EXPECT_THROW(p->Predict(gray, cv::Mat(48, 64, CV_32FC1, cv::Scalar(0))), Error);  // no point
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, TestSparse(32, 64)); },
+                              "Predict: sparse depth 64x32 does not match the image 64x48"));       // size mismatch
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(cv::Mat(), cv::Mat()); }, "Predict: empty image"));  // empty
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(cv::Mat(48, 64, CV_8UC3), TestSparse(48, 64)); },
+                              "Predict: the image must be single-channel 8-bit or float grey, got type 16"));  // colour
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, cv::Mat(48, 64, CV_32FC1, cv::Scalar(0))); },
+                              "Predict: the sparse depth has no points"));  // no point
   cv::Mat nan_sparse = TestSparse(48, 64);
   nan_sparse.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(p->Predict(gray, nan_sparse), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, nan_sparse); },
+                              "Predict: sparse depth at (4, 3) is nan (must be finite and >= 0, 0 = none)"));
   // Larger than kMaxPredictSide: a message before OpenCV DNN's overflow.
   try {
     p->Predict(TestImage(16, kMaxPredictSide + 16), TestSparse(16, kMaxPredictSide + 16));
@@ -311,7 +317,9 @@ TEST(Export, BadInputsGiveClearErrors) {
     EXPECT_NE(std::string(e.what()).find("larger than 4096 px on a side"), std::string::npos) << e.what();
   }
   const BasisDepth ok = p->Predict(gray, TestSparse(48, 64));
-  EXPECT_THROW(FitWeights(ok, {}), Error);  // zero sparse points
+  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(ok, {}); },
+                              "FitWeights: no usable sparse depth point (0 given, 0 outside the image, invalid or "
+                              "below the confidence threshold)"));  // zero sparse points
 }
 
 TEST(Export, TorchScriptLoadsInPyTorch) {

@@ -17,9 +17,12 @@
 #include <string>
 
 #include "common/check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 constexpr int kWidth = 160, kHeight = 120;
 
@@ -183,8 +186,9 @@ TEST(FeatureTrackerTest, BlankImageHasNoCornersAndLowContrastLowersTheThreshold)
 
 TEST(FeatureTrackerTest, BadInputsThrow) {
   FeatureTracker tracker{TrackerOptions()};
-  EXPECT_THROW(tracker.Track(cv::Mat()), Error);
-  EXPECT_THROW(tracker.Track(cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar(0, 0, 0))), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { tracker.Track(cv::Mat()); }, "feature tracker: empty image"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { tracker.Track(cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar(0, 0, 0))); },
+                              "feature tracker: image type CV_8UC3, CV_8UC1 needed"));
   tracker.Track(Texture(5));
   tracker.Detect();
   try {

@@ -20,9 +20,13 @@
 #include "common/check.h"
 #include "common/trajectory_metrics.h"
 #include "synth/world.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ErrorOf;
+using testing_support::ThrowsErrorWith;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -107,15 +111,6 @@ FrontendOptions Small(const std::string& mode) {
   o.tracker.fast_threshold = 10;
   o.ransac_px = 1.0;
   return o;
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST_F(OdometryTest, RgbdPosesMatchTheGroundTruth) {
@@ -214,7 +209,7 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
       EXPECT_LE((clip.camera.Project(c) - uv).norm(), 2 * options.ransac_px + 1e-9);
     }
   }
-  EXPECT_THROW(odometry.KeyframePose(kf.back() + 1), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { odometry.KeyframePose(kf.back() + 1); }, "front end: frame 113 is not a keyframe"));
 }
 
 TEST_F(OdometryTest, GtPoseTriangulatesPointsOnTheSurface) {

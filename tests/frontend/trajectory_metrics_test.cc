@@ -13,9 +13,12 @@
 #include <vector>
 
 #include "common/check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
@@ -108,15 +111,20 @@ TEST(UmeyamaTest, ReflectionGivesTheBestProperRotation) {
 
 TEST(UmeyamaTest, TooFewOrMismatchedPointsThrow) {
   const std::vector<Eigen::Vector3d> two = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0)};
-  EXPECT_THROW(Umeyama(two, two, true), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { Umeyama(two, two, true); }, "trajectory alignment: 2 positions, at least 3 needed"));
   const std::vector<Eigen::Vector3d> three = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
                                               Eigen::Vector3d(0, 1, 0)};
   EXPECT_NO_THROW(Umeyama(three, three, true));
-  EXPECT_THROW(Umeyama(three, two, false), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { Umeyama(three, two, false); },
+      "trajectory alignment: 3 estimated and 2 ground-truth positions (they must correspond one to one)"));
   const std::vector<Eigen::Vector3d> same(4, Eigen::Vector3d(1, 2, 3));
-  EXPECT_THROW(Umeyama(same, std::vector<Eigen::Vector3d>(4, Eigen::Vector3d::Zero()), true), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { Umeyama(same, std::vector<Eigen::Vector3d>(4, Eigen::Vector3d::Zero()), true); },
+                              "trajectory alignment: the estimated positions all coincide (no motion to align)"));
   const std::vector<Pose> poses(2, Pose::Identity());
-  EXPECT_THROW(ComputeApe(poses, poses, false), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { ComputeApe(poses, poses, false); },
+                              "trajectory alignment: 2 positions, at least 3 needed"));
 }
 
 // Ground-truth centres on the corners of the cube [−1, 1]³ in Gray-code order (each step 2 m),

@@ -4,6 +4,8 @@
 // optimization beats the single-frame fit, the mesh matches the ground truth; and bad input
 // gives one error line and leaves nothing behind.
 
+#include "mapping/pipeline.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,10 +22,13 @@
 #include "common/pose.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
-#include "mapping/pipeline.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ErrorOf;
+using testing_support::ThrowsErrorWith;
 
 namespace fs = std::filesystem;
 constexpr double kPi = 3.14159265358979323846;
@@ -141,7 +146,8 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   EXPECT_NE(s.table.find("linear fill"), std::string::npos);
   EXPECT_NE(s.table.find("nearest fill"), std::string::npos);
   // An existing output is kept unless overwrite is asked for.
-  EXPECT_THROW(RunSlam(MakeRun(*sequence, out), options), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { RunSlam(MakeRun(*sequence, out), options); },
+                              "out: output folder exists (use --overwrite to replace it)"));
   EXPECT_TRUE(fs::is_regular_file(out + "/report.html"));
 
   // report.html in a real headless browser (Debian's chromium, scripts/packages.txt): the
@@ -236,15 +242,6 @@ class BlankSequence : public Dataset {
  private:
   size_t n_;
 };
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
   const std::string root = TempDir("bad");

@@ -15,6 +15,9 @@
 namespace bbc {
 namespace {
 
+using testing_support::ErrorOf;
+using testing_support::ThrowsErrorWith;
+
 namespace fs = std::filesystem;
 using testing_support::CountEntries;
 using testing_support::FreshDir;
@@ -52,16 +55,6 @@ Mesh Merge(Mesh a, const Mesh& b) {
   a.colors.insert(a.colors.end(), b.colors.begin(), b.colors.end());
   for (const Eigen::Vector3i& t : b.triangles) a.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
   return a;
-}
-
-template <class F>
-std::string ErrorOf(F f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no bbc::Error thrown)";
 }
 
 const PinholeCamera kCamera(60.0, 60.0, 39.5, 29.5, 80, 60);
@@ -145,10 +138,12 @@ TEST(MeshIoTest, WriteToMissingFolderThrowsAndLeavesNothing) {
 
 TEST(MeshIoTest, WriteRejectsBadMeshes) {
   const std::string dir = FreshDir("mesh_io_bad_mesh");
-  EXPECT_THROW(WriteMesh(dir + "/empty.ply", Mesh{}), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { WriteMesh(dir + "/empty.ply", Mesh{}); },
+                              "empty.ply: refusing to write a mesh without triangles"));
   Mesh bad = Grid(0, 1, 0, 1, 0, 1);
   bad.triangles.emplace_back(0, 1, 99);
-  EXPECT_THROW(WriteMesh(dir + "/bad.ply", bad), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { WriteMesh(dir + "/bad.ply", bad); },
+                              "bad.ply: triangle ( 0  1 99) indexes past 4 vertices"));
   EXPECT_EQ(CountEntries(dir), 0u);
 }
 
@@ -219,11 +214,11 @@ TEST(CompareMeshesTest, LargerGroundTruthLowersRecallNotPrecision) {
 
 TEST(CompareMeshesTest, EmptyOrInvisibleThrows) {
   const Mesh square = Grid(0, 1, 0, 1, 0.0, 1);
-  EXPECT_THROW(CompareMeshes(Mesh{}, square), Error);
-  EXPECT_THROW(CompareMeshes(square, Mesh{}), Error);
-  EXPECT_THROW(CompareMeshes(square, square, 0.05, 1000, 0,
-                             [](const Eigen::Vector3d&) { return false; }),
-               Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { CompareMeshes(Mesh{}, square); }, "CompareMeshes: the estimated mesh is empty"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { CompareMeshes(square, Mesh{}); }, "CompareMeshes: the ground-truth mesh is empty"));
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { CompareMeshes(square, square, 0.05, 1000, 0, [](const Eigen::Vector3d&) { return false; }); },
+      "CompareMeshes: no ground-truth sample is visible"));
 }
 
 // ---------------------------------------------------------------------------------- fusion
@@ -313,12 +308,16 @@ TEST(TsdfFusionTest, BadInputsThrow) {
   TsdfFusion fusion(FusionOptions{});
   const cv::Mat image(60, 80, CV_8UC3, cv::Scalar(0, 0, 0));
   const cv::Mat depth(60, 80, CV_32F, cv::Scalar(1.0f));
-  EXPECT_THROW(fusion.Integrate(image, cv::Mat(30, 40, CV_32F, cv::Scalar(1.0f)), kCamera, Pose()),
-               Error);
-  EXPECT_THROW(fusion.Integrate(cv::Mat(60, 80, CV_32FC3), depth, kCamera, Pose()), Error);
-  EXPECT_THROW(fusion.Integrate(image, cv::Mat(60, 80, CV_16U, cv::Scalar(1000)), kCamera, Pose()),
-               Error);
-  EXPECT_THROW(fusion.Integrate(image, depth, kCamera.Resized(40, 30), Pose()), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { fusion.Integrate(image, cv::Mat(30, 40, CV_32F, cv::Scalar(1.0f)), kCamera, Pose()); },
+                      "TsdfFusion::Integrate: image 80x60 but depth 40x30"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { fusion.Integrate(cv::Mat(60, 80, CV_32FC3), depth, kCamera, Pose()); },
+                              "TsdfFusion::Integrate: image must be CV_8UC3 (BGR) or CV_8UC1"));
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { fusion.Integrate(image, cv::Mat(60, 80, CV_16U, cv::Scalar(1000)), kCamera, Pose()); },
+                      "TsdfFusion::Integrate: depth must be a non-empty CV_32F image"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { fusion.Integrate(image, depth, kCamera.Resized(40, 30), Pose()); },
+                              "TsdfFusion::Integrate: camera 40x30 but depth 80x60"));
   EXPECT_EQ(fusion.integrated(), 0);
 
   FusionOptions bad;
@@ -459,7 +458,8 @@ TEST(OverviewPoseTest, FramesTheWholeMeshFromAbove) {
     const cv::Mat image = RenderMesh(mesh, kCamera, T_cam_world);
     EXPECT_GT(cv::countNonZero(image.reshape(1) != 255), 500);
   }
-  EXPECT_THROW(OverviewPose(Mesh{}, kCamera, Eigen::Vector3d::UnitZ()), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { OverviewPose(Mesh{}, kCamera, Eigen::Vector3d::UnitZ()); },
+                              "OverviewPose: the mesh has no vertex"));
 }
 
 }  // namespace

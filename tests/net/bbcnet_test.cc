@@ -4,10 +4,13 @@
 
 #include "common/check.h"
 #include "common/config.h"
+#include "tests/test_support.h"
 #include "train/project_config.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 NetOptions Tiny() {
   ProjectConfig config;
@@ -76,7 +79,7 @@ TEST(BBCNet, BaselineHasNoConfidenceAndBadShapesAreNamed) {
   }
   NetOptions bad = Tiny();
   bad.decoder_channels = {8};
-  EXPECT_THROW(BBCNet{bad}, Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { BBCNet{bad}; }, "net.decoder_channels = 1: needs one width per encoder stage"));
 }
 
 TEST(BBCNet, TheInputFillIsTheLinearFillOfTheSparseMapAndEntersTheBases) {
@@ -90,7 +93,8 @@ TEST(BBCNet, TheInputFillIsTheLinearFillOfTheSparseMapAndEntersTheBases) {
   EXPECT_FLOAT_EQ(fill[0][0][12][30].item<float>(), 4.0f);
   EXPECT_GT(fill[0][0][10][12].item<float>(), 2.0f) << "interpolated between the points";
   EXPECT_EQ(fill[1].abs().max().item<float>(), 0.0f) << "a map without points fills to 0";
-  EXPECT_THROW(InputFill(sparse, "cubic"), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { InputFill(sparse, "cubic"); }, "net.input_fill = 'cubic': must be nearest or linear"));
 
   const torch::Tensor gray = torch::rand({2, 1, 24, 32}) * 255;
   NetOptions plain = Tiny();

@@ -4,12 +4,14 @@
 
 #include <Eigen/Dense>
 
-#include "tests/gradient_check.h"
-
 #include "common/check.h"
+#include "tests/gradient_check.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 FitPoints Points(const torch::Tensor& depths, const torch::Tensor& mask) {
   return {torch::zeros(depths.sizes(), torch::kLong), depths, mask};
@@ -92,7 +94,11 @@ TEST(LeastSquaresFit, GatherAndCombine) {
   const torch::Tensor depth = CombineBases(bases, torch::tensor({{1.0, 0.0, 2.0}, {0.5, 0.5, 0.0}}, torch::kDouble));
   EXPECT_EQ(depth.sizes(), (std::vector<int64_t>{2, 1, 4, 5}));
   EXPECT_FLOAT_EQ(depth[0][0][1][2].item<float>(), bases[0][0][1][2].item<float>() + 2 * bases[0][2][1][2].item<float>());
-  EXPECT_THROW(GatherBases(bases, torch::tensor({{0, 20}, {0, 0}}, torch::kLong)), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] {
+        GatherBases(bases, torch::tensor({{0, 20}, {0, 0}}, torch::kLong));
+      },
+      "fit point index outside the image"));
 }
 
 TEST(LeastSquaresFit, UnderdeterminedIsRidgeOrAClearError) {

@@ -13,9 +13,12 @@
 #include "runtime/inference_worker.h"
 #include "runtime/sparse_text.h"
 #include "tests/support/bases.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 // Bases 1, x/W, y/H and a smooth bump: any depth of that span is representable; with
 // `confidence`, the left half is unconfident.
@@ -57,7 +60,7 @@ TEST(BasisDepth, FitRecoversWeightsAndDepth) {
   EXPECT_LT((fit.weights - w).norm(), 1e-4);
   EXPECT_LT(fit.rms, 1e-4);
   EXPECT_LT(cv::norm(bd.Depth(fit.weights), depth, cv::NORM_INF), 1e-3);
-  EXPECT_THROW(bd.Depth(Eigen::VectorXd(3)), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { bd.Depth(Eigen::VectorXd(3)); }, "BasisDepth::Depth: one weight per basis"));
 }
 
 TEST(BasisDepth, HuberResistsOutliers) {
@@ -94,8 +97,15 @@ TEST(BasisDepth, ConfidenceGatingDropsPoints) {
 
 TEST(BasisDepth, DegenerateFitsAreCleanErrorsOrFinite) {
   const BasisDepth bd = MakeBases(32, 24, false);
-  EXPECT_THROW(FitWeights(bd, {}), Error);
-  EXPECT_THROW(FitWeights(bd, {{-5, 3, 1.0f}, {4, 4, std::nanf("")}, {5, 5, 0.0f}}), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(bd, {}); },
+                              "FitWeights: no usable sparse depth point (0 given, 0 outside the image, invalid or "
+                              "below the confidence threshold)"));
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] {
+        FitWeights(bd, {{-5, 3, 1.0f}, {4, 4, std::nanf("")}, {5, 5, 0.0f}});
+      },
+      "FitWeights: no usable sparse depth point (3 given, 3 outside the image, invalid or below the confidence "
+      "threshold)"));
   // Fewer points than bases: the ridge solution, finite.
   const WeightFit few = FitWeights(bd, {{10, 10, 2.0f}, {20, 12, 2.5f}});
   EXPECT_TRUE(few.weights.allFinite());
@@ -154,7 +164,8 @@ TEST(InferenceWorker, ThousandSubmissionsInAnyCollectionOrder) {
     ASSERT_EQ(r.bases[0].at<float>(5, 9), static_cast<float>(id % 200 + 20));
   }
   EXPECT_EQ(worker.Outstanding(), 0u);
-  EXPECT_THROW(worker.Wait(5), Error);  // already collected
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker.Wait(5); },
+                              "InferenceWorker: unknown or already collected keyframe 5"));  // already collected
 }
 
 TEST(InferenceWorker, ErrorsReachTheCallerAndTheWorkerGoesOn) {
@@ -163,12 +174,13 @@ TEST(InferenceWorker, ErrorsReachTheCallerAndTheWorkerGoesOn) {
   worker.Submit(1, Gray(13), Sparse());
   worker.Submit(2, Gray(40), Sparse());
   worker.Submit(3, Gray(40), cv::Mat(6, 10, CV_32FC1, cv::Scalar(0)));  // no point: Predict refuses
-  EXPECT_THROW(worker.Wait(1), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker.Wait(1); }, "fake failure"));
   EXPECT_EQ(worker.Wait(2).bases[0].at<float>(0, 0), 40.0f);
-  EXPECT_THROW(worker.Wait(3), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker.Wait(3); }, "Predict: the sparse depth has no points"));
   // A collected id may be used again; a pending one may not.
   worker.Submit(2, Gray(41), Sparse());
-  EXPECT_THROW(worker.Submit(2, Gray(42), Sparse()), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker.Submit(2, Gray(42), Sparse()); },
+                              "InferenceWorker: keyframe 2 is already submitted"));
   EXPECT_EQ(worker.Wait(2).bases[0].at<float>(0, 0), 41.0f);
 }
 
@@ -180,13 +192,15 @@ TEST(InferenceWorker, BoundedQueueDuplicateIdsAndShutdown) {
   EXPECT_TRUE(worker->TrySubmit(1, Gray(30), Sparse()));
   EXPECT_TRUE(worker->TrySubmit(2, Gray(30), Sparse()));
   EXPECT_FALSE(worker->TrySubmit(3, Gray(30), Sparse()));  // full
-  EXPECT_THROW(worker->Submit(1, Gray(30), Sparse()), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker->Submit(1, Gray(30), Sparse()); },
+                              "InferenceWorker: keyframe 1 is already submitted"));
   EXPECT_FALSE(worker->Poll(2).has_value());
   worker->Shutdown();  // 0 finishes; 1 and 2 are dropped
   EXPECT_NO_THROW(worker->Wait(0));
-  EXPECT_THROW(worker->Wait(1), Error);
-  EXPECT_THROW(worker->Wait(2), Error);
-  EXPECT_THROW(worker->Submit(9, Gray(30), Sparse()), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker->Wait(1); }, "InferenceWorker: shut down before keyframe 1 ran"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { worker->Wait(2); }, "InferenceWorker: shut down before keyframe 2 ran"));
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { worker->Submit(9, Gray(30), Sparse()); }, "InferenceWorker: Submit after Shutdown"));
   worker.reset();  // a second shutdown in the destructor is harmless
 }
 
@@ -212,7 +226,8 @@ TEST(SparseText, ReadsPointsAndNamesTheBadLine) {
   EXPECT_EQ(error_of("nan 2 1\n"), "p.txt:1: expected 'u v depth', got 'nan 2 1'");
   EXPECT_EQ(error_of("1 2 1e999\n"), "p.txt:1: expected 'u v depth', got '1 2 1e999'");
   EXPECT_EQ(error_of(std::string("1 2\0 3\n", 7)), "p.txt:1: expected 'u v depth', got '1 2\\x00 3'");
-  EXPECT_THROW(ReadSparseText(testing::TempDir() + "/no_such_points.txt"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadSparseText(testing::TempDir() + "/no_such_points.txt"); },
+                              "no_such_points.txt: cannot open sparse point file"));
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 // result by under 5 %, the marginal prior is well-formed, degenerate inputs give clean
 // statuses and finite values, and the reprojection factor's Jacobians match numeric ones.
 
+#include "slam/optimizer.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -18,16 +20,18 @@
 #include "common/camera.h"
 #include "common/check.h"
 #include "common/pose.h"
+#include "runtime/basis_depth.h"
+#include "slam/pose_manifold.h"
 #include "synth/gt_bases.h"
 #include "synth/render.h"
 #include "synth/scene.h"
-#include "runtime/basis_depth.h"
-#include "slam/optimizer.h"
 #include "tests/support/jacobians.h"
-#include "slam/pose_manifold.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 constexpr int kWidth = 80, kHeight = 60;
 constexpr double kPi = 3.14159265358979323846;
@@ -528,7 +532,9 @@ TEST(DepthWeightOptimizer, MarginalPriorCoversTheWindow) {
   EXPECT_EQ(prior.tangent_size(), 4 * (kPoseTangentSize + 4) + 3 * point_blocks);
   // The prior knows points by their index: a point list that drops them is refused, one that
   // keeps them (and adds more) is taken.
-  EXPECT_THROW(optimizer.SetMapPoints({}), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { optimizer.SetMapPoints({}); },
+      "SetMapPoints: 0 points, but the marginal prior refers to point 35 (keep earlier points at their indices)"));
   std::vector<MapPoint> more = points;
   more.push_back(points.front());
   EXPECT_NO_THROW(optimizer.SetMapPoints(more));
@@ -652,7 +658,8 @@ TEST(DepthWeightOptimizerDegenerate, BadOptionsAndKeyframesThrow) {
   EXPECT_EQ(options.Validate(), "");
   options.window = 1;
   EXPECT_EQ(options.Validate(), "window = 1: must be >= 2");
-  EXPECT_THROW(DepthWeightOptimizer{options}, Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { DepthWeightOptimizer{options}; }, "DepthWeightOptimizer: window = 1: must be >= 2"));
   options = OptimizerOptions();
   options.robust_loss = "tukey";
   EXPECT_NE(options.Validate().find("robust_loss"), std::string::npos);
@@ -676,11 +683,12 @@ TEST(DepthWeightOptimizerDegenerate, BadOptionsAndKeyframesThrow) {
   DepthWeightOptimizer optimizer{OptimizerOptions()};
   Keyframe kf = MakeKeyframe(world, 0, world.views[0].T_cam_world_gt);
   kf.weights = Eigen::Vector3d(1, 0, 0);
-  EXPECT_THROW(optimizer.AddKeyframe(kf), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { optimizer.AddKeyframe(kf); }, "AddKeyframe: keyframe 0 weights"));
   kf = MakeKeyframe(world, 0, world.views[0].T_cam_world_gt);
   optimizer.AddKeyframe(kf);
-  EXPECT_THROW(optimizer.AddKeyframe(kf), Error);  // duplicate id
-  EXPECT_THROW(optimizer.keyframe(5), Error);
+  EXPECT_TRUE(
+      ThrowsErrorWith([&] { optimizer.AddKeyframe(kf); }, "AddKeyframe: duplicate keyframe id 0"));  // duplicate id
+  EXPECT_TRUE(ThrowsErrorWith([&] { optimizer.keyframe(5); }, "DepthWeightOptimizer: no keyframe 5"));
 }
 
 // ---- ReprojectionFactor ----

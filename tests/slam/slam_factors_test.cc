@@ -4,12 +4,12 @@
 // Schur complement's factorization, and a linear problem whose reduced solve equals the
 // joint one).
 
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
-#include <ceres/ceres.h>
-#include <ceres/gradient_checker.h>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -24,9 +24,12 @@
 #include "slam/pose_manifold.h"
 #include "tests/support/bases.h"
 #include "tests/support/jacobians.h"
+#include "tests/test_support.h"
 
 namespace bbc {
 namespace {
+
+using testing_support::ThrowsErrorWith;
 
 using testing_support::Blocks;
 using testing_support::Evaluate;
@@ -339,12 +342,15 @@ TEST(SparseDepthWeightFactor, DegenerateCasesAreSwitchedOffAndFinite) {
 
 TEST(SparseDepthWeightFactor, ContractsThrow) {
   const BasisDepth bd = MakeBases();
-  EXPECT_THROW(SparseDepthWeightFactor(nullptr, MakeCamera()), Error);
-  EXPECT_THROW(SparseDepthWeightFactor(&bd, PinholeCamera(50, 50, 30, 20, kWidth + 1, kHeight)), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { SparseDepthWeightFactor(nullptr, MakeCamera()); },
+                              "SparseDepthWeightFactor: no BasisDepth"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { SparseDepthWeightFactor(&bd, PinholeCamera(50, 50, 30, 20, kWidth + 1, kHeight)); },
+                              "SparseDepthWeightFactor: camera 65×48 but bases 64×48"));
   DepthFactorOptions bad;
   bad.sigma = 0;
   EXPECT_NE(bad.Validate(), "");
-  EXPECT_THROW(SparseDepthWeightFactor(&bd, MakeCamera(), bad), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { SparseDepthWeightFactor(&bd, MakeCamera(), bad); },
+                              "SparseDepthWeightFactor: sigma = 0: must be > 0"));
   EXPECT_EQ(DepthFactorOptions().Validate(), "");
 }
 
@@ -672,13 +678,19 @@ TEST(RelativeBlockFactors, InfeasibleRowsFailTheEvaluationAndSelectKeepsRows) {
   EXPECT_EQ(picked[2], all[11]);
   const std::unique_ptr<RelativeDepthPairFactor> some_pair = pair.Select({5});
   EXPECT_EQ(Evaluate(*some_pair, rows.blocks)[0], Evaluate(pair, rows.blocks)[5]);
-  EXPECT_THROW(fixed.Select({}), Error);
-  EXPECT_THROW(fixed.Select({20}), Error);
-  EXPECT_THROW(FixedPoseRelativeDepthFactor(rows.bases, Eigen::Matrix3Xd(3, 3), T_j_i, &bd_j, interleaved_j, camera), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { fixed.Select({}); }, "FixedPoseRelativeDepthFactor::Select: no row"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { fixed.Select({20}); }, "FixedPoseRelativeDepthFactor::Select: no row 20"));
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] { FixedPoseRelativeDepthFactor(rows.bases, Eigen::Matrix3Xd(3, 3), T_j_i, &bd_j, interleaved_j, camera); },
+      "FixedPoseRelativeDepthFactor: one ray per row"));
   // Interleaved bases of another prediction (3 bases, not 4).
   BasisDepth three = MakeBases();
   three.bases.pop_back();
-  EXPECT_THROW(RelativeDepthPairFactor(rows.bases, rows.rays, &bd_j, std::make_shared<const InterleavedBases>(three), camera), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] {
+        RelativeDepthPairFactor(rows.bases, rows.rays, &bd_j, std::make_shared<const InterleavedBases>(three), camera);
+      },
+      "RelativeDepthPairFactor: the interleaved bases of frame j do not match its BasisDepth"));
 }
 
 TEST(RelativeBlockFactors, LossPerRowGivesHalfTheSumOfRhoAndItsGradient) {
@@ -749,8 +761,10 @@ TEST(FixedPointsDepthWeightFactor, RowsEqualTheSparseFactor) {
     EXPECT_NEAR(r_fixed[k], r[0], 1e-9) << k;
     EXPECT_LE((J_fixed[0].row(k) - J[2]).cwiseAbs().maxCoeff(), 1e-12) << k;
   }
-  EXPECT_THROW(FixedPointsDepthWeightFactor(depths, bases, 0.0), Error);
-  EXPECT_THROW(FixedPointsDepthWeightFactor(Eigen::VectorXd(3), bases, 0.05), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { FixedPointsDepthWeightFactor(depths, bases, 0.0); },
+                              "FixedPointsDepthWeightFactor: sigma = 0: must be > 0"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FixedPointsDepthWeightFactor(Eigen::VectorXd(3), bases, 0.05); },
+                              "FixedPointsDepthWeightFactor: one depth per row"));
 }
 
 // ---- PriorWeightFactor ----
@@ -766,7 +780,8 @@ TEST(PriorWeightFactor, ResidualAndJacobian) {
   ExpectJacobiansNear(J, NumericJacobians(factor, {w}), 1e-8, "prior");
   const PriorWeightFactor scalar(w_hat, 3.0);
   EXPECT_TRUE(Evaluate(scalar, {w}).isApprox(3.0 * (w_hat - w), 1e-14));
-  EXPECT_THROW(PriorWeightFactor(w_hat, Eigen::MatrixXd::Identity(4, 3)), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { PriorWeightFactor(w_hat, Eigen::MatrixXd::Identity(4, 3)); },
+                              "PriorWeightFactor: sqrt_information columns"));
 }
 
 // ---- Marginalization ----
@@ -821,10 +836,14 @@ TEST(Marginalize, RankDeficiencyIsClamped) {
   EXPECT_TRUE((prior.J0.transpose() * prior.J0).isApprox(H_star1, 1e-9));
   // Everything marginalized but nothing observed on the kept part: rank 0, no factor.
   EXPECT_EQ(Marginalize(Eigen::MatrixXd::Zero(4, 4), Eigen::VectorXd::Zero(4), 2, {Euclidean(Eigen::VectorXd::Zero(2))}).J0.rows(), 0);
-  EXPECT_THROW(MarginalPriorFactor(Marginalize(Eigen::MatrixXd::Zero(4, 4), Eigen::VectorXd::Zero(4), 2,
-                                               {Euclidean(Eigen::VectorXd::Zero(2))})),
-               Error);
-  EXPECT_THROW(Marginalize(H, b, 5, {Euclidean(Eigen::VectorXd::Zero(6))}), Error);
+  EXPECT_TRUE(ThrowsErrorWith(
+      [&] {
+        MarginalPriorFactor(Marginalize(Eigen::MatrixXd::Zero(4, 4), Eigen::VectorXd::Zero(4), 2,
+                                        {Euclidean(Eigen::VectorXd::Zero(2))}));
+      },
+      "MarginalPriorFactor: the prior has rank 0"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { Marginalize(H, b, 5, {Euclidean(Eigen::VectorXd::Zero(6))}); },
+                              "Marginalize: the kept blocks' tangent sizes and the kept rows of H"));
 }
 
 // r = A_1 x_1 + A_2 x_2 − c: a linear two-block residual like a linearized relative factor.

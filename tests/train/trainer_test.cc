@@ -22,6 +22,8 @@ namespace fs = std::filesystem;
 namespace bbc {
 namespace {
 
+using testing_support::ThrowsErrorWith;
+
 const std::string& SmallDataset() {
   static const std::string path = [] {
     const std::string out = testing::TempDir() + "/trainer_data";
@@ -166,7 +168,7 @@ TEST(Checkpoint, BadFilesAreNamed) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("junk.pt: corrupt or truncated checkpoint"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(LoadModel(dir + "/missing.pt"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { LoadModel(dir + "/missing.pt"); }, "missing.pt: checkpoint not found"));
   // A checkpoint of another network shape does not load into this one.
   ProjectConfig config = SmallConfig();
   BBCNet model(config.net);
@@ -176,13 +178,15 @@ TEST(Checkpoint, BadFilesAreNamed) {
   NetOptions other = config.net;
   other.num_bases = 6;
   BBCNet wrong(other);
-  EXPECT_THROW(LoadCheckpoint(dir + "/small.pt", wrong, nullptr), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { LoadCheckpoint(dir + "/small.pt", wrong, nullptr); },
+                              "small.pt: checkpoint does not fit this network ('bases_out.weight' has another shape)"));
   const std::string bytes = [&] {
     std::ifstream in(dir + "/small.pt", std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   std::ofstream(dir + "/truncated.pt", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
-  EXPECT_THROW(LoadModel(dir + "/truncated.pt"), Error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { LoadModel(dir + "/truncated.pt"); },
+                              "truncated.pt: corrupt or truncated checkpoint (no end-of-central-directory record)"));
 
   // Two code files of the archive swapped (their central-directory offsets exchanged): the
   // archive check refuses it. (The input fuzz_checkpoint found passed every ZIP check and made
