@@ -1,5 +1,10 @@
 #include "data/hdf5_util.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <utility>
+
 #include "common/check.h"
 
 namespace bbc::h5 {
@@ -20,6 +25,89 @@ std::string TypeName(H5T_class_t cls, size_t size, bool is_signed) {
     case H5T_FLOAT: return "float" + std::to_string(8 * size);
     case H5T_STRING: return "string";
     default: return "type class " + std::to_string(static_cast<int>(cls));
+  }
+}
+
+// Reads `n` little-endian bytes at `at` (false past the end).
+bool ReadLe(std::ifstream& in, uint64_t at, int n, uint64_t* value) {
+  unsigned char b[8] = {};
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(at));
+  if (!in.read(reinterpret_cast<char*>(b), n)) return false;
+  *value = 0;
+  for (int i = n - 1; i >= 0; --i) *value = (*value << 8) | b[i];
+  return true;
+}
+
+// HDF5 1.10 follows the root group's symbol table (its B-tree and local heap addresses) without
+// checking them: a heap address of all ones (HDF5's "undefined") made its metadata accumulator
+// copy from a NULL buffer — a segfault in any build (fuzz_nyu_h5; docs/reliability.md, finding
+// 17). Every name we read (`rgb`, `depth`, `depths`, …) is looked up in the root group, so its
+// addresses are checked first, in files with superblock version 0 or 1 and 8-byte offsets (what
+// h5py, MATLAB and HDF5's defaults write): the root entry's scratch pad and the symbol table
+// message of the root's version-1 object header (and its continuation chunks) must point inside
+// the file. Newer layouts (superblock 2/3: link messages, no local heap) are left to HDF5.
+void CheckRootGroup(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;  // H5Fopen reports it
+  in.seekg(0, std::ios::end);
+  const uint64_t size = static_cast<uint64_t>(in.tellg());
+  static const char kSignature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  uint64_t base = 0;
+  bool found = false;
+  for (uint64_t at = 0; at + 8 <= size && !found; at = at == 0 ? 512 : 2 * at) {
+    char sig[8];
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    if (in.read(sig, 8) && std::equal(sig, sig + 8, kSignature)) base = at, found = true;
+  }
+  uint64_t version = 0, offsets = 0, lengths = 0;
+  if (!found || !ReadLe(in, base + 8, 1, &version) || !ReadLe(in, base + 13, 1, &offsets) ||
+      !ReadLe(in, base + 14, 1, &lengths) || version > 1 || offsets != 8 || lengths != 8) {
+    return;
+  }
+  const auto inside = [&](uint64_t address, uint64_t bytes) {
+    return address < size && base + address <= size && bytes <= size - base - address;
+  };
+  const auto refuse = [&](const char* what) {
+    BBC_THROW() << path << ": the root group's " << what << " points outside the file (corrupt HDF5 metadata)";
+  };
+  // The root group's symbol table entry follows the four addresses (base, free space, end of
+  // file, driver info); superblock version 1 has 4 more bytes before them.
+  const uint64_t entry = base + (version == 0 ? 24 : 28) + 4 * 8;
+  uint64_t header = 0, cache_type = 0, btree = 0, heap = 0;
+  if (!ReadLe(in, entry + 8, 8, &header) || !ReadLe(in, entry + 16, 4, &cache_type)) return;
+  if (cache_type == 1 && ReadLe(in, entry + 24, 8, &btree) && ReadLe(in, entry + 32, 8, &heap)) {
+    if (!inside(btree, 24)) refuse("cached B-tree address");
+    if (!inside(heap, 32)) refuse("cached local heap address");
+  }
+  if (!inside(header, 16)) refuse("object header address");
+  uint64_t header_version = 0, messages = 0, header_size = 0;
+  if (!ReadLe(in, base + header, 1, &header_version) || header_version != 1 ||
+      !ReadLe(in, base + header + 2, 2, &messages) || !ReadLe(in, base + header + 8, 4, &header_size)) {
+    return;
+  }
+  // Chunks of messages: the first after the 16-byte prefix, then continuation messages' blocks.
+  std::vector<std::pair<uint64_t, uint64_t>> chunks = {{header + 16, header_size}};
+  for (size_t c = 0; c < chunks.size() && c < 64; ++c) {
+    const auto [start, length] = chunks[c];
+    if (!inside(start, length)) refuse("object header");
+    for (uint64_t at = start; at + 8 <= start + length && messages > 0; --messages) {
+      uint64_t type = 0, bytes = 0;
+      if (!ReadLe(in, base + at, 2, &type) || !ReadLe(in, base + at + 2, 2, &bytes)) return;
+      const uint64_t data = at + 8;
+      if (type == 0x10 || type == 0x11) {  // continuation: address, length; symbol table: B-tree, heap
+        uint64_t first = 0, second = 0;
+        if (!ReadLe(in, base + data, 8, &first) || !ReadLe(in, base + data + 8, 8, &second)) return;
+        if (type == 0x10) {
+          chunks.emplace_back(first, second);
+        } else {
+          if (!inside(first, 24)) refuse("symbol table B-tree");
+          if (!inside(second, 32)) refuse("symbol table local heap");
+        }
+      }
+      at = data + bytes;
+    }
   }
 }
 
@@ -64,6 +152,7 @@ Handle OpenFile(const std::string& path) {
     std::fclose(f);
     BBC_THROW() << path << ": not an HDF5 file (or truncated/corrupt)";
   }
+  CheckRootGroup(path);
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!file.valid()) BBC_THROW() << path << ": cannot open as HDF5 (truncated or corrupt?)";
   return file;

@@ -332,6 +332,34 @@ TEST(NyuH5, CompactDataSmallerThanItsExtentIsAnErrorBeforeTheRead) {
       << message;
 }
 
+// HDF5 1.10 follows the root group's symbol table without checking its addresses: a local heap
+// address of all ones (HDF5's "undefined") made it copy from a NULL buffer, a segfault in any
+// build (fuzz_nyu_h5). The root group's addresses are checked before HDF5 opens the file; the
+// symbol table message (B-tree and heap address, as in the superblock's scratch pad) is found in
+// a file HDF5 wrote and its heap address set to all ones, as the fuzzer's file had it.
+TEST(NyuH5, RootGroupPointingOutsideTheFileIsAnErrorBeforeHdf5FollowsIt) {
+  const std::string root = Fresh("h5_root_heap");
+  fs::create_directories(root + "/train/a");
+  const std::string path = root + "/train/a/00001.h5";
+  const hsize_t rgb_dims[3] = {3, 2, 4}, depth_dims[2] = {2, 4};
+  const std::vector<uint8_t> rgb(3 * 8, 7);
+  const std::vector<float> depth(8, 2.0f);
+  WriteH5(path, &rgb, rgb_dims, H5T_STD_U8LE, &depth, depth_dims);
+  EXPECT_NO_THROW(OpenDataset(Options("nyu-h5", root, "train"))->Get(0));
+  std::string bytes = ReadFile(path);
+  ASSERT_EQ(bytes[8], 0);  // superblock version 0: the root entry's scratch pad at 80 … 95
+  const std::string addresses = bytes.substr(80, 16);
+  const size_t message = bytes.find(addresses, 96);
+  ASSERT_NE(message, std::string::npos);
+  bytes.replace(message + 8, 8, std::string(8, '\xff'));
+  WriteFileAtomic(path, bytes);
+  const std::string error = ErrorOf([&] { OpenDataset(Options("nyu-h5", root, "train"))->Get(0); });
+  EXPECT_NE(error.find("00001.h5: the root group's symbol table local heap points outside the file (corrupt HDF5 "
+                       "metadata)"),
+            std::string::npos)
+      << error;
+}
+
 // A float type of a size other than 4 or 8 bytes is a corrupt type (fuzz_nyu_mat: 4 GB
 // "floats" made HDF5 allocate a 4 GB conversion buffer).
 TEST(NyuH5, FloatsOfOtherSizesAreAnErrorNamingTheType) {
