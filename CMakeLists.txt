@@ -70,6 +70,7 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/common/ve
 
 add_subdirectory(common)
 add_subdirectory(synth)
+add_subdirectory(unseen)
 add_subdirectory(data)
 add_subdirectory(net)
 add_subdirectory(losses)

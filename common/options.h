@@ -72,6 +72,16 @@ class Validator {
     if (!ok) Fail(key, value, rule);
     return *this;
   }
+  // A [min, max] pair: two finite values with lower <= min <= max <= upper.
+  template <class T>
+  Validator& Interval(const char* key, const std::vector<T>& value, T lower, T upper) {
+    std::string text = "[";
+    for (size_t i = 0; i < value.size(); ++i) text += (i ? ", " : "") + ToText(value[i]);
+    text += "]";
+    const bool ok = value.size() == 2 && value[0] >= lower && value[0] <= value[1] && value[1] <= upper;
+    if (!ok) Fail(key, text, "must be [min, max] with " + ToText(lower) + " <= min <= max <= " + ToText(upper));
+    return *this;
+  }
   // Adds the message of a nested Validate() ("" = valid).
   Validator& Merge(const std::string& message);
 

@@ -1,44 +1,92 @@
-# The main job's configuration (bbc demo): render the bundled synthetic world in the
-# sparse-to-dense NYUv2 h5 layout, train the tiny BBC-Net on it, evaluate it on the held-out
-# scenes. Every key is listed with its meaning; override any with --set section.key=value.
+# The main job's configuration (bbc demo): train the tiny BBC-Net on a stream of randomized
+# synthetic rooms rendered on the fly, evaluate it on data it never saw (held-out rooms of
+# its world, an independently written unseen world, the real frames), export it and run SLAM
+# on an unseen-world sequence. Every key is listed with its meaning; override any with
+# --set section.key=value.
 
-# The synthetic indoor world (data/synth_*; docs/formats.md).
+# The synthetic world the network trains on (synth/; docs/design.md, "The training world").
 synth:
-  scenes: 8              # rooms to generate (every 4th is held out for validation)
+  scenes: 8              # bbc synth: rooms to write (the stream renders its own, unbounded)
   frames: 60             # frames per room (30 fps: 2 s of handheld motion)
-  width: 320             # image width, pixels
-  height: 240            # image height, pixels
-  seed: 1                # dataset seed; scene i uses a seed derived from (seed, i)
-  focal_scale: 0.81      # fx = fy = focal_scale * width (NYUv2's Kinect ≈ 0.81)
+  width: 240             # image width, pixels (the stream renders at this size; 240x180 -> 160x120 for the network)
+  height: 180            # image height, pixels
+  seed: 1                # world seed; room i uses a seed derived from (seed, i)
+  focal_scale: 0.81      # classic world: fx = fy = focal_scale * width (the domain draws its own)
   fps: 30.0              # trajectory frame rate
   speed: 0.35            # walking speed, m/s
   fast_motion_share: 0.15  # share of frames in fast-motion bursts
   fast_motion_factor: 3.0  # speed-up inside a burst
   shake_deg: 0.8         # hand-shake amplitude, degrees
-  image_noise: 1.0       # sensor noise of the 8-bit image, grey levels (sigma)
+  image_noise: 1.0       # classic world: sensor noise of the 8-bit image, grey levels (sigma)
   depth_scale: 5000.0    # depth PNG value = metres * depth_scale (TUM's 5000: 0.2 mm steps)
   mesh_tolerance: 0.00025  # chord error of the tessellated GT mesh, metres
   preview_frames: 4      # frames shown in each scene's preview.png
-  min_objects: 7         # furniture pieces per room, at least
+  min_objects: 7         # classic world: furniture pieces per room, at least
   max_objects: 12        # and at most
-  format_scale: 0.5      # real-format writers: NYUv2's 640x480 times this (320x240)
-  val_every: 4           # every 4th scene goes to val/official
+  format_scale: 0.5      # real-format writers: the dataset's resolution times this (TUM 640x480 -> 320x240)
+  val_every: 4           # real-format writers: every 4th scene is held out
+  stream_test_frames: 120     # synth-stream: held-out frames (test split) of rooms never trained on
+  stream_views_per_room: 2    # synth-stream: frames drawn from each streamed room
+  # Domain randomization (synth/domain.h): every room, camera and sensor drawn from wide ranges.
+  domain:
+    enabled: true                  # false = the classic world (box rooms, one camera, exact depth)
+    room_length: [3.0, 8.0]        # room size ranges, m
+    room_width: [2.6, 6.0]
+    room_height: [2.4, 3.4]
+    l_shape_share: 0.35            # share of L-shaped rooms (a solid block fills a corner)
+    alcove_share: 0.3              # rooms with an alcove framed by two wall piers
+    doorway_share: 0.45            # rooms with a doorway into a second room behind
+    sloped_ceiling_share: 0.25     # rooms whose ceiling slopes down towards one wall
+    beam_share: 0.3                # rooms with beams across the ceiling
+    objects: [6, 16]               # furniture pieces (a table with its chairs counts once)
+    clutter_share: 0.7             # share of table tops / shelf boards with things on them
+    clutter_items: [1, 6]          # books, cups, bottles, boxes, fruit per cluttered surface
+    textureless_share: 0.3         # share of large surfaces without texture
+    texture_contrast: [0.25, 1.0]  # contrast of a material's two colours
+    texture_scale: [0.5, 2.0]      # pattern scale multiplier
+    lights: [1, 4]                 # ceiling lights (lamps add their own)
+    light_power: [2.5, 8.0]        # total light power of a room
+    ambient: [0.06, 0.35]          # ambient light
+    shadows: true                  # shadow rays (soft: the light's position jittered per pixel)
+    light_radius: [0.02, 0.25]     # light sizes for the soft shadows, m
+    focal_scale: [0.70, 0.95]      # stream camera: fx = fy = focal_scale * width (ICL 0.75, NYUv2 0.81, TUM 0.82, ScanNet 0.90)
+    principal_jitter: 0.02         # stream camera: principal point offset, share of the size
+    exposure: [0.55, 1.6]          # exposure
+    white_balance: 0.12            # per-channel gain spread
+    image_noise: [0.5, 5.0]        # sensor noise sigma, grey levels
+    blur_share: 0.5                # frames with Gaussian blur (defocus, motion)
+    blur_sigma: [0.3, 1.4]         # its sigma, px
+    vignetting: [0.0, 0.45]        # brightness lost at the corners
+    jpeg_share: 0.5                # frames compressed as JPEG
+    jpeg_quality: [45, 95]         # their quality
+    sensor_share: 0.8              # frames whose depth passes through the Kinect-like sensor model
+    edge_hole_px: [0.5, 2.5]       # holes beside depth edges, px
+    edge_ratio: 0.06               # relative depth jump that counts as an edge
+    dark_albedo: [0.02, 0.07]      # no depth on surfaces darker than this albedo
+    grazing_cos: [0.06, 0.2]       # no depth where |cos(normal, ray)| is below this
+    min_depth: [0.3, 0.5]          # sensor range, m
+    max_depth: [4.0, 9.0]
+    quantization: true             # Kinect disparity quantization (1/8 px)
+    depth_noise: true              # Kinect axial noise
+    dropout_share: [0.0, 0.02]     # random small holes, share of the pixels
 
-# The dataset read for training and validation (bbc demo points path at its own output).
+# The dataset read for training and validation: the stream of the world above (its test
+# split is the validation set). bbc eval / the real formats: see README "Configuration".
 data:
-  kind: nyu-h5            # the sparse-to-dense tree written above
-  path: out/demo/synth    # replaced by bbc demo with <--out>/synth
-  split: all              # train uses train/, validation val/ (set by the trainer)
+  kind: synth-stream      # rooms rendered on the fly in the data-loading threads
+  path: ""                # none for the stream
+  split: all              # train uses the training stream, validation its held-out rooms (set by the trainer)
   split_file: ""          # nyu-mat only
   test_every: 10          # kinds without their own split
-  eval_crop: false        # NYUv2 protocol crop (the demo trains at 320x240 scale)
+  eval_crop: false        # NYUv2 protocol crop
   association_tolerance: 0.02  # TUM only
   pose_tolerance: 0.02    # TUM/EuRoC only
   intrinsics: ""          # override "fx fy cx cy"
 
-# Training augmentation (sparse-to-dense), scaled to the demo's 320x240 images: ×0.5 to
-# 160x120 (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation
-# resize to the same 120 px height (the training scale) and keep the whole frame.
+# Training augmentation (sparse-to-dense): the stream's 240x180 frames resized to 160x120
+# (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation resize
+# every dataset (the unseen world's and the real 640x480 frames too) to the same 120 px
+# height, the training scale, and keep the whole frame.
 augment:
   enabled: true
   resize_height: 120      # first resize to this height (and the evaluation scale)
@@ -76,7 +124,8 @@ loss:
   depth_norm: l1          # L_d norm: l1 or l2
   reduction: mean         # L_d / L_c over valid pixels: mean, sum or norm
   confidence_weight: 2.0  # w_c (paper: 2)
-  confidence_w0: 0.1      # w0 in L_c (paper: 0.1)
+  confidence_w0: 0.1      # w0 in L_c, relative to the depth (confident where the relative error is below about w0 / 2.25)
+  confidence_scale: depth # the error in L_c: absolute (m, the paper), depth (relative) or batch (÷ the batch median); RESULTS.md
   confidence_detach_error: true  # L_c trains only the confidence head
   balance_weight: 0.1     # w_b (paper: 0.1)
   balance_eps: 1.0e-9     # λmin clamp relative to λmax
@@ -107,17 +156,17 @@ train:
   step_epochs: 10         # step schedule: epochs between decays
   gamma: 0.5              # step schedule: decay factor
   warmup_epochs: 0.5      # linear warm-up
-  epochs: 25              # 25 × 45 = 1125 steps on the demo's 360 training frames
+  epochs: 25              # 25 epochs of samples_per_epoch fresh stream frames
   batch_size: 8
   workers: 2              # data-loading threads
   seed: 0
   device: cpu             # or cuda:0 with a CUDA LibTorch
   grad_clip: 5.0          # gradient-norm clip (0 = off)
   max_nonfinite: 20       # skipped non-finite steps before training stops
-  samples_per_epoch: 0    # 0 = the whole training split
+  samples_per_epoch: 360  # frames per epoch (the stream has no end: required); 45 steps of 8
   val_samples: 40         # validation images per epoch
   keep_last: 2            # step checkpoints kept besides best.pt
-  max_rejected_share: 0.05  # unusable training images (named in the log) above this share of an epoch: an error
+  max_rejected_share: 0.3   # unusable training images (too few FAST corners on a bare wall: replaced) above this share of an epoch: an error
   sample_pictures: 2      # prediction pictures per epoch
   fast_cache: ""          # pre-extracted FAST corners (bbc data extract-fast)
 

@@ -50,6 +50,7 @@ loss:
   reduction: mean         # L_d / L_c over valid pixels: mean, sum or norm
   confidence_weight: 2.0  # w_c (paper: 2)
   confidence_w0: 0.1      # w0 in L_c (paper: 0.1)
+  confidence_scale: absolute  # the error in L_c: absolute (m, the paper), depth (relative) or batch (÷ the batch median)
   confidence_detach_error: true  # L_c trains only the confidence head
   balance_weight: 0.0     # Qu et al.-R: no bases-balance loss
   balance_eps: 1.0e-9     # λmin clamp relative to λmax

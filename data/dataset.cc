@@ -8,6 +8,7 @@
 #include "common/check.h"
 #include "common/random.h"
 #include "data/formats.h"
+#include "data/synth_stream.h"
 
 namespace bbc {
 
@@ -81,7 +82,7 @@ std::optional<PinholeCamera> IntrinsicsOverride(const DatasetOptions& options, i
 
 namespace {
 
-// Several ScanNet scans as one dataset (frames in scan order).
+// Several datasets as one (ScanNet scans in scan order, the sequences of an evaluation set).
 class ConcatDataset : public Dataset {
  public:
   ConcatDataset(std::vector<std::unique_ptr<Dataset>> parts) : parts_(std::move(parts)) {
@@ -165,9 +166,19 @@ std::vector<std::string> ScanNetScans(const DatasetOptions& options) {
 
 }  // namespace
 
-std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options) {
+std::unique_ptr<Dataset> ConcatDatasets(std::vector<std::unique_ptr<Dataset>> parts) {
+  BBC_CHECK(!parts.empty()) << "ConcatDatasets: no part";
+  if (parts.size() == 1) return std::move(parts.front());
+  return std::make_unique<ConcatDataset>(std::move(parts));
+}
+
+std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options, const synth::SynthOptions* world) {
   const std::string invalid = options.Validate();
   if (!invalid.empty()) throw Error(invalid);
+  if (options.kind == "synth-stream") {
+    if (world == nullptr) BBC_THROW() << "data.kind = synth-stream: this command reads datasets on disk only";
+    return OpenSynthStream(options, *world);
+  }
   if (options.path.empty()) BBC_THROW() << "data.path: no dataset path given";
   const DatasetFormat& format = *FindDatasetFormat(options.kind);  // Validate() checked the kind
   const std::vector<std::string> scans =
@@ -179,8 +190,7 @@ std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options) {
     one.path = scan;
     parts.push_back(format.open(one));
   }
-  if (parts.size() == 1) return std::move(parts.front());
-  return std::make_unique<ConcatDataset>(std::move(parts));
+  return ConcatDatasets(std::move(parts));
 }
 
 }  // namespace bbc

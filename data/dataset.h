@@ -11,6 +11,8 @@
 //   scannet-frames  exported folder (color/ depth/ pose/ intrinsic/), or a root of them
 //   tum             TUM RGB-D sequence folder              associated rgb/depth pairs
 //   euroc           EuRoC ASL sequence folder (mav0/)      cam0 images, undistorted
+//   synth-stream    (none: the config's synth section)     rooms of the synthetic world rendered
+//                                                          on demand (data/synth_stream.h)
 //
 // Readers are random access (training) and iterate in order (sequences). Get() is
 // thread-safe. Bad files give one bbc::Error line naming the file.
@@ -69,6 +71,10 @@ class Dataset {
   virtual std::string kind() const = 0;
   // Frames the reader dropped (ScanNet: invalid poses; TUM: unassociated images).
   virtual size_t skipped() const { return 0; }
+  // A stream renders its frames on demand and has no end (synth-stream's training split):
+  // size() is then a bound on the index, not a count to iterate, and the trainer walks it in
+  // order instead of permuting it.
+  virtual bool streamed() const { return false; }
   // Identifies the frames (kind, frame-shaping options, count, every frame id, and the
   // content of the first and last frames): a FAST cache made for another dataset or another
   // crop has another identity. Reads two frames.
@@ -79,12 +85,21 @@ class Dataset {
   virtual std::string ShapeKey() const { return ""; }
 };
 
-// Opens the dataset of options.kind, one of the formats of data/formats.h.
-std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options);
+namespace synth {
+struct SynthOptions;
+}
+
+// Opens the dataset of options.kind, one of the formats of data/formats.h. `world` is the
+// synthetic world that kind synth-stream renders (the project config's synth section); the
+// other kinds ignore it.
+std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options, const synth::SynthOptions* world = nullptr);
 
 }  // namespace bbc
 
 namespace bbc {
+
+// Several datasets as one (frames in the order of the parts; kind and id of each part's own).
+std::unique_ptr<Dataset> ConcatDatasets(std::vector<std::unique_ptr<Dataset>> parts);
 
 // For kinds without a split of their own: the indices of `count` frames in options.split
 // ("all": every frame; "test": every test_every-th; "train": the others).

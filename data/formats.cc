@@ -18,6 +18,9 @@ const std::vector<DatasetFormat>& DatasetFormats() {
       {"scannet-frames", OpenScanNetFrames, synth::WriteScanNetFrames},
       {"tum", OpenTum, synth::WriteTum},
       {"euroc", OpenEuroc, synth::WriteEuroc},
+      // Rendered on demand from the config's synth section (OpenDataset): no reader of a
+      // path, nothing to write.
+      {"synth-stream", nullptr, nullptr},
   };
   return formats;
 }

@@ -20,9 +20,11 @@ struct SynthOptions;
 
 struct DatasetFormat {
   const char* name;
-  // Opens one dataset (a ScanNet scans/ root is split into its scans by OpenDataset first).
+  // Opens one dataset (a ScanNet scans/ root is split into its scans by OpenDataset first);
+  // null for synth-stream, which OpenDataset renders from the world.
   std::unique_ptr<Dataset> (*open)(const DatasetOptions& options);
-  // Writes the synthetic world in this format into an existing, empty folder.
+  // Writes the synthetic world in this format into an existing, empty folder (null: a kind
+  // with nothing on disk).
   void (*write)(const synth::SynthOptions& options, const std::string& folder, ProgressBar& progress);
 };
 

@@ -28,15 +28,14 @@ std::string FrameName(int index, const char* extension) {
 
 void WriteScene(const SynthOptions& options, int index, const std::string& folder,
                 ProgressBar& progress) {
-  const Scene scene = MakeScene(options, index);
-  TrajectoryOptions trajectory;
-  trajectory.frames = options.frames;
-  trajectory.fps = options.fps;
-  trajectory.speed = options.speed;
-  trajectory.fast_share = options.fast_motion_share;
-  trajectory.fast_factor = options.fast_motion_factor;
-  trajectory.shake_deg = options.shake_deg;
-  const std::vector<StampedPose> poses = GenerateTrajectory(scene, trajectory, scene.seed);
+  // The camera path sampled at the frame times; the frames rendered by the sequence, so the
+  // domain randomization's camera effects and depth sensor apply as in every other format.
+  const SynthSequence sequence(options, index, options.fps);
+  const Scene& scene = sequence.scene();
+  std::vector<StampedPose> poses;
+  for (int f = 0; f < options.frames; ++f) {
+    poses.push_back({f / options.fps, sequence.path().PoseAt(f / options.fps)});
+  }
   const PinholeCamera camera = options.Camera();
 
   CreateDirectories(folder + "/rgb");
@@ -59,10 +58,7 @@ void WriteScene(const SynthOptions& options, int index, const std::string& folde
   cv::parallel_for_(cv::Range(0, options.frames), [&](const cv::Range& range) {
     for (int f = range.start; f < range.end; ++f) {
       try {
-        RenderOptions render;
-        render.image_noise = options.image_noise;
-        render.noise_seed = HashCombine(scene.seed, static_cast<uint64_t>(f));
-        const RenderedFrame frame = Render(scene, camera, poses[f].T_cam_world, render);
+        const RenderedFrame frame = sequence.Render(camera, poses[f].timestamp, static_cast<uint64_t>(f));
         WriteImage(folder + "/rgb/" + FrameName(f, ".png"), frame.bgr);
         WriteDepthPng(folder + "/depth/" + FrameName(f, ".png"), frame.depth, options.depth_scale);
         for (size_t k = 0; k < preview_ids.size(); ++k) {

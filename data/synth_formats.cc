@@ -13,6 +13,9 @@ SynthSummary WriteSynthFormat(const std::string& format, const SynthOptions& opt
                               const std::string& out, bool overwrite) {
   const DatasetFormat* found = FindDatasetFormat(format);
   if (found == nullptr) BBC_THROW() << "--format " << format << ": unknown format (use " << DatasetFormatList() << ")";
+  if (found->write == nullptr) {
+    BBC_THROW() << "--format " << format << ": rendered on demand while training (data.kind), nothing to write";
+  }
   const std::string invalid = options.Validate();
   if (!invalid.empty()) throw Error(invalid);
   Timer timer;

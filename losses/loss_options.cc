@@ -7,6 +7,7 @@ void LossOptions::Visit(OptionsVisitor& v) {
   v.Field("reduction", reduction);
   v.Field("confidence_weight", confidence_weight);
   v.Field("confidence_w0", confidence_w0);
+  v.Field("confidence_scale", confidence_scale);
   v.Field("confidence_detach_error", confidence_detach_error);
   v.Field("balance_weight", balance_weight);
   v.Field("balance_eps", balance_eps);
@@ -18,6 +19,7 @@ std::string LossOptions::Validate() const {
       .OneOf("reduction", reduction, {"mean", "sum", "norm"})
       .InRange("confidence_weight", confidence_weight, 0.0, 1e6)
       .InRange("confidence_w0", confidence_w0, 0.0, 1e6)
+      .OneOf("confidence_scale", confidence_scale, {"absolute", "depth", "batch"})
       .InRange("balance_weight", balance_weight, 0.0, 1e6)
       .InRange("balance_eps", balance_eps, 0.0, 1.0)
       .message();

@@ -18,8 +18,13 @@ struct LossOptions {
   std::string reduction = "mean";
   // w_c, weight of the confidence loss L_c (paper: 2).
   double confidence_weight = 2.0;
-  // w0 of L_c = ‖e ∘ C‖₁ + w0 ‖1/(C + 1)‖₁ (paper: 0.1).
+  // w0 of L_c = ‖e ∘ C‖₁ + w0 ‖1/(C + 1)‖₁ (paper: 0.1), in the unit of confidence_scale.
   double confidence_w0 = 0.1;
+  // The error e inside L_c: "absolute" (metres, the paper), "depth" (|e| / D_gt: a pixel is
+  // confident where its relative error is below about w0 / 2.25, for C > 0.5) or "batch"
+  // (|e| / the batch's median |e|, detached: the confident share stays fixed by w0 and C ranks
+  // the pixels; docs/design.md, "Confidence").
+  std::string confidence_scale = "absolute";
   // Detach the depth error e inside L_c, so L_c only trains the confidence head and L_d
   // alone drives the depth (otherwise L_c adds a confidence-weighted depth loss that
   // rewards the network for raising C where it is already right).

@@ -32,11 +32,20 @@ class RayCaster {
   // Nearest hit with t > t_min; false when the ray leaves the scene.
   bool Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, Hit* hit,
                  double t_min = 1e-6) const;
-  // Lambertian radiance (linear RGB) at a hit seen along `direction`.
+  // Whether a shape other than the room lies on the segment origin + t · direction,
+  // t_min < t < t_max (a shadow ray: lights are inside the room).
+  bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_max,
+                double t_min = 1e-6) const;
+  // Lambertian radiance (linear RGB) at a hit seen along `direction`; the albedo there too when
+  // `albedo` is given. With Scene::shadows every light is tested by a shadow ray aimed at a
+  // point of the light's sphere chosen by `jitter` (a per-pixel hash: soft shadows).
   Eigen::Vector3f Shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                        const Hit& hit) const;
+                        const Hit& hit, uint64_t jitter = 0, Eigen::Vector3f* albedo = nullptr) const;
 
  private:
+  // The nearest hit of shape i with t > t_min (normal not yet turned to the viewer).
+  bool IntersectShape(size_t i, const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                      double t_min, Hit* hit) const;
   struct Prepared {
     Eigen::Matrix3d R_shape_world;
     Eigen::Vector3d t_shape_world;
@@ -54,6 +63,8 @@ struct RenderOptions {
   uint64_t noise_seed = 0;
   // Multiplies the radiance before the sRGB curve.
   double exposure = 1.0;
+  // Also fill RenderedFrame::albedo and ::incidence (what a depth sensor model needs).
+  bool surface_buffers = false;
 };
 
 struct RenderedFrame {
@@ -61,6 +72,9 @@ struct RenderedFrame {
   cv::Mat bgr;
   // CV_32F metres along the optical axis; 0 where the ray hits nothing.
   cv::Mat depth;
+  // With RenderOptions::surface_buffers: CV_32F albedo luminance and |cos| of the angle between
+  // the surface normal and the ray (0 where nothing is hit).
+  cv::Mat albedo, incidence;
 };
 
 // Renders the scene from the camera at T_cam_world, rows in parallel (cv::parallel_for_).

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/random.h"
+#include "synth/domain.h"
 
 namespace bbc::synth {
 
@@ -23,6 +24,12 @@ enum class TextureKind {
   kPoster,      // flat-coloured rectangles and discs with sharp edges
   kLowTexture,  // nearly uniform, with faint low-frequency shading
   kChecker,     // checkerboard
+  // The randomized world's families (synth/domain.h).
+  kFabric,   // woven threads in two directions with slub noise
+  kPlaster,  // fine, low-contrast fractal noise
+  kCarpet,   // high-frequency fibre noise over a low-frequency pattern
+  kPhoto,    // photo-like: warped colour fields posterized into regions with soft and sharp edges
+  kBrick,    // offset brick rows with mortar and per-brick colour
 };
 
 const char* TextureKindName(TextureKind kind);
@@ -68,6 +75,9 @@ struct PointLight {
   Eigen::Vector3d position{0, 0, 2.5};
   // Linear RGB intensity at 1 m.
   Eigen::Vector3f intensity{1.0f, 1.0f, 1.0f};
+  // Radius of the light for soft shadows (Scene::shadows): each pixel's shadow ray aims at a
+  // point jittered over this sphere. 0 = a point (hard shadows).
+  double radius = 0.0;
 };
 
 // Floor footprint of a piece of furniture, used to keep camera paths out of it.
@@ -89,9 +99,14 @@ struct Scene {
   std::vector<Footprint> footprints;
   // Uniform ambient light.
   float ambient = 0.25f;
+  // Shadow rays to the lights (the classic world has none).
+  bool shadows = false;
+  // Solid blocks the camera stays out of (the corner of an L-shaped room, walls beside an
+  // alcove, a partition with a doorway, beams), axis-aligned in world coordinates.
+  std::vector<Eigen::AlignedBox3d> solids;
 
-  // Whether a camera at `position` keeps `margin` metres from walls, floor, ceiling and
-  // every footprint (or is above it by `margin`).
+  // Whether a camera at `position` keeps `margin` metres from walls, floor, ceiling, every
+  // solid block and every footprint (or is above it by `margin`).
   bool IsFree(const Eigen::Vector3d& position, double margin) const;
 };
 
@@ -104,6 +119,8 @@ struct SceneOptions {
   int min_objects = 7, max_objects = 12;
   // Posters on the walls.
   int min_posters = 2, max_posters = 4;
+  // The domain randomization (synth/domain.h); when enabled it replaces the ranges above.
+  DomainOptions domain;
 };
 
 // A random room; identical for identical (seed, options).

@@ -104,6 +104,50 @@ Eigen::Vector3f EvaluateTexture(const Material& m, double s, double t) {
       const float n = FractalNoise(m.seed, s / 2.0, t / 2.0, 2);
       return m.color_a * (0.96f + 0.04f * n);
     }
+    case TextureKind::kFabric: {
+      // Threads of period `scale` in s and t, each thread's brightness varying along it.
+      const double ps = s / m.scale, pt = t / m.scale;
+      const float warp = static_cast<float>(0.5 + 0.5 * std::sin(2 * M_PI * ps));
+      const float weft = static_cast<float>(0.5 + 0.5 * std::sin(2 * M_PI * pt));
+      const bool over = (static_cast<int64_t>(std::floor(ps)) + static_cast<int64_t>(std::floor(pt))) & 1;
+      const float slub = ValueNoise(m.seed, over ? ps * 0.25 : pt * 0.25, over ? std::floor(pt) : std::floor(ps));
+      const float thread = (over ? warp : weft) * (0.6f + 0.4f * slub);
+      return Mix(m.color_b, m.color_a, 0.35f + 0.65f * thread);
+    }
+    case TextureKind::kPlaster: {
+      const float n = FractalNoise(m.seed, s / m.scale, t / m.scale, 5);
+      return Mix(m.color_a, m.color_b, std::clamp((n - 0.3f) * 1.2f, 0.0f, 1.0f) * 0.5f);
+    }
+    case TextureKind::kCarpet: {
+      const float coarse = FractalNoise(m.seed, s / (8 * m.scale), t / (8 * m.scale), 3);
+      const float fibre = LatticeValue(m.seed + 3, static_cast<int64_t>(std::floor(s / m.scale)),
+                                       static_cast<int64_t>(std::floor(t / m.scale)));
+      return Mix(m.color_a, m.color_b, std::clamp(0.6f * coarse + 0.4f * fibre, 0.0f, 1.0f));
+    }
+    case TextureKind::kPhoto: {
+      // Domain-warped noise, posterized: regions with sharp boundaries, smooth shading inside
+      // them, and colours from both materials and a third hue field.
+      const double u = s / m.scale, v = t / m.scale;
+      const double wu = u + 2.0 * FractalNoise(m.seed + 11, u * 0.5, v * 0.5, 3);
+      const double wv = v + 2.0 * FractalNoise(m.seed + 12, u * 0.5, v * 0.5, 3);
+      const float field = FractalNoise(m.seed, wu, wv, 4);
+      const float level = std::floor(field * 5.0f) / 4.0f;
+      const float shade = 0.75f + 0.25f * FractalNoise(m.seed + 13, u * 3.0, v * 3.0, 2);
+      const Eigen::Vector3f hue(FractalNoise(m.seed + 21, wu * 0.3, wv * 0.3, 2),
+                                FractalNoise(m.seed + 22, wu * 0.3, wv * 0.3, 2),
+                                FractalNoise(m.seed + 23, wu * 0.3, wv * 0.3, 2));
+      return Mix(Mix(m.color_a, m.color_b, level), hue, 0.4f) * shade;
+    }
+    case TextureKind::kBrick: {
+      const double row = t / (0.5 * m.scale);
+      const int64_t j = static_cast<int64_t>(std::floor(row));
+      const double col = s / m.scale + ((j & 1) ? 0.5 : 0.0);
+      const int64_t i = static_cast<int64_t>(std::floor(col));
+      if (Frac(row) < 0.08 || Frac(col) < 0.04) return m.color_b * 0.4f + Eigen::Vector3f::Constant(0.35f);
+      const float variation = LatticeValue(m.seed, i, j);
+      const float grain = 0.9f + 0.1f * ValueNoise(m.seed + 5, s * 30.0, t * 30.0);
+      return Mix(m.color_a, m.color_b, 0.5f * variation) * grain;
+    }
     case TextureKind::kChecker: {
       const int64_t i = static_cast<int64_t>(std::floor(s / m.scale));
       const int64_t j = static_cast<int64_t>(std::floor(t / m.scale));

@@ -5,6 +5,7 @@
 
 #include "common/check.h"
 #include "common/random.h"
+#include "synth/sensor.h"
 
 namespace bbc::synth {
 
@@ -29,6 +30,9 @@ void SynthOptions::Visit(OptionsVisitor& v) {
   v.Field("max_objects", max_objects);
   v.Field("format_scale", format_scale);
   v.Field("val_every", val_every);
+  v.Field("stream_test_frames", stream_test_frames);
+  v.Field("stream_views_per_room", stream_views_per_room);
+  v.Section("domain", domain);
 }
 
 std::string SynthOptions::Validate() const {
@@ -53,6 +57,9 @@ std::string SynthOptions::Validate() const {
                "must be in [min_objects, 30]")
       .InRange("format_scale", format_scale, 0.02, 4.0)
       .InRange("val_every", val_every, 0, 1000)
+      .InRange("stream_test_frames", stream_test_frames, 1, 100000)
+      .InRange("stream_views_per_room", stream_views_per_room, 1, 1000)
+      .Merge(domain.Validate())
       .message();
 }
 
@@ -65,6 +72,7 @@ SceneOptions SynthOptions::Scenes() const {
   SceneOptions s;
   s.min_objects = min_objects;
   s.max_objects = max_objects;
+  s.domain = domain;
   return s;
 }
 
@@ -85,7 +93,10 @@ Scene MakeScene(const SynthOptions& options, int index) {
 }
 
 SynthSequence::SynthSequence(const SynthOptions& options, int index, double fps)
-    : options_(options), scene_(MakeScene(options, index)) {
+    : SynthSequence(options, MakeScene(options, index), fps) {}
+
+SynthSequence::SynthSequence(const SynthOptions& options, Scene scene, double fps)
+    : options_(options), scene_(std::move(scene)) {
   TrajectoryOptions trajectory;
   trajectory.frames = options.frames;
   trajectory.fps = fps;
@@ -108,7 +119,21 @@ RenderedFrame SynthSequence::RenderRays(int width, int height, const RayFunction
   RenderOptions render;
   render.image_noise = options_.image_noise;
   render.noise_seed = HashCombine(scene_.seed, noise_key);
-  return synth::RenderRays(scene_, width, height, ray_in_cam, path_->PoseAt(time), render);
+  if (!options_.domain.enabled) return synth::RenderRays(scene_, width, height, ray_in_cam, path_->PoseAt(time), render);
+  // The randomized camera and sensor: the focal length the sensor model quantizes with is
+  // the ray spacing at the image centre.
+  const FrameEffects effects = DrawFrameEffects(options_.domain, render.noise_seed);
+  render.image_noise = effects.image_noise;
+  render.exposure = effects.exposure;
+  render.surface_buffers = true;
+  RenderedFrame frame = synth::RenderRays(scene_, width, height, ray_in_cam, path_->PoseAt(time), render);
+  const Eigen::Vector3d r0 = ray_in_cam(width / 2, height / 2), r1 = ray_in_cam(width / 2 + 1, height / 2);
+  const double fx = 1.0 / std::max(1e-9, (r1 / r1.z() - r0 / r0.z()).x());
+  ApplyCameraEffects(effects, &frame.bgr);
+  frame.depth = ApplyDepthSensor(effects, options_.domain, frame, fx, HashCombine(render.noise_seed, 0x5e75));
+  frame.albedo.release();
+  frame.incidence.release();
+  return frame;
 }
 
 PinholeCamera ScaledCamera(const PinholeCamera& native, double scale) {

@@ -59,6 +59,12 @@ struct SynthOptions {
   // Real-dataset formats: every val_every-th scene is held out (NYUv2 test split,
   // sparse-to-dense val/official); 0 = none.
   int val_every = 4;
+  // The stream (data.kind synth-stream, data/synth_stream.h): held-out frames of the test
+  // split (rooms no training frame comes from), and frames drawn from each streamed room.
+  int stream_test_frames = 120;
+  int stream_views_per_room = 2;
+  // Domain randomization (synth/domain.h; section synth.domain). Off: the classic world.
+  DomainOptions domain;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;
@@ -81,10 +87,15 @@ class SynthSequence {
  public:
   // The camera path runs options.frames / fps seconds.
   SynthSequence(const SynthOptions& options, int index, double fps);
+  // The same for a scene made elsewhere (the stream's rooms, data/synth_stream.h). Throws
+  // bbc::Error when the room has no collision-free camera path.
+  SynthSequence(const SynthOptions& options, Scene scene, double fps);
   const Scene& scene() const { return scene_; }
   const CameraPath& path() const { return *path_; }
   double duration() const { return path_->duration(); }
-  // Renders at `time` with the options' sensor noise, seeded by (scene, noise_key).
+  // Renders at `time` with the options' sensor noise, seeded by (scene, noise_key). With the
+  // domain randomization on, the frame's camera effects and depth sensor (synth/sensor.h) are
+  // drawn from (scene, noise_key) and applied: `depth` is then what the sensor measured.
   RenderedFrame Render(const PinholeCamera& camera, double time, uint64_t noise_key) const;
   RenderedFrame RenderRays(int width, int height, const RayFunction& ray_in_cam, double time,
                            uint64_t noise_key) const;

@@ -1,6 +1,7 @@
 add_subdirectory(support)
 add_subdirectory(common)
 add_subdirectory(synth)
+add_subdirectory(unseen)
 add_subdirectory(data)
 add_subdirectory(net)
 add_subdirectory(losses)

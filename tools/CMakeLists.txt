@@ -1,5 +1,5 @@
 add_executable(bbc bbc.cc demo.cc infer.cc net_tools.cc slam_command.cc)
-target_link_libraries(bbc PRIVATE bbc_bench bbc_mapping bbc_export bbc_slam bbc_runtime bbc_train bbc_data bbc_losses bbc_net bbc_common CLI11::CLI11 opencv_core opencv_imgproc)
+target_link_libraries(bbc PRIVATE bbc_bench bbc_unseen bbc_mapping bbc_export bbc_slam bbc_runtime bbc_train bbc_data bbc_losses bbc_net bbc_common CLI11::CLI11 opencv_core opencv_imgproc)
 target_include_directories(bbc PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_options(bbc PRIVATE -Wall -Wextra)
 install(TARGETS bbc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

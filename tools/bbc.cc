@@ -19,7 +19,9 @@
 #include "bench/benchmarks.h"
 #include "data/fast_cache.h"
 #include "data/inspect.h"
+#include "common/timer.h"
 #include "data/synth_dataset.h"
+#include "unseen/unseen_world.h"
 #include "tools/demo.h"
 #include "tools/infer.h"
 #include "tools/net_tools.h"
@@ -101,11 +103,21 @@ std::vector<std::string> FlagOverrides(const std::vector<OverrideFlag>& flags) {
 // Add<X>Command(CLI::App&, run) that declares its flags; the callback sets `run`, which Main
 // calls after parsing and the global flags.
 
+// The unseen world's options from the synth section's counts (its generator reads nothing else).
+unseen::UnseenOptions UnseenFromSynth(const synth::SynthOptions& synth) {
+  unseen::UnseenOptions o;
+  o.sequences = synth.scenes;
+  o.frames = synth.frames;
+  o.seed = synth.seed;
+  o.scale = synth.format_scale;
+  return o;
+}
+
 struct SynthCommandOptions {
   ConfigFlags config;
   std::vector<OverrideFlag> flags = {{"synth.scenes", ""}, {"synth.frames", ""}, {"synth.width", ""},
                                      {"synth.height", ""}, {"synth.seed", ""}};
-  std::string out, format = "native";
+  std::string out, format = "native", world = "training";
   bool overwrite = false;
 };
 
@@ -121,10 +133,23 @@ void AddSynthCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--format", o->format, "native, nyu-mat, nyu-h5, tum, euroc, scannet-sens or scannet-frames")
       ->capture_default_str();
+  cmd->add_option("--world", o->world,
+                  "training (the world bbc trains on) or unseen (an independently written world no training sees; "
+                  "TUM sequences, --format tum)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"training", "unseen"}));
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output folder");
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
+      if (o->world == "unseen") {
+        if (o->format != "tum") BBC_THROW() << "--format " << o->format << ": the unseen world is written as TUM sequences only (--format tum)";
+        Timer timer;
+        const std::string first = unseen::WriteUnseenDataset(UnseenFromSynth(config.synth), o->out, o->overwrite);
+        std::printf("synth: unseen world, %d sequences of %d frames in %.1f s -> %s\n", config.synth.scenes,
+                    config.synth.frames, timer.ElapsedSeconds(), first.c_str());
+        return;
+      }
       const synth::SynthSummary s = synth::WriteSynthFormat(o->format, config.synth, o->out, o->overwrite);
       std::printf("synth: %d scenes, %d frames in %.1f s (%.1f frames/s) -> %s\n", s.scenes, s.frames, s.seconds,
                   s.frames / std::max(s.seconds, 1e-9), s.out.c_str());
@@ -143,6 +168,8 @@ void AddDemoCommand(CLI::App& app, std::function<void()>& run) {
   o->config.Add(cmd, "configs/demo.yaml");
   cmd->add_option("--out", o->demo.out, "Output folder")->capture_default_str();
   cmd->add_option("--slam-config", o->demo.slam_config, "SLAM config of the last step")->capture_default_str();
+  cmd->add_option("--real-frames", o->demo.real_frames, "The real frames to evaluate on (tum-desk/, icl-living-room/)")
+      ->capture_default_str();
   cmd->callback([&run, o] { run = [o] { RunDemo(o->config.Load(), o->demo); }; });
 }
 
@@ -157,6 +184,17 @@ struct DatasetFlags {
   }
   ProjectConfig Load() const { return config.Load(FlagOverrides(flags)); }
 };
+
+// The dataset of the config for commands that read every frame: a stream's training split
+// has no end.
+std::unique_ptr<Dataset> OpenFiniteDataset(const ProjectConfig& config) {
+  auto dataset = OpenDataset(config.data, &config.synth);
+  if (dataset->streamed()) {
+    BBC_THROW() << "data.kind = " << config.data.kind << ", data.split = " << config.data.split
+                << ": the training stream has no end (its held-out frames are data.split = test)";
+  }
+  return dataset;
+}
 
 struct DataShowOptions {
   DatasetFlags data;
@@ -178,7 +216,7 @@ void AddDataShowCommand(CLI::App& data, std::function<void()>& run) {
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->data.Load();
-      const auto dataset = OpenDataset(config.data);
+      const auto dataset = OpenDataset(config.data, &config.synth);
       std::printf("%s\n", ShowFrame(*dataset, o->index, config.sparse, o->seed, o->out, o->overwrite).dump().c_str());
     };
   });
@@ -196,7 +234,8 @@ void AddDataStatsCommand(CLI::App& data, std::function<void()>& run) {
   cmd->add_option("--stride", o->stride, "Inspect every N-th frame")->capture_default_str()->check(Positive());
   cmd->callback([&run, o] {
     run = [o] {
-      const auto dataset = OpenDataset(o->data.Load().data);
+      const ProjectConfig config = o->data.Load();
+      const auto dataset = OpenFiniteDataset(config);
       ProgressBar progress("stats", (dataset->size() + o->stride - 1) / o->stride, "frames");
       Json stats = DatasetStats(*dataset, o->stride, &progress);
       progress.Finish();
@@ -221,7 +260,8 @@ void AddExtractFastCommand(CLI::App& data, std::function<void()>& run) {
   cmd->add_option("--out", o->out, "Cache file (.h5)")->required();
   cmd->callback([&run, o] {
     run = [o] {
-      const auto dataset = OpenDataset(o->data.Load().data);
+      const ProjectConfig config = o->data.Load();
+      const auto dataset = OpenFiniteDataset(config);
       ProgressBar progress("extract-fast", dataset->size(), "images");
       ExtractFastCache(*dataset, o->fast, o->out, &progress);
       progress.Finish();
@@ -260,7 +300,8 @@ struct EvalCommandOptions {
   std::string model, out = "out/eval";
   std::vector<OverrideFlag> flags = {{"data.kind", ""},  {"data.path", ""},      {"eval.protocol", ""},
                                      {"eval.noise", ""}, {"eval.max_images", ""}, {"data.split", ""}};
-  bool overwrite = false;
+  std::string unseen, real_frames;
+  bool overwrite = false, transfer = false;
 };
 
 void AddEvalCommand(CLI::App& app, std::function<void()>& run) {
@@ -275,9 +316,22 @@ void AddEvalCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--max-images", o->flags[4].value, "Images to evaluate (0 = all)");
   cmd->add_option("--split", o->flags[5].value, "all, train or test");
   cmd->add_option("--out", o->out, "Output folder for eval.md and eval.csv")->capture_default_str();
+  cmd->add_flag("--transfer", o->transfer,
+               "Evaluate on the data the model never saw instead of --dataset: the held-out rooms of its training "
+               "world, --unseen and --real-frames (docs/design.md, \"Measuring transfer\")");
+  cmd->add_option("--unseen", o->unseen, "With --transfer: TUM sequences of the unseen world (bbc synth --world unseen)");
+  cmd->add_option("--real-frames", o->real_frames, "With --transfer: the real-frame folder (tum-desk/, icl-living-room/)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing eval.md / eval.csv");
   cmd->callback([&run, o] {
-    run = [o] { RunEvalCommand(o->config.Load(FlagOverrides(o->flags)), o->model, o->out, o->overwrite); };
+    run = [o] {
+      const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
+      if (o->transfer) {
+        RunTransferEvalCommand(config, o->model, o->unseen, o->real_frames, o->out, o->overwrite);
+      } else {
+        if (!o->unseen.empty() || !o->real_frames.empty()) BBC_THROW() << "--unseen / --real-frames: only with --transfer";
+        RunEvalCommand(config, o->model, o->out, o->overwrite);
+      }
+    };
   });
 }
 

@@ -9,46 +9,51 @@
 #include "data/synth_dataset.h"
 #include "tools/net_tools.h"
 #include "tools/slam_command.h"
+#include "unseen/unseen_world.h"
 
 namespace bbc {
 
 void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   CreateDirectories(options.out);
   ProjectConfig config = input;
-  const std::string data = options.out + "/synth";
-  config.data.kind = "nyu-h5";
-  config.data.path = data;
   WriteFileAtomic(options.out + "/config.yaml", OptionsToYaml(config));
+  std::error_code ec;
+  const bool real = !options.real_frames.empty() && std::filesystem::is_directory(options.real_frames, ec);
 
-  LogInfo("demo 1/5: rendering the synthetic dataset (sparse-to-dense NYUv2 layout) into " + data);
-  const synth::SynthSummary summary = synth::WriteSynthFormat("nyu-h5", config.synth, data, true);
-  std::printf("demo: %d scenes, %d frames in %.1f s -> %s\n", summary.scenes, summary.frames,
-              summary.seconds, summary.out.c_str());
-  // Preview pictures of the world (the native writer draws them; one scene is enough).
+  LogInfo("demo 1/5: pictures of the training world, and the unseen world's sequences (never trained on)");
+  // Preview pictures of the training world (the native writer draws them; one room is enough).
   synth::SynthOptions preview = config.synth;
   preview.scenes = 1;
   preview.frames = std::min(preview.frames, 30);
-  preview.width = 320;
-  preview.height = 240;
   synth::WriteSynthFormat("native", preview, options.out + "/preview", true);
+  unseen::UnseenOptions unseen;
+  unseen.sequences = options.unseen_sequences;
+  unseen.frames = options.unseen_frames;
+  unseen.seed = config.synth.seed + 100;
+  unseen.scale = 0.5;
+  unseen::WriteUnseenDataset(unseen, options.out + "/unseen", true);
+  unseen::UnseenOptions sequence = unseen;
+  sequence.sequences = 1;
+  sequence.frames = options.sequence_frames;
+  sequence.seed = config.synth.seed + 200;
+  const std::string slam_sequence = unseen::WriteUnseenDataset(sequence, options.out + "/sequence", true);
 
-  LogInfo("demo 2/5: training the tiny BBC-Net");
+  LogInfo("demo 2/5: training the tiny BBC-Net on the " + config.data.kind + " data");
   const std::string train = options.out + "/train";
   // The demo's own run of an earlier demo is replaced (bbc train refuses to mix two runs).
   std::filesystem::remove_all(train);
   RunTrainCommand(config, train, "", -1);
 
-  LogInfo("demo 3/5: evaluating on the held-out scenes");
-  config.data.split = "test";
-  RunEvalCommand(config, train + "/checkpoints/best.pt", options.out + "/eval", /*overwrite=*/true);
+  LogInfo("demo 3/5: evaluating on data the network never saw");
+  if (!real) std::printf("demo: no real frames at '%s' (--real-frames): rows (iii) left out\n", options.real_frames.c_str());
+  RunTransferEvalCommand(config, train + "/checkpoints/best.pt", options.out + "/unseen", real ? options.real_frames : "",
+                         options.out + "/eval", /*overwrite=*/true);
   LogInfo("demo 4/5: exporting the best checkpoint to ONNX and TorchScript");
   RunExportCommand(config, train + "/checkpoints/best.pt", "both", options.out + "/export", /*overwrite=*/true);
 
-  LogInfo("demo 5/5: SLAM (rgbd) with the exported model on a synthetic TUM sequence of an unseen room");
+  LogInfo("demo 5/5: SLAM (rgbd) with the exported model on a sequence of the unseen world");
   SlamCommandOptions slam;
-  // Another seed: other rooms than the training set's.
-  slam.sequence = synth::WriteSynthSequence(config.synth, options.sequence_frames, config.synth.seed + 1,
-                                         options.out + "/sequence");
+  slam.sequence = slam_sequence;
   slam.format = "tum";
   slam.model = options.out + "/export/model.onnx";
   slam.mode = "rgbd";
@@ -56,9 +61,10 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   slam.out = options.out + "/slam";
   slam.overwrite = true;
   RunSlamCommand(slam);
-  std::printf("demo: pictures: %s/preview/scene_0000/{preview,overview,trajectory}.png, "
-              "%s/curves.png, %s/samples/\ndemo: SLAM report: %s/slam/report.html\n", options.out.c_str(),
-              train.c_str(), train.c_str(), options.out.c_str());
+  std::printf("demo: pictures: %s/preview/scene_0000/{preview,overview,trajectory}.png, %s/unseen/*/preview.png, "
+              "%s/curves.png, %s/samples/, %s/eval/pictures/\ndemo: SLAM report: %s/slam/report.html\n",
+              options.out.c_str(), options.out.c_str(), train.c_str(), train.c_str(), options.out.c_str(),
+              options.out.c_str());
 }
 
 }  // namespace bbc

@@ -8,9 +8,11 @@
 #include "common/progress.h"
 #include "net/bbcnet.h"
 #include "train/checkpoint.h"
+#include "train/eval_suite.h"
 #include "train/evaluator.h"
 #include "train/trainer.h"
 #include "common/file_util.h"
+#include "common/image_io.h"
 #include "export/export_model.h"
 
 namespace bbc {
@@ -80,7 +82,13 @@ void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, 
   used.fit = trained.fit;
   used.loss = trained.loss;
   used.augment = trained.augment;
-  const auto dataset = OpenDataset(used.data);
+  // A stream's held-out rooms are those of the world the model was trained on.
+  used.synth = trained.synth;
+  const auto dataset = OpenDataset(used.data, &used.synth);
+  if (dataset->streamed()) {
+    BBC_THROW() << "data.kind = " << used.data.kind << ", data.split = " << used.data.split
+                << ": the training stream has no end; evaluate its held-out rooms (--split test)";
+  }
   const auto settings = EvalSettings(used.eval);
   const int images = used.eval.max_images > 0 ? std::min<int>(used.eval.max_images, dataset->size())
                                               : static_cast<int>(dataset->size());
@@ -99,6 +107,33 @@ void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, 
   std::printf("%s\nwritten: %s/eval.md, %s/eval.csv\n", markdown.c_str(), out.c_str(), out.c_str());
 }
 
+void RunTransferEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& unseen,
+                            const std::string& real_frames, const std::string& out, bool overwrite) {
+  CheckNotThere({out + "/eval.md", out + "/eval.csv", out + "/pictures"}, overwrite);
+  const EvalModel model = OpenEvalModel(model_path);
+  const std::vector<EvalSet> sets = TransferSets(model.trained, unseen, real_frames);
+  // Pictures of the first frames of each set (every real frame: there are few).
+  std::vector<std::pair<std::string, cv::Mat>> pictures;
+  const auto results = EvaluateSets(model, config, sets, 8, [&](size_t set, int index, const EvalPicture& p) {
+    std::string name = sets[set].name;
+    for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+    char file[160];
+    std::snprintf(file, sizeof(file), "%s_%02d.png", name.c_str(), index);
+    pictures.emplace_back(file, PredictionPicture(p));
+  });
+  // Everything is computed: now write, the pictures in a staged folder.
+  CreateDirectories(out);
+  {
+    StagingDir staging(out + "/pictures", overwrite);
+    for (const auto& [file, image] : pictures) WriteImage(staging.path() + "/" + file, image);
+    staging.Commit();
+  }
+  const std::string markdown = SuiteMarkdown(results);
+  WriteFileAtomic(out + "/eval.md", "# Transfer evaluation of " + model_path + "\n\n" + markdown);
+  WriteFileAtomic(out + "/eval.csv", SuiteCsv(results));
+  std::printf("%s\nwritten: %s/eval.md, %s/eval.csv, %s/pictures/\n", markdown.c_str(), out.c_str(), out.c_str(),
+              out.c_str());
+}
 
 void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint, const std::string& format,
                       const std::string& out, bool overwrite) {

@@ -25,6 +25,15 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
 void RunEvalCommand(const ProjectConfig& config, const std::string& model, const std::string& out,
                     bool overwrite = false);
 
+// `bbc eval --transfer`: the model on the held-out rooms of its training world, the unseen
+// world's sequences under `unseen` and the real frames under `real_frames` (each optional but
+// the first; train/eval_suite.h); writes eval.md, eval.csv and pictures/ (the first frames of
+// every set: input with points, ground truth, network, linear fill, errors, confidence,
+// bases) into `out` and prints the tables.
+void RunTransferEvalCommand(const ProjectConfig& config, const std::string& model,
+                            const std::string& unseen, const std::string& real_frames, const std::string& out,
+                            bool overwrite = false);
+
 // `bbc export`: from a checkpoint, or (checkpoint empty) freshly initialized weights of
 // config.net seeded by config.train.seed; format onnx, torchscript or both.
 // An existing model file of `format` in `out` is an error unless `overwrite`.

@@ -1,5 +1,7 @@
 #include "train/evaluator.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -91,8 +93,37 @@ torch::Tensor AblateInput(const torch::Tensor& sparse, const std::string& input,
   return out;
 }
 
+// For the calibration curve: per share of kCalibrationShares, the RMSE of the network and
+// of the linear fill over the image's most confident valid pixels.
+void AddCalibration(const cv::Mat& pred, const cv::Mat& linear, const cv::Mat& gt, const cv::Mat& confidence,
+                    std::vector<double>* net_sums, std::vector<double>* linear_sums) {
+  std::vector<std::pair<float, int>> order;  // (confidence, pixel)
+  const float* g = gt.ptr<float>();
+  for (int k = 0; k < static_cast<int>(gt.total()); ++k) {
+    if (g[k] > 1e-4f) order.emplace_back(confidence.ptr<float>()[k], k);
+  }
+  if (order.empty()) return;
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  net_sums->resize(kCalibrationShares.size());
+  linear_sums->resize(kCalibrationShares.size());
+  double net_sq = 0, linear_sq = 0;
+  size_t taken = 0;
+  for (size_t q = 0; q < kCalibrationShares.size(); ++q) {
+    const size_t want = std::max<size_t>(1, static_cast<size_t>(std::lround(kCalibrationShares[q] * order.size())));
+    for (; taken < want && taken < order.size(); ++taken) {
+      const int k = order[taken].second;
+      net_sq += std::pow(pred.ptr<float>()[k] - g[k], 2);
+      linear_sq += std::pow(linear.ptr<float>()[k] - g[k], 2);
+    }
+    (*net_sums)[q] += std::sqrt(net_sq / taken);
+    (*linear_sums)[q] += std::sqrt(linear_sq / taken);
+  }
+}
+
 struct RowAccumulator {
   std::vector<DepthMetrics> all, confident, near, far;
+  std::vector<double> calibration, calibration_linear;  // sums over images
+  int calibrated_images = 0;
   // Adds one image's prediction; `near` marks the pixels close to an input point.
   void Add(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& near_mask) {
     all.push_back(ComputeDepthMetrics(pred, gt));
@@ -107,6 +138,10 @@ struct RowAccumulator {
     row.far_from_points = AverageMetrics(far);
     row.confident_share = valid_pixels > 0 ? confident_pixels / valid_pixels : 0.0;
     row.log_condition = row.images > 0 ? log_condition / row.images : 0.0;
+    for (size_t q = 0; q < calibration.size() && calibrated_images > 0; ++q) {
+      row.calibration_rmse.push_back(calibration[q] / calibrated_images);
+      row.calibration_linear_rmse.push_back(calibration_linear[q] / calibrated_images);
+    }
     return row;
   }
 };
@@ -166,15 +201,22 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       const cv::Mat input = ToMat(batch.sparse[0][0]);
       const cv::Mat near_mask = DistanceToPoints(input) <= kNearPointsPx;
       net.Add(pred, sample.frame.depth, near_mask);
+      // The non-learned fills of the same rasterized points the network was given.
+      cv::Mat linear;
+      for (int f = 0; f < 2; ++f) {
+        const cv::Mat filled = FillSparseDepth(input, fills[f]);
+        fill[f].Add(filled, sample.frame.depth, near_mask);
+        if (fills[f] == FillKind::kLinear) linear = filled;
+      }
       if (out.confidence.defined()) {
         const cv::Mat conf = ToMat(out.confidence[0][0]);
         const cv::Mat mask = conf > config.eval.confidence_threshold;
         net.confident.push_back(ComputeDepthMetrics(pred, sample.frame.depth, mask));
         net.confident_pixels += net.confident.back().pixels;
         net.valid_pixels += net.all.back().pixels;
+        AddCalibration(pred, linear, sample.frame.depth, conf, &net.calibration, &net.calibration_linear);
+        ++net.calibrated_images;
       }
-      // The non-learned fills of the same rasterized points the network was given.
-      for (int f = 0; f < 2; ++f) fill[f].Add(FillSparseDepth(input, fills[f]), sample.frame.depth, near_mask);
       if (picture && s == 0 && static_cast<int>(i) < pictures) {
         picture(static_cast<int>(i), {&sample, out.bases, out.confidence, depth});
       }
@@ -234,6 +276,28 @@ std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
       s << line;
     } else {
       s << " – | – | – |\n";
+    }
+  }
+  bool calibrated = false;
+  for (const EvalRow& r : rows) calibrated |= !r.calibration_rmse.empty();
+  if (calibrated) {
+    s << "\nConfidence calibration: RMSE (m) of each image's most confident share of the valid pixels, network / "
+         "linear fill on the same pixels\n\n| protocol | noise |";
+    for (double q : kCalibrationShares) {
+      std::snprintf(line, sizeof(line), " %.0f %% |", 100 * q);
+      s << line;
+    }
+    s << "\n|---|---|";
+    for (size_t q = 0; q < kCalibrationShares.size(); ++q) s << "---|";
+    s << "\n";
+    for (const EvalRow& r : rows) {
+      if (r.calibration_rmse.empty()) continue;
+      s << "| " << r.protocol << " | " << (r.noise ? "with" : "without") << " |";
+      for (size_t q = 0; q < r.calibration_rmse.size(); ++q) {
+        std::snprintf(line, sizeof(line), " %.4f / %.4f |", r.calibration_rmse[q], r.calibration_linear_rmse[q]);
+        s << line;
+      }
+      s << "\n";
     }
   }
   return s.str();

@@ -31,7 +31,14 @@ struct EvalRow {
   double log_condition = 0;    // mean log(λmax / λmin) of BᵀB at the fit points
   int images = 0;
   int rejected = 0;  // images without enough sparse points for the protocol
+  // The confidence's calibration curve (network rows of a model with a confidence head): for
+  // each share q of kCalibrationShares, the RMSE over each image's q most confident valid
+  // pixels, and the linear fill's RMSE on the very same pixels, averaged over the images.
+  std::vector<double> calibration_rmse, calibration_linear_rmse;
 };
+
+// The shares of the calibration curve.
+inline const std::vector<double> kCalibrationShares = {0.1, 0.25, 0.5, 0.75, 1.0};
 
 // Radius of EvalRow::near_points: where a network that overfits its sparse input differs
 // from one that does not (the paper's motivation for balanced training).
@@ -86,7 +93,8 @@ struct EvalModel {
 };
 EvalModel OpenEvalModel(const std::string& path);
 
-// The paper's table (RMSE and δ1 per protocol × noise) and the full metrics, as Markdown.
+// The paper's table (RMSE and δ1 per protocol × noise) and the full metrics, as Markdown;
+// the calibration curves when the rows have them.
 std::string EvalMarkdown(const std::vector<EvalRow>& rows);
 std::string EvalCsv(const std::vector<EvalRow>& rows);
 

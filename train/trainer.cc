@@ -203,12 +203,21 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   DatasetOptions train_data = config.data, val_data = config.data;
   train_data.split = "train";
   val_data.split = "test";
-  const auto train_set = OpenDataset(train_data);
-  const auto val_set = OpenDataset(val_data);
+  const auto train_set = OpenDataset(train_data, &config.synth);
+  const auto val_set = OpenDataset(val_data, &config.synth);
   if (train_set->size() == 0) BBC_THROW() << config.data.path << ": the training split is empty";
   if (val_set->size() == 0) BBC_THROW() << config.data.path << ": the validation split is empty (nothing to select best.pt by)";
+  // A stream has no end: an epoch is train.samples_per_epoch of its frames, fresh each epoch.
+  const bool streamed = train_set->streamed();
+  if (streamed && o.samples_per_epoch <= 0) {
+    BBC_THROW() << "train.samples_per_epoch = " << o.samples_per_epoch << ": must be > 0 with data.kind = "
+                << config.data.kind << " (the stream has no end to count an epoch by)";
+  }
   std::unique_ptr<FastCache> cache;
-  if (!o.fast_cache.empty()) cache = std::make_unique<FastCache>(o.fast_cache, *train_set);
+  if (!o.fast_cache.empty()) {
+    if (streamed) BBC_THROW() << "train.fast_cache: data.kind = " << config.data.kind << " renders fresh frames; there is nothing to cache";
+    cache = std::make_unique<FastCache>(o.fast_cache, *train_set);
+  }
 
   const torch::Device device = MakeDevice(o.device);
   torch::manual_seed(o.seed);
@@ -247,8 +256,10 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   std::string first_rejection;
   const auto make_sample = [&](int64_t epoch, const std::vector<size_t>& order, size_t i) {
     // A training image without enough sparse points is replaced by the next one in the order.
+    // A stream's epoch e is its frames e·per_epoch … (e + 1)·per_epoch − 1, in order.
     for (size_t attempt = 0; attempt < 16; ++attempt) {
-      const size_t index = order[(i + attempt) % order.size()];
+      const size_t index = streamed ? (static_cast<size_t>(epoch) * per_epoch + i + attempt) % train_set->size()
+                                    : order[(i + attempt) % order.size()];
       try {
         return MakeSample(*train_set, index, cache.get(), &config.augment, config.sparse,
                           HashCombine(HashCombine(o.seed, epoch), i));
@@ -287,7 +298,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     const int64_t epoch = state.step / steps_per_epoch;
     const int64_t first = state.step % steps_per_epoch;
     const int64_t last = std::min(steps_per_epoch, stop_step - epoch * steps_per_epoch);
-    const std::vector<size_t> order = Permutation(train_set->size(), o.seed, epoch);
+    const std::vector<size_t> order = streamed ? std::vector<size_t>() : Permutation(train_set->size(), o.seed, epoch);
     const int64_t rejected_before = rejected;
     BatchPrefetcher loader(last - first, o.workers, [&](int64_t k) {
       const int64_t b = first + k;

@@ -99,6 +99,53 @@ TEST(Trainer, ResumeIsExactAndWorkersDoNotChangeTheResult) {
   EXPECT_GT(a.best_val_rmse, 0.0);
 }
 
+// The stream (data.kind synth-stream) trains, validates on its held-out rooms and resumes
+// exactly: the frames of an epoch are a function of (seed, epoch, index) there too.
+TEST(Trainer, TheStreamResumesExactly) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.data.kind = "synth-stream";
+  config.data.path = "";
+  config.synth.width = 64;
+  config.synth.height = 48;
+  config.synth.domain.enabled = true;
+  config.synth.stream_test_frames = 3;
+  config.train.val_samples = 3;
+  config.train.max_rejected_share = 0.5;
+  TrainRun straight;
+  straight.out = Fresh("stream_straight");
+  const TrainSummary a = Train(config, straight);
+  ASSERT_EQ(a.steps, 8);
+  EXPECT_GT(a.best_val_rmse, 0.0);
+  config.train.workers = 2;
+  TrainRun first;
+  first.out = Fresh("stream_halves");
+  first.max_steps = 4;
+  const TrainSummary b = Train(config, first);
+  TrainRun second;
+  second.out = first.out;
+  second.resume = b.last_checkpoint;
+  const TrainSummary c = Train(config, second);
+  ASSERT_EQ(c.step_losses.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_DOUBLE_EQ(b.step_losses[i], a.step_losses[i]) << "step " << i;
+    EXPECT_DOUBLE_EQ(c.step_losses[i], a.step_losses[4 + i]) << "step " << 4 + i;
+  }
+  // An epoch of a stream needs a length, and the stream has nothing to cache.
+  config.train.samples_per_epoch = 0;
+  TrainRun run;
+  run.out = Fresh("stream_no_epoch");
+  EXPECT_EQ(TrainError(config, run),
+            "train.samples_per_epoch = 0: must be > 0 with data.kind = synth-stream (the stream has no end to count an "
+            "epoch by)");
+  EXPECT_FALSE(fs::exists(run.out));
+  config.train.samples_per_epoch = 8;
+  config.train.fast_cache = "cache.h5";
+  EXPECT_EQ(TrainError(config, run),
+            "train.fast_cache: data.kind = synth-stream renders fresh frames; there is nothing to cache");
+  EXPECT_FALSE(fs::exists(run.out));
+}
+
 TEST(Trainer, NonFiniteStepsAreSkippedThenStopTraining) {
   torch::set_num_threads(1);
   ProjectConfig config = SmallConfig();
