@@ -20,10 +20,10 @@ struct LossOptions {
   double confidence_weight = 2.0;
   // w0 of L_c = ‖e ∘ C‖₁ + w0 ‖1/(C + 1)‖₁ (paper: 0.1), in the unit of confidence_scale.
   double confidence_w0 = 0.1;
-  // The error e inside L_c: "absolute" (metres, the paper), "depth" (|e| / D_gt: a pixel is
-  // confident where its relative error is below about w0 / 2.25, for C > 0.5) or "batch"
-  // (|e| / the batch's median |e|, detached: the confident share stays fixed by w0 and C ranks
-  // the pixels; docs/design.md, "Confidence").
+  // What w0 is relative to: "absolute" (metres, the paper), "depth" (w0 × D_gt per pixel: C >
+  // 0.5 where the relative error is below about w0 / 2.25) or "batch" (w0 × the batch's median
+  // |e|, detached: the confident share is fixed by w0 and C ranks the pixels; docs/design.md,
+  // "Confidence"). L_c stays in metres either way.
   std::string confidence_scale = "absolute";
   // Detach the depth error e inside L_c, so L_c only trains the confidence head and L_d
   // alone drives the depth (otherwise L_c adds a confidence-weighted depth loss that

@@ -37,15 +37,16 @@ torch::Tensor ConfidenceLoss(const torch::Tensor& pred, const torch::Tensor& gt,
   const torch::Tensor valid = (gt > kValidDepth).to(pred.dtype());
   torch::Tensor e = (gt - pred).abs();
   if (options.confidence_detach_error) e = e.detach();
+  // w0 in metres: absolute, or relative to the pixel's depth, or to the batch's median error (a
+  // constant of the step). The loss keeps the unit of L_d, so its weight means the same.
+  torch::Tensor w0 = torch::full({}, options.confidence_w0, e.options());
   if (options.confidence_scale == "depth") {
-    e = e / gt.clamp_min(kValidDepth);
+    w0 = options.confidence_w0 * gt;
   } else if (options.confidence_scale == "batch") {
-    // The median over the batch's valid pixels, a constant of the step.
     const torch::Tensor valid_e = e.detach().masked_select(valid > 0);
-    const torch::Tensor scale = valid_e.numel() > 0 ? valid_e.median().clamp_min(1e-6) : torch::ones({}, e.options());
-    e = e / scale;
+    if (valid_e.numel() > 0) w0 = options.confidence_w0 * valid_e.median().clamp_min(1e-6);
   }
-  const torch::Tensor per_pixel = e * confidence + options.confidence_w0 / (confidence + 1.0);
+  const torch::Tensor per_pixel = e * confidence + w0 / (confidence + 1.0);
   // L_c is an L1 term by definition; "norm" reduces like "sum".
   LossOptions l1 = options;
   if (l1.reduction == "norm") l1.reduction = "sum";

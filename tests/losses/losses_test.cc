@@ -57,6 +57,29 @@ TEST(ConfidenceLoss, MinimizerIsSqrtW0OverErrorMinusOne) {
   }
 }
 
+TEST(ConfidenceLoss, TheErrorScaleIsTheDepthOrTheBatchMedian) {
+  // confidence_scale = depth: w0 × D_gt per pixel; batch: w0 × the median |e| (L_c in metres).
+  const torch::Tensor gt = torch::tensor({1.0, 2.0, 4.0, 0.0}, torch::kDouble).view({1, 1, 2, 2});
+  const torch::Tensor pred = torch::tensor({0.9, 2.4, 4.2, 3.0}, torch::kDouble).view({1, 1, 2, 2});
+  const torch::Tensor conf = torch::tensor({0.5, 1.0, 2.0, 7.0}, torch::kDouble).view({1, 1, 2, 2});
+  LossOptions o;
+  const double w0 = o.confidence_w0;
+  const auto expected = [&](const double scale[3]) {
+    const double e[3] = {0.1, 0.4, 0.2}, c[3] = {0.5, 1.0, 2.0};
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) sum += e[k] * c[k] + w0 * scale[k] / (c[k] + 1);
+    return sum / 3;  // the mean over the three valid pixels
+  };
+  const double absolute[3] = {1, 1, 1}, depth[3] = {1, 2, 4}, median[3] = {0.2, 0.2, 0.2};
+  EXPECT_NEAR(ConfidenceLoss(pred, gt, conf, o).item<double>(), expected(absolute), 1e-12);
+  o.confidence_scale = "depth";
+  EXPECT_NEAR(ConfidenceLoss(pred, gt, conf, o).item<double>(), expected(depth), 1e-12);
+  o.confidence_scale = "batch";
+  EXPECT_NEAR(ConfidenceLoss(pred, gt, conf, o).item<double>(), expected(median), 1e-12);
+  o.confidence_scale = "relative";
+  EXPECT_EQ(o.Validate(), "loss.confidence_scale = 'relative': must be one of absolute, depth, batch");
+}
+
 TEST(DepthLoss, ReductionsAndValidity) {
   const torch::Tensor gt = torch::tensor({1.0, 2.0, 0.0, 4.0}).view({1, 1, 2, 2});
   const torch::Tensor pred = torch::tensor({1.5, 1.0, 9.0, 4.0}).view({1, 1, 2, 2});

@@ -286,7 +286,7 @@ TEST(Cli, ExportAndInferWritePicturesAndRefuseBadInput) {
   ASSERT_EQ(exported.code, 0) << exported.err;
   EXPECT_TRUE(fs::exists(dir + "/model/model.onnx"));
   EXPECT_FALSE(fs::exists(dir + "/model/model.pt"));
-  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.scenes=1 --set synth.frames=1 --out " +
+  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=1 --out " +
                    dir + "/world").code, 0);
   const std::string frame = dir + "/world/scene_0000";
   const std::string infer = "infer --model " + dir + "/model/model.onnx --image " + frame + "/rgb/000000.png ";
@@ -340,7 +340,7 @@ double EvalRmse(const std::string& csv_path) {
 TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
   const std::string dir = Fresh("eval_exported");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.scenes=1 --set synth.frames=12 "
+  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=12 "
                    "--set synth.width=64 --set synth.height=48 --out " + dir + "/world").code, 0);
   const std::string data = " --set data.kind=native --set data.path=" + dir + "/world";
   const Result train = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml" + data +
@@ -433,7 +433,7 @@ std::map<std::string, std::string> StepLosses(const std::string& csv) {
 TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
   const std::string dir = Fresh("killed");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.scenes=1 --set synth.frames=12 "
+  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=12 "
                    "--set synth.width=64 --set synth.height=48 --out " + dir + "/world").code, 0);
   const std::string train = "--threads 1 --quiet train --config " + source + "/configs/tiny.yaml --set data.kind=native "
                             "--set data.path=" + dir + "/world --set train.batch_size=2 --set train.samples_per_epoch=2 "
@@ -478,7 +478,7 @@ TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
 TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
   const std::string dir = Fresh("slam");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.scenes=1 "
+  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 "
                    "--set synth.frames=24 --set synth.val_every=0 --out " + dir + "/seq").code, 0);
   const std::string seq = dir + "/seq/rgbd_dataset_freiburg3_synth_0000";
   ASSERT_TRUE(fs::is_regular_file(seq + "/mesh.ply"));
@@ -542,8 +542,11 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
   // bbc ablate on one short sequence (the same model in every role: the table's shape and
   // the runs are under test, not the variants).
   const std::string model = dir + "/model/model.onnx";
-  const std::string ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + source +
-                             "/configs/demo.yaml --sequences 1 --frames 16 --model-qu " + model + " --model-b " + model;
+  // The classic world's rooms (the wiring is under test; demo.yaml's randomized rooms can start
+  // a 16-frame sequence on a bare wall).
+  std::ofstream(dir + "/classic.yaml") << "synth:\n  domain:\n    enabled: false\n";
+  const std::string ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + dir +
+                             "/classic.yaml --sequences 1 --frames 16 --model-qu " + model + " --model-b " + model;
   const Result table = RunBbc(ablate + " --model-bc " + model + " --out " + dir + "/ablation");
   ASSERT_EQ(table.code, 0) << table.err;
   const std::string md = ReadFile(dir + "/ablation/ablation.md");
@@ -562,9 +565,9 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
 
   // Without models bbc ablate trains the three variants (one step each on a 2-room world:
   // the wiring is under test, not the networks) and exports them into models/.
-  const std::string train_ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + source +
-                                   "/configs/demo.yaml --train-config " + source +
-                                   "/configs/demo.yaml --sequences 1 --frames 12 --train-set synth.scenes=2 "
+  const std::string train_ablate = "--quiet ablate --config " + source + "/configs/slam.yaml --synth-config " + dir +
+                                   "/classic.yaml --train-config " + source +
+                                   "/configs/demo.yaml --sequences 1 --frames 12 --train-set synth.domain.enabled=false --train-set synth.scenes=2 "
                                    "--train-set synth.frames=4 --train-set synth.val_every=2 --train-set train.epochs=1";
   const Result trained = RunBbc(train_ablate + " --out " + dir + "/ablation3");
   ASSERT_EQ(trained.code, 0) << trained.err;
