@@ -22,8 +22,10 @@ struct SynthBenchmarkOptions {
   int threads = 2;
 };
 
-// Renders a fixed scene along its trajectory at 320×240 and 640×480 with 1 and `threads`
-// threads; returns one JSON row per configuration (frames/s, ms/frame, speed-up).
+// Renders a room of the classic world, of the randomized world (whole frames: shadows, camera
+// effects, depth sensor) and of the unseen world along its camera path at 320×240 and 640×480
+// with 1 and `threads` threads; returns one JSON row per configuration (frames/s, ms/frame,
+// speed-up, time per frame as a multiple of the classic world's in the same run).
 Json RunSynthBenchmark(const SynthBenchmarkOptions& options);
 
 }  // namespace bbc::synth

@@ -1,6 +1,8 @@
 #include "common/file_util.h"
 
-#include <signal.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -21,19 +23,62 @@ std::string UniqueSuffix() {
   return std::to_string(::getpid()) + "-" + std::to_string(counter++);
 }
 
+HeldPath::HeldPath(const std::string& path, bool folder) {
+  // Created under a name that no leftover scan matches (the suffix is not "<pid>-<n>"), locked,
+  // then renamed: a scan never sees the path unlocked while its writer lives.
+  const std::string creating = path + ".new";
+  if (folder) {
+    if (::mkdir(creating.c_str(), 0777) != 0) BBC_THROW() << path << ": cannot create folder: " << std::strerror(errno);
+    fd_ = ::open(creating.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  } else {
+    fd_ = ::open(creating.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  }
+  if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0 || ::rename(creating.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    Release();
+    std::error_code ec;
+    fs::remove_all(creating, ec);
+    BBC_THROW() << path << ": cannot write: " << std::strerror(error);
+  }
+}
+
+HeldPath HeldPath::Existing(const std::string& path) {
+  HeldPath h;
+  h.fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (h.fd_ >= 0 && ::flock(h.fd_, LOCK_EX | LOCK_NB) != 0) h.Release();
+  return h;
+}
+
+HeldPath::~HeldPath() { Release(); }
+
+HeldPath::HeldPath(HeldPath&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+
+HeldPath& HeldPath::operator=(HeldPath&& other) noexcept {
+  if (this != &other) {
+    Release();
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
+}
+
+void HeldPath::Release() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
 namespace {
 
-// Whether `name` is `prefix` + "<pid>-<n>" of a process that no longer runs on this host (a
-// write or a staging folder that a kill -9 left behind). A pid of another host that shares
-// the folder would look dead too: the folders we write are per-machine run folders.
-bool LeftByDeadProcess(const std::string& name, const std::string& prefix) {
+// Whether `entry` is named `prefix` + "<pid>-<n>" (a temporary name of ours) and nobody holds
+// it: its writer died (a kill -9 left it behind) or it predates the locks. Whether the PID
+// runs says nothing: a killed writer can linger as a zombie, and PIDs are reused.
+bool IsStaleLeftover(const fs::path& entry, const std::string& prefix) {
+  const std::string name = entry.filename().string();
   if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return false;
   const std::string rest = name.substr(prefix.size());
   const size_t dash = rest.find('-');
   if (dash == 0 || dash == std::string::npos || rest.find_first_not_of("0123456789-") != std::string::npos) return false;
-  const long pid = std::stol(rest.substr(0, dash));
-  if (pid <= 0 || pid == ::getpid()) return false;
-  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  return HeldPath::Existing(entry.string()).held();
 }
 
 }  // namespace
@@ -43,7 +88,7 @@ int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix) {
   int removed = 0;
   if (!fs::is_directory(folder, ec)) return 0;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
-    if (!LeftByDeadProcess(entry.path().filename().string(), prefix)) continue;
+    if (!IsStaleLeftover(entry.path(), prefix)) continue;
     fs::remove_all(entry.path(), ec);
     removed += !ec;
   }
@@ -60,16 +105,17 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   const std::string temp_prefix = "." + target.filename().string() + ".tmp-";
   RemoveStaleLeftovers(folder.string(), temp_prefix);
   const fs::path temp = folder / (temp_prefix + UniqueSuffix());
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) BBC_THROW() << path << ": cannot write: " << std::strerror(errno);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
+  // Held until it is in place: a concurrent writer of the same folder leaves it alone.
+  HeldPath held(temp.string(), /*folder=*/false);
+  for (size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(held.fd(), bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int error = errno;
       fs::remove(temp, ec);
-      BBC_THROW() << path << ": write failed: " << std::strerror(errno);
+      BBC_THROW() << path << ": write failed: " << std::strerror(error);
     }
+    done += static_cast<size_t>(n);
   }
   fs::rename(temp, target, ec);
   if (ec) {
@@ -114,7 +160,7 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
   const std::string base = fs::path(final_path_).filename().string();
   RemoveStaleLeftovers(parent.string(), base + ".partial-");
   for (const auto& entry : fs::directory_iterator(parent, ec)) {
-    if (!LeftByDeadProcess(entry.path().filename().string(), base + ".old-")) continue;
+    if (!IsStaleLeftover(entry.path(), base + ".old-")) continue;
     if (!fs::exists(final_path_)) {
       fs::rename(entry.path(), final_path_, ec);
     } else {
@@ -125,7 +171,7 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
     BBC_THROW() << final_path_ << ": output folder exists (use --overwrite to replace it)";
   }
   staging_path_ = final_path_ + ".partial-" + UniqueSuffix();
-  CreateDirectories(staging_path_);
+  staging_ = HeldPath(staging_path_, /*folder=*/true);
 }
 
 StagingDir::~StagingDir() {
@@ -139,9 +185,11 @@ void StagingDir::Commit() {
   BBC_CHECK(!committed_) << final_path_;
   std::error_code ec;
   std::string old_path;
+  HeldPath old_held;  // the old output while it is moved aside
   if (fs::exists(final_path_, ec)) {
     BBC_CHECK(replace_) << final_path_;
     old_path = final_path_ + ".old-" + UniqueSuffix();
+    old_held = HeldPath::Existing(final_path_);
     fs::rename(final_path_, old_path, ec);
     if (ec) BBC_THROW() << final_path_ << ": cannot move the old output aside: " << ec.message();
   }

@@ -22,11 +22,41 @@ void CreateDirectories(const std::string& path);
 // temporary name that RemoveStaleLeftovers recognizes.
 std::string UniqueSuffix();
 
-// Removes the entries of `folder` named `prefix` + "<pid>-<n>" whose process no longer runs
-// (what WriteFileAtomic and StagingDir leave when killed); returns how many. Both call it.
+// A temporary file or folder that its writer holds: an exclusive advisory lock (flock) on it
+// for the writer's lifetime. The kernel drops the lock when the process dies — also when it
+// lingers as a zombie, and whatever PID it had — so a leftover is stale exactly when its lock
+// can be taken (docs/reliability.md, "Leftovers"). Moving the held path keeps the lock.
+class HeldPath {
+ public:
+  HeldPath() = default;
+  // Creates `path` (a new file, or a new folder when `folder`) and holds it; it is created
+  // under a name no leftover scan matches and renamed to `path` once locked. Throws bbc::Error
+  // naming the path.
+  HeldPath(const std::string& path, bool folder);
+  // Holds an existing file or folder when nobody else does (else holds nothing: !held()).
+  static HeldPath Existing(const std::string& path);
+  ~HeldPath();
+  HeldPath(HeldPath&& other) noexcept;
+  HeldPath& operator=(HeldPath&& other) noexcept;
+  HeldPath(const HeldPath&) = delete;
+  HeldPath& operator=(const HeldPath&) = delete;
+
+  bool held() const { return fd_ >= 0; }
+  // The open descriptor (a file opened for reading and writing).
+  int fd() const { return fd_; }
+  // Lets go of the lock (the path stays).
+  void Release();
+
+ private:
+  int fd_ = -1;
+};
+
+// Removes the entries of `folder` named `prefix` + "<pid>-<n>" that no process holds (what
+// WriteFileAtomic, StagingDir and the checkpoint writer leave when killed); returns how many.
+// They all call it.
 int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix);
 
-// An output folder built under a temporary sibling name ("<final>.partial-<pid>") and moved to
+// An output folder built under a temporary sibling name ("<final>.partial-<pid>-<n>", held) and moved to
 // its final name by Commit(). If Commit() is never reached (an exception, a crash), the
 // destructor removes the partial folder and whatever stood at the final path before is left
 // untouched. With `replace` an existing final folder is swapped out only at Commit().
@@ -48,6 +78,8 @@ class StagingDir {
  private:
   std::string final_path_;
   std::string staging_path_;
+  // Held while this object lives: a live run's staging folder is never taken for a leftover.
+  HeldPath staging_;
   bool replace_ = false;
   bool committed_ = false;
 };

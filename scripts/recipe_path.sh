@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The path from the old demo recipe to the current one, one change at a time (one seed each;
 # RESULTS.md "How the recipe was found"), on the demo's world. Every step is the current
-# configs/demo.yaml with the changes not yet made undone by --set:
+# configs/classic.yaml with the changes not yet made undone by --set:
 #   before   the old demo: ×0.625 crops 160×128 (evaluated at that scale), 360 steps, the
 #            disjoint split, the paper's plain sparse input
 #   geometry ×0.5 (crops 160×112, evaluation on 160×120 frames)
@@ -15,8 +15,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out="${1:-out/recipe_path}"
 bbc="${BBC:-./build/tools/bbc} --threads 2 --quiet"
 mkdir -p "$out"
-[ -d "$out/data" ] || $bbc synth --format nyu-h5 --config configs/demo.yaml --out "$out/data"
-common=(--config configs/demo.yaml --set data.path="$out/data")
+[ -d "$out/data" ] || $bbc synth --format nyu-h5 --config configs/classic.yaml --out "$out/data"
+common=(--config configs/classic.yaml --set data.path="$out/data")
 declare -A step
 step[before]="--set augment.resize_height=150 --set augment.crop_height=128 --set train.epochs=8 --set sparse.split=true --set net.input_fill=none"
 step[geometry]="--set train.epochs=8 --set sparse.split=true --set net.input_fill=none"

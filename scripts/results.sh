@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Reproduces RESULTS.md on the demo's world (8 rooms × 60 frames, rooms 3 and 7 held out):
-#   1. six variants × 3 seeds at the demo's training budget (configs/demo.yaml): Qu et al.-R,
+#   1. six variants × 3 seeds at the classic demo's training budget (configs/classic.yaml): Qu et al.-R,
 #      split only, balance only, full BBC-Net (split + balance + confidence), the demo's
 #      default (balance + confidence, no split) and demo_both (the demo + the longer run's
 #      sparse.protocol = fast_or_random and net.fill_basis = add), each next to the nearest
@@ -23,10 +23,10 @@ jobs_max=${JOBS:-2}
 threads=$((2 / jobs_max > 0 ? 2 / jobs_max : 1))
 bbc="${BBC:-./build/tools/bbc} --threads $threads --quiet"
 mkdir -p "$out"
-[ -d "$out/data" ] || $bbc synth --format nyu-h5 --config configs/demo.yaml --out "$out/data"
+[ -d "$out/data" ] || $bbc synth --format nyu-h5 --config configs/classic.yaml --out "$out/data"
 # RESULTS_EXTRA: more --set flags for every run (a smoke test: "--set train.samples_per_epoch=16 ...").
 # shellcheck disable=SC2206
-common=(--config configs/demo.yaml --set data.path="$out/data" ${RESULTS_EXTRA:-})
+common=(--config configs/classic.yaml --set data.path="$out/data" ${RESULTS_EXTRA:-})
 declare -A variant
 variant[qu2020_r]="--set net.confidence_head=false --set loss.balance_weight=0 --set sparse.split=false"
 variant[split_only]="--set net.confidence_head=false --set loss.balance_weight=0 --set sparse.split=true"
@@ -39,7 +39,7 @@ variant[demo_both]="${variant[demo]} --set sparse.protocol=fast_or_random --set 
 names="qu2020_r split_only balance_only bbcnet demo demo_both"
 # The paper's plain input, a diagnostic of the input fill: one seed.
 diagnostics="demo_plain"
-epochs=$(awk '$1 == "epochs:" { print $2; exit }' configs/demo.yaml)
+epochs=$(awk '$1 == "epochs:" { print $2; exit }' configs/classic.yaml)
 
 # train_eval RUN [--set ...]: trains into RUN/train and evaluates best.pt into RUN/eval
 # (output in RUN/log.txt).

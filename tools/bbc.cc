@@ -450,11 +450,13 @@ void AddBenchSynthCommand(CLI::App& bench, std::function<void()>& run) {
              return synth::RunSynthBenchmark(options);
            },
            [](const Json& rows) {
-             std::printf("| size | threads | frames/s | ms/frame | speed-up |\n|---|---|---|---|---|\n");
+             std::printf("| world | size | threads | frames/s | ms/frame | speed-up | time × classic |\n"
+                         "|---|---|---|---|---|---|---|\n");
              for (const Json& r : rows) {
-               std::printf("| %d×%d | %d | %.1f | %.2f | %.2f |\n", r["width"].get<int>(), r["height"].get<int>(),
-                           r["threads"].get<int>(), r["frames_per_s"].get<double>(), r["ms_per_frame"].get<double>(),
-                           r["speedup_vs_1_thread"].get<double>());
+               std::printf("| %s | %d×%d | %d | %.1f | %.2f | %.2f | %.2f |\n", r["world"].get<std::string>().c_str(),
+                           r["width"].get<int>(), r["height"].get<int>(), r["threads"].get<int>(),
+                           r["frames_per_s"].get<double>(), r["ms_per_frame"].get<double>(),
+                           r["speedup_vs_1_thread"].get<double>(), r["time_vs_classic"].get<double>());
              }
            });
 }

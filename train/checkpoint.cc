@@ -48,6 +48,8 @@ void SaveCheckpoint(const std::string& path, BBCNet& model, torch::optim::Optimi
   const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
   RemoveStaleLeftovers(folder, ".checkpoint.tmp-");
   const std::string temp = folder + "/.checkpoint.tmp-" + UniqueSuffix();
+  // Held until it is in place (LibTorch rewrites the same file: the lock stays on it).
+  const HeldPath held(temp, /*folder=*/false);
   try {
     archive.save_to(temp);
   } catch (const c10::Error& e) {

@@ -63,7 +63,7 @@ const std::vector<RealFrameFolder>& RealFrameFolders() {
 std::vector<EvalSet> TransferSets(const ProjectConfig& trained, const std::string& unseen, const std::string& real_frames) {
   std::vector<EvalSet> sets;
   EvalSet own;
-  own.name = "training world, held-out rooms";
+  own.name = "held-out rooms of the training world";
   DatasetOptions held_out = trained.data;
   held_out.split = "test";
   own.what = held_out.kind == "synth-stream" ? "rooms of the training stream's test key, never trained on"

@@ -12,15 +12,19 @@
 namespace bbc {
 namespace {
 
-TEST(SynthBench, RowsForBothSizesAndThreadCountsRelativeToOneThread) {
+TEST(SynthBench, RowsForEveryWorldSizeAndThreadCountRelativeToOneThread) {
   synth::SynthBenchmarkOptions options;
   options.frames = 2;
   options.threads = 2;
   const Json rows = synth::RunSynthBenchmark(options);
-  ASSERT_EQ(rows.size(), 4u);
+  ASSERT_EQ(rows.size(), 12u);
   std::set<std::pair<int, int>> sizes;
+  std::set<std::string> worlds;
   for (const Json& r : rows) {
     sizes.insert({r["width"].get<int>(), r["height"].get<int>()});
+    worlds.insert(r["world"].get<std::string>());
+    if (r["world"] == "classic") EXPECT_DOUBLE_EQ(r["time_vs_classic"].get<double>(), 1.0);
+    EXPECT_GT(r["time_vs_classic"].get<double>(), 0.0);
     EXPECT_EQ(r["frames"].get<int>(), 2);
     EXPECT_GT(r["frames_per_s"].get<double>(), 0.0);
     EXPECT_NEAR(r["ms_per_frame"].get<double>() * r["frames_per_s"].get<double>(), 1000.0, 1e-6);
@@ -29,6 +33,7 @@ TEST(SynthBench, RowsForBothSizesAndThreadCountsRelativeToOneThread) {
     }
   }
   EXPECT_EQ(sizes, (std::set<std::pair<int, int>>{{320, 240}, {640, 480}}));
+  EXPECT_EQ(worlds, (std::set<std::string>{"classic", "randomized", "unseen"}));
 }
 
 TEST(DataBench, EveryReaderRowAndTheStreamingMemoryInAFreshProcess) {

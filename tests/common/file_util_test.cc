@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "tests/test_support.h"
 
 #include <signal.h>
@@ -34,40 +38,45 @@ TEST(WriteFileAtomic, WritesAndLeavesNoTemporary) {
                               "nothing.txt: cannot open: No such file or directory"));
 }
 
-// A pid no process has on this host (for leftovers of a "killed" run).
-long DeadPid() {
-  for (long pid = 4000000; pid > 1000; pid -= 7919) {
-    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) return pid;
-  }
-  return -1;
-}
-
 // What kill -9 leaves (a temporary file, a staging folder, an old output moved aside) is
-// cleaned up by the next write into the same place; what a live process has is not touched.
-TEST(Leftovers, OfDeadProcessesAreRemovedOrRestored) {
-  const long dead = DeadPid();
-  ASSERT_GT(dead, 0);
+// cleaned up by the next write into the same place; what a live writer holds is not touched.
+// A leftover is stale exactly when nobody holds its lock: the PID in its name says nothing (a
+// killed writer can linger as a zombie, and PIDs are reused), so the names here carry live
+// PIDs (1 and this process's) and only the locks differ.
+TEST(Leftovers, UnheldOnesAreRemovedOrRestoredWhateverThePidInTheirName) {
   const std::string folder = Fresh("leftovers");
   CreateDirectories(folder);
-  const std::string stale = folder + "/.a.txt.tmp-" + std::to_string(dead) + "-0";
-  const std::string live = folder + "/.a.txt.tmp-1-0";  // pid 1 runs
+  const std::string me = std::to_string(::getpid());
+  const std::string stale = folder + "/.a.txt.tmp-1-0";       // pid 1 runs, but holds nothing
+  const std::string mine = folder + "/.a.txt.tmp-" + me + "-77";  // ours, not held either
+  const std::string live = folder + "/.a.txt.tmp-1-1";
   std::ofstream(stale) << "half";
-  std::ofstream(live) << "busy";
+  std::ofstream(mine) << "half";
+  HeldPath writer(live, /*folder=*/false);  // a live writer's file
+  ASSERT_TRUE(writer.held());
+  EXPECT_FALSE(HeldPath::Existing(live).held()) << "a second hold of a held path must fail";
   WriteFileAtomic(folder + "/a.txt", "whole");
   EXPECT_FALSE(fs::exists(stale));
+  EXPECT_FALSE(fs::exists(mine));
   EXPECT_TRUE(fs::exists(live));
   EXPECT_EQ(ReadFile(folder + "/a.txt"), "whole");
+  // The writer lets go (it died): the next write removes it.
+  writer.Release();
+  WriteFileAtomic(folder + "/a.txt", "again");
+  EXPECT_FALSE(fs::exists(live));
 
   // A staging folder of a dead run goes; an old output moved aside just before the crash
-  // comes back when the output is missing.
+  // comes back when the output is missing; a live run's staging folder stays.
   const std::string out = folder + "/run";
-  CreateDirectories(out + ".partial-" + std::to_string(dead) + "-3");
-  CreateDirectories(out + ".old-" + std::to_string(dead) + "-4");
-  std::ofstream(out + ".old-" + std::to_string(dead) + "-4/result.txt") << "days of work";
+  CreateDirectories(out + ".partial-1-3");
+  CreateDirectories(out + ".old-1-4");
+  std::ofstream(out + ".old-1-4/result.txt") << "days of work";
   {
+    StagingDir other(out, /*replace=*/true);  // a live run into the same place
     StagingDir staging(out, /*replace=*/true);
-    EXPECT_FALSE(fs::exists(out + ".partial-" + std::to_string(dead) + "-3"));
-    EXPECT_FALSE(fs::exists(out + ".old-" + std::to_string(dead) + "-4"));
+    EXPECT_FALSE(fs::exists(out + ".partial-1-3"));
+    EXPECT_FALSE(fs::exists(out + ".old-1-4"));
+    EXPECT_TRUE(fs::is_directory(other.path())) << "a live staging folder was taken for a leftover";
     EXPECT_EQ(ReadFile(out + "/result.txt"), "days of work");
   }
   // Not committed: the restored output stays.
@@ -76,6 +85,36 @@ TEST(Leftovers, OfDeadProcessesAreRemovedOrRestored) {
   EXPECT_TRUE(
       ThrowsErrorWith([&] { StagingDir(out, false); }, "run: output folder exists (use --overwrite to replace it)"));
   EXPECT_EQ(RemoveStaleLeftovers(folder, ".a.txt.tmp-"), 0);
+  // Names that are not ours are never touched.
+  std::ofstream(folder + "/.a.txt.tmp-notes") << "mine";
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".a.txt.tmp-"), 0);
+  EXPECT_TRUE(fs::exists(folder + "/.a.txt.tmp-notes"));
+}
+
+// A killed writer's lock is gone even while the killed process is a zombie (kill -9 of a child
+// that is not reaped yet): its leftovers are stale although its PID still answers kill(pid, 0).
+TEST(Leftovers, AZombiesLeftoversAreStale) {
+  const std::string folder = Fresh("zombie");
+  CreateDirectories(folder);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    HeldPath held(folder + "/.b.txt.tmp-" + std::to_string(::getpid()) + "-0", false);
+    ::pause();
+    ::_exit(0);
+  }
+  const std::string leftover = folder + "/.b.txt.tmp-" + std::to_string(child) + "-0";
+  // The file appears under its name only once the child holds it (HeldPath renames it then).
+  for (int i = 0; i < 5000 && !fs::exists(leftover); ++i) ::usleep(1000);
+  ASSERT_TRUE(fs::exists(leftover));
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".b.txt.tmp-"), 0) << "the live child's file was taken";
+  ::kill(child, SIGKILL);
+  // Not reaped yet: a zombie, and kill(pid, 0) still succeeds.
+  for (int i = 0; i < 2000 && !HeldPath::Existing(leftover).held(); ++i) ::usleep(1000);
+  EXPECT_EQ(::kill(child, 0), 0) << "the child should be a zombie now";
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".b.txt.tmp-"), 1);
+  EXPECT_FALSE(fs::exists(leftover));
+  ::waitpid(child, nullptr, 0);
 }
 
 TEST(CreateDirectories, FailsWhenAFileIsInTheWay) {

@@ -73,7 +73,7 @@ TEST(EvalSuite, EverySetHasTheNetworkAndBothFills) {
   const Folders& f = TinyFolders();
   const std::vector<EvalSet> sets = TransferSets(config, f.unseen, f.real);
   ASSERT_EQ(sets.size(), 3u);
-  EXPECT_EQ(sets[0].name, "training world, held-out rooms");
+  EXPECT_EQ(sets[0].name, "held-out rooms of the training world");
   EXPECT_EQ(sets[0].parts.at(0).split, "test");
   EXPECT_EQ(sets[1].name, "unseen world");
   EXPECT_EQ(sets[1].parts.size(), 2u);  // both sequences, read as one set
@@ -108,7 +108,7 @@ TEST(EvalSuite, EverySetHasTheNetworkAndBothFills) {
     EXPECT_TRUE(r.rows[2].calibration_rmse.empty());
   }
   const std::string md = SuiteMarkdown(results);
-  for (const char* part : {"| training world, held-out rooms | 3 | fast | with |", "| unseen world | 6 | fast | with |",
+  for (const char* part : {"| held-out rooms of the training world | 3 | fast | with |", "| unseen world | 6 | fast | with |",
                            "| real: tum-desk | 3 | fast | with |", "## real: tum-desk: real Kinect frames",
                            "Confidence calibration"}) {
     EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
