@@ -106,6 +106,7 @@ net:
   depth_stem: 4           # stem channels of sparse depth (+ validity mask)
   mask_channel: true      # feed the validity mask (sparse > 0) to the depth stem
   input_fill: linear      # + the linear (Delaunay) fill of the sparse input (none = the paper's input)
+  fill_basis: add         # the first basis = that fill + a learned correction (none = the paper's bases; RESULTS.md)
   encoder_blocks: [1, 1, 1, 1]        # basic blocks per encoder stage (network stride 16)
   encoder_channels: [24, 48, 96, 128] # encoder stage widths
   decoder_channels: [96, 48, 24, 16]  # decoder stage widths, deepest first
@@ -124,8 +125,8 @@ loss:
   depth_norm: l1          # L_d norm: l1 or l2
   reduction: mean         # L_d / L_c over valid pixels: mean, sum or norm
   confidence_weight: 2.0  # w_c (paper: 2)
-  confidence_w0: 0.1      # w0 in L_c, relative to the depth (confident where the relative error is below about w0 / 2.25)
-  confidence_scale: depth # the error in L_c: absolute (m, the paper), depth (relative) or batch (÷ the batch median); RESULTS.md
+  confidence_w0: 4.5      # w0 in L_c, × the batch's median error: C > 0.5 where |e| < 2 × the median (RESULTS.md)
+  confidence_scale: batch # what w0 is relative to: absolute (m, the paper), depth (× D_gt) or batch (× the batch's median |e|)
   confidence_detach_error: true  # L_c trains only the confidence head
   balance_weight: 0.1     # w_b (paper: 0.1)
   balance_eps: 1.0e-9     # λmin clamp relative to λmax

@@ -301,16 +301,21 @@ class SceneBuilder {
     }
   }
 
-  void AddPoster(int index) {
-    const Eigen::Vector3d& size = scene_.room_size;
-    const double w = rng_.Uniform(0.4, 1.2), h = rng_.Uniform(0.3, 0.9);
+  // The frame of poster `index` of height h on a random wall: its centre drawn along the wall
+  // in [along_lo, along_hi] and between `bottom` + h/2 and `top_margin` + h/2 under the
+  // ceiling; the quad's normal (local z) points into the room, the wall frame's +y.
+  Eigen::Isometry3d PosterFrame(int index, double h, double along_lo, double along_hi, double bottom,
+                                double top_margin) {
     Eigen::Vector2d c;
     double yaw;
-    WallFrame(rng_.UniformInt(0, 3), rng_.Uniform(0.2, 0.8), 0.004 + 0.002 * index, &c, &yaw);
-    const double z = rng_.Uniform(1.0 + h / 2, std::max(1.0 + h / 2, size.z() - 0.3 - h / 2));
-    // Quad normal (local z) points into the room, i.e. along the wall frame's +y.
-    const Eigen::Isometry3d T = Place({c.x(), c.y(), z}, yaw) *
-                                Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX());
+    WallFrame(rng_.UniformInt(0, 3), rng_.Uniform(along_lo, along_hi), 0.004 + 0.002 * index, &c, &yaw);
+    const double z = rng_.Uniform(bottom + h / 2, std::max(bottom + h / 2, scene_.room_size.z() - top_margin - h / 2));
+    return Place({c.x(), c.y(), z}, yaw) * Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX());
+  }
+
+  void AddPoster(int index) {
+    const double w = rng_.Uniform(0.4, 1.2), h = rng_.Uniform(0.3, 0.9);
+    const Eigen::Isometry3d T = PosterFrame(index, h, 0.2, 0.8, 1.0, 0.3);
     const int material = AddMaterial(TextureKind::kPoster, Eigen::Vector3f::Ones(),
                                      Eigen::Vector3f::Zero(), rng_.Uniform(0.12, 0.3));
     AddShape(ShapeKind::kQuad, T, {w / 2, h / 2, 0}, material, "poster_" + std::to_string(index));

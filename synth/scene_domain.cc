@@ -587,13 +587,8 @@ void SceneBuilder::AddBackRoomObjects(double beyond) {
 }
 
 void SceneBuilder::AddDomainPoster(int index) {
-  const Eigen::Vector3d& size = scene_.room_size;
   const double w = rng_.Uniform(0.25, 1.5), h = rng_.Uniform(0.2, 1.1);
-  Eigen::Vector2d c;
-  double yaw;
-  WallFrame(rng_.UniformInt(0, 3), rng_.Uniform(0.15, 0.85), 0.004 + 0.002 * index, &c, &yaw);
-  const double z = rng_.Uniform(0.5 + h / 2, std::max(0.5 + h / 2, size.z() - 0.2 - h / 2));
-  const Eigen::Isometry3d T = Place({c.x(), c.y(), z}, yaw) * Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX());
+  const Eigen::Isometry3d T = PosterFrame(index, h, 0.15, 0.85, 0.5, 0.2);
   const double pick = rng_.Uniform();
   const int material = pick < 0.4 ? AddMaterial(TextureKind::kPoster, Eigen::Vector3f::Ones(), Eigen::Vector3f::Zero(),
                                                 rng_.Uniform(0.05, 0.4))
