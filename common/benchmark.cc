@@ -8,7 +8,9 @@
 #include <opencv2/core/version.hpp>
 #include <thread>
 
+#include "common/check.h"
 #include "common/file_util.h"
+#include "common/json_io.h"
 #include "common/version.h"
 
 namespace bbc {
@@ -36,7 +38,26 @@ Json MachineInfo() {
   return info;
 }
 
+void CheckBenchmarkFileReplaceable(const std::string& path, const std::string& name) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  bool ours = false;
+  if (std::filesystem::is_regular_file(path, ec)) {
+    try {
+      const Json old = ReadJsonFile(path);
+      ours = old.is_object() && old.contains("benchmark") && old["benchmark"] == name;
+    } catch (const std::exception&) {
+      ours = false;
+    }
+  }
+  if (!ours) {
+    BBC_THROW() << "--out " << path << ": exists and is not a result of bbc bench " << name
+                << " (a benchmark replaces only its own result file); choose another --out";
+  }
+}
+
 void WriteBenchmarkFile(const std::string& path, const std::string& name, const Json& results) {
+  CheckBenchmarkFileReplaceable(path, name);
   const std::filesystem::path p(path);
   if (p.has_parent_path()) CreateDirectories(p.parent_path().string());
   WriteJsonFile(path, {{"benchmark", name}, {"machine", MachineInfo()}, {"results", results}});

@@ -141,6 +141,48 @@ void CreateDirectories(const std::string& path) {
   }
 }
 
+namespace {
+
+// The path with symlinks resolved and "." / ".." removed, as far as it exists.
+fs::path Resolved(const std::string& path) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) p = fs::absolute(path).lexically_normal();
+  return p;
+}
+
+// Whether `inner` is `outer` or lies below it (both resolved).
+bool Within(const fs::path& inner, const fs::path& outer) {
+  auto i = inner.begin();
+  for (auto o = outer.begin(); o != outer.end(); ++o, ++i) {
+    if (o->empty()) continue;  // a trailing separator
+    if (i == inner.end() || *i != *o) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void CheckOutputApartFromInputs(const std::string& out_name, const std::string& out, const std::vector<NamedPath>& inputs) {
+  const fs::path o = Resolved(out);
+  for (const NamedPath& input : inputs) {
+    if (input.path.empty()) continue;
+    const fs::path i = Resolved(input.path);
+    const char* relation = nullptr;
+    if (i == o) {
+      relation = "is";
+    } else if (Within(i, o)) {
+      relation = "holds";
+    } else if (Within(o, i)) {
+      relation = "lies inside";
+    }
+    if (relation != nullptr) {
+      BBC_THROW() << out_name << " " << out << ": " << relation << " the input " << input.name << " " << input.path
+                  << " (an output never replaces, holds or writes into an input; choose another " << out_name << ")";
+    }
+  }
+}
+
 StagingDir::StagingDir(const std::string& final_path, bool replace)
     : final_path_(fs::path(final_path).lexically_normal().string()), replace_(replace) {
   while (final_path_.size() > 1 && final_path_.back() == '/') final_path_.pop_back();
@@ -170,6 +212,21 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
   if (fs::exists(final_path_, ec) && !replace_) {
     BBC_THROW() << final_path_ << ": output folder exists (use --overwrite to replace it)";
   }
+  // --overwrite replaces our own output only, never a folder of the user's.
+  // (An empty folder holds nothing to lose.)
+  if (fs::is_directory(final_path_, ec) && !fs::exists(fs::path(final_path_) / kOutputMarker, ec)) {
+    std::string example;
+    for (const auto& entry : fs::directory_iterator(final_path_, ec)) {
+      if (example.empty() || entry.path().filename().string() < example) {
+        example = entry.path().filename().string() + (entry.is_directory(ec) ? "/" : "");
+      }
+    }
+    if (!example.empty()) {
+      BBC_THROW() << final_path_ << ": --overwrite replaces only an output of bbc, and this folder holds what bbc did not "
+                  << "write ('" << example << "', no " << kOutputMarker
+                  << "); remove it yourself or choose another output folder";
+    }
+  }
   staging_path_ = final_path_ + ".partial-" + UniqueSuffix();
   staging_ = HeldPath(staging_path_, /*folder=*/true);
 }
@@ -184,6 +241,7 @@ StagingDir::~StagingDir() {
 void StagingDir::Commit() {
   BBC_CHECK(!committed_) << final_path_;
   std::error_code ec;
+  WriteFileAtomic(staging_path_ + "/" + kOutputMarker, "written by bbc; --overwrite may replace this folder\n");
   std::string old_path;
   HeldPath old_held;  // the old output while it is moved aside
   if (fs::exists(final_path_, ec)) {

@@ -56,10 +56,27 @@ class HeldPath {
 // They all call it.
 int RemoveStaleLeftovers(const std::string& folder, const std::string& prefix);
 
+// An input of a command, by the flag or config key that named it ("--sequence", "data.path").
+struct NamedPath {
+  std::string name;
+  std::string path;
+};
+// Refuses, with one bbc::Error naming both, an output path that is, holds or lies inside one of
+// `inputs`, after resolving symlinks and "..": an output never replaces, holds or writes into
+// what a command reads (docs/reliability.md, "Outputs never touch inputs"). Empty input paths
+// are skipped. Every command that writes calls it before doing anything.
+void CheckOutputApartFromInputs(const std::string& out_name, const std::string& out, const std::vector<NamedPath>& inputs);
+
+// The marker file StagingDir::Commit puts into every folder it moves into place: `--overwrite`
+// replaces a folder only when it holds it (a folder this project wrote).
+inline constexpr const char* kOutputMarker = ".bbc-output";
+
 // An output folder built under a temporary sibling name ("<final>.partial-<pid>-<n>", held) and moved to
 // its final name by Commit(). If Commit() is never reached (an exception, a crash), the
 // destructor removes the partial folder and whatever stood at the final path before is left
-// untouched. With `replace` an existing final folder is swapped out only at Commit().
+// untouched. With `replace` an existing final folder is swapped out only at Commit(), and only
+// when it is an output of this project (it holds kOutputMarker); anything else is refused,
+// naming what it holds.
 class StagingDir {
  public:
   // Throws bbc::Error when the final path exists and `replace` is false, or when the staging

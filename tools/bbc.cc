@@ -8,6 +8,7 @@
 #include <memory>
 #include <opencv2/core/utility.hpp>
 #include <thread>
+#include <type_traits>
 
 #include "common/benchmark.h"
 #include "common/check.h"
@@ -19,6 +20,7 @@
 #include "bench/benchmarks.h"
 #include "data/fast_cache.h"
 #include "data/inspect.h"
+#include "common/file_util.h"
 #include "common/timer.h"
 #include "data/synth_dataset.h"
 #include "unseen/unseen_world.h"
@@ -141,6 +143,7 @@ void AddSynthCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output folder");
   cmd->callback([&run, o] {
     run = [o] {
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->config.path}});
       const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
       if (o->world == "unseen") {
         if (o->format != "tum") BBC_THROW() << "--format " << o->format << ": the unseen world is written as TUM sequences only (--format tum)";
@@ -170,7 +173,13 @@ void AddDemoCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--slam-config", o->demo.slam_config, "SLAM config of the last step")->capture_default_str();
   cmd->add_option("--real-frames", o->demo.real_frames, "The real frames to evaluate on (tum-desk/, icl-living-room/)")
       ->capture_default_str();
-  cmd->callback([&run, o] { run = [o] { RunDemo(o->config.Load(), o->demo); }; });
+  cmd->callback([&run, o] {
+    run = [o] {
+      CheckOutputApartFromInputs("--out", o->demo.out, {{"--config", o->config.path}, {"--slam-config", o->demo.slam_config},
+                                                        {"--real-frames", o->demo.real_frames}});
+      RunDemo(o->config.Load(), o->demo);
+    };
+  });
 }
 
 // --dataset, --path (and --protocol where a command samples points) with --config / --set.
@@ -216,6 +225,7 @@ void AddDataShowCommand(CLI::App& data, std::function<void()>& run) {
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->data.Load();
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->data.config.path}, {"--path", config.data.path}});
       const auto dataset = OpenDataset(config.data, &config.synth);
       std::printf("%s\n", ShowFrame(*dataset, o->index, config.sparse, o->seed, o->out, o->overwrite).dump().c_str());
     };
@@ -261,6 +271,7 @@ void AddExtractFastCommand(CLI::App& data, std::function<void()>& run) {
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->data.Load();
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->data.config.path}, {"--path", config.data.path}});
       const auto dataset = OpenFiniteDataset(config);
       ProgressBar progress("extract-fast", dataset->size(), "images");
       ExtractFastCache(*dataset, o->fast, o->out, &progress);
@@ -292,7 +303,15 @@ void AddTrainCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--out", o->out, "Output folder")->capture_default_str();
   cmd->add_option("--resume", o->resume, "Checkpoint to resume from");
   cmd->add_option("--max-steps", o->max_steps, "Stop after this many steps in total (checkpointed)")->check(NonNegative());
-  cmd->callback([&run, o] { run = [o] { RunTrainCommand(o->config.Load(), o->out, o->resume, o->max_steps); }; });
+  cmd->callback([&run, o] {
+    run = [o] {
+      const ProjectConfig config = o->config.Load();
+      // (--resume lies inside --out by design: a run resumes in its own folder.)
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->config.path}, {"data.path", config.data.path},
+                                                   {"train.fast_cache", config.train.fast_cache}});
+      RunTrainCommand(config, o->out, o->resume, o->max_steps);
+    };
+  });
 }
 
 struct EvalCommandOptions {
@@ -325,6 +344,9 @@ void AddEvalCommand(CLI::App& app, std::function<void()>& run) {
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->config.path}, {"--model", o->model},
+                                                   {"--path", o->transfer ? std::string() : config.data.path},
+                                                   {"--unseen", o->unseen}, {"--real-frames", o->real_frames}});
       if (o->transfer) {
         RunTransferEvalCommand(config, o->model, o->unseen, o->real_frames, o->out, o->overwrite);
       } else {
@@ -359,6 +381,7 @@ void AddExportCommand(CLI::App& app, std::function<void()>& run) {
         BBC_THROW() << "bbc export: --config " << o->config.path << " with --checkpoint: the checkpoint carries "
                     << "its own config; give one of them";
       }
+      CheckOutputApartFromInputs("--out", o->out, {{"--config", o->config.path}, {"--checkpoint", o->checkpoint}});
       RunExportCommand(o->config.Load(), o->checkpoint, o->format, o->out, o->overwrite);
     };
   });
@@ -423,6 +446,17 @@ struct BenchCommand {
   std::string out;
 };
 
+// The files a benchmark reads (its configs), which its --out must stay apart from.
+template <class Options>
+std::vector<NamedPath> BenchInputs(const Options& options) {
+  std::vector<NamedPath> inputs;
+  if constexpr (std::is_same_v<Options, NetBenchmarkOptions> || std::is_same_v<Options, TrainBenchmarkOptions> ||
+                std::is_same_v<Options, RuntimeBenchmarkOptions>) {
+    for (const std::string& c : options.configs) inputs.push_back({"--configs", c});
+  }
+  return inputs;
+}
+
 template <class Options, class Measure, class Print>
 void AddBench(const char* name, std::function<void()>& run, std::shared_ptr<BenchCommand<Options>> o, CLI::App* cmd,
               Measure measure, Print print) {
@@ -430,6 +464,8 @@ void AddBench(const char* name, std::function<void()>& run, std::shared_ptr<Benc
   cmd->add_option("--out", o->out, "Result file")->capture_default_str();
   cmd->callback([&run, o, name, measure, print] {
     run = [o, name, measure, print] {
+      CheckOutputApartFromInputs("--out", o->out, BenchInputs(o->options));
+      CheckBenchmarkFileReplaceable(o->out, name);
       const Json result = measure(o->options);
       WriteBenchmarkFile(o->out, name, result);
       print(result);

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/check.h"
 #include "common/config.h"
 #include "common/file_util.h"
 #include "common/logging.h"
@@ -40,8 +41,15 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
 
   LogInfo("demo 2/5: training the tiny BBC-Net on the " + config.data.kind + " data");
   const std::string train = options.out + "/train";
-  // The demo's own run of an earlier demo is replaced (bbc train refuses to mix two runs).
-  std::filesystem::remove_all(train);
+  // The demo's own run of an earlier demo is replaced (bbc train refuses to mix two runs), and
+  // only a run: a folder bbc did not write stays.
+  if (std::filesystem::exists(train, ec)) {
+    if (!std::filesystem::exists(train + "/" + kOutputMarker, ec)) {
+      BBC_THROW() << train << ": holds what bbc train did not write (no " << kOutputMarker
+                  << "); remove it yourself or choose another --out";
+    }
+    std::filesystem::remove_all(train);
+  }
   RunTrainCommand(config, train, "", -1);
 
   LogInfo("demo 3/5: evaluating on data the network never saw");

@@ -19,6 +19,8 @@ namespace bbc {
 void RunInfer(const InferOptions& o) {
   if (!(o.sparse_txt.empty() != o.depth_png.empty()))
     BBC_THROW() << "bbc infer: give exactly one of --sparse and --depth";
+  CheckOutputApartFromInputs("--out", o.out, {{"--model", o.model}, {"--image", o.image}, {"--sparse", o.sparse_txt},
+                                              {"--depth", o.depth_png}});
   auto predictor = Predictor::Open(o.model);
   cv::Mat gray = ReadImage(o.image, cv::IMREAD_GRAYSCALE);
   std::vector<SparseDepthPoint> points;

@@ -44,6 +44,8 @@ struct CameraFile {
 }  // namespace
 
 void RunSlamCommand(const SlamCommandOptions& o) {
+  CheckOutputApartFromInputs("--out", o.out, {{"--sequence", o.sequence}, {"--model", o.model}, {"--config", o.config},
+                                              {"--camera", o.camera}});
   std::vector<std::string> overrides = o.overrides;
   if (!o.mode.empty()) overrides.push_back("slam.frontend.mode=" + o.mode);
   const SlamOptions options = LoadSlamOptions(o.config, overrides);
@@ -158,6 +160,9 @@ std::array<std::string, 3> TrainAblationModels(const AblateCommandOptions& o, co
 
 void RunAblateCommand(const AblateCommandOptions& input) {
   AblateCommandOptions o = input;
+  CheckOutputApartFromInputs("--out", o.out, {{"--model-qu", o.model_qu}, {"--model-b", o.model_b}, {"--model-bc", o.model_bc},
+                                              {"--train-config", o.train_config}, {"--synth-config", o.synth_config},
+                                              {"--config", o.config}});
   if (!(o.sequences >= 1 && o.sequences <= 100))
     BBC_THROW() << "--sequences " << o.sequences << ": must be in [1, 100]";
   if (!(o.frames >= 10)) BBC_THROW() << "--frames " << o.frames << ": at least 10 are needed";

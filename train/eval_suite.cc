@@ -163,7 +163,9 @@ std::string SuiteMarkdown(const std::vector<EvalSetResult>& results) {
   }
   for (const EvalSetResult& r : results) {
     s << "\n## " << r.set.name << ": " << r.set.what << " (" << r.frames << " frames";
-    for (size_t k = 0; k < r.set.parts.size() && k < 4; ++k) s << (k ? ", " : "; ") << r.set.parts[k].path;
+    for (size_t k = 0; k < r.set.parts.size() && k < 4; ++k) {
+      if (!r.set.parts[k].path.empty()) s << (k ? ", " : "; ") << r.set.parts[k].path;
+    }
     if (r.set.parts.size() > 4) s << ", …";
     s << ")\n\n" << EvalMarkdown(r.rows);
   }

@@ -239,6 +239,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   if (dist.is_main()) {
     CreateDirectories(run.out + "/checkpoints");
     CreateDirectories(run.out + "/samples");
+    WriteFileAtomic(run.out + "/" + kOutputMarker, "a bbc train run\n");
     WriteFileAtomic(run.out + "/config.yaml", state.config_yaml);
   }
 

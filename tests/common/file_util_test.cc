@@ -71,6 +71,7 @@ TEST(Leftovers, UnheldOnesAreRemovedOrRestoredWhateverThePidInTheirName) {
   CreateDirectories(out + ".partial-1-3");
   CreateDirectories(out + ".old-1-4");
   std::ofstream(out + ".old-1-4/result.txt") << "days of work";
+  std::ofstream(out + ".old-1-4/" + kOutputMarker) << "";  // it was an output of ours
   {
     StagingDir other(out, /*replace=*/true);  // a live run into the same place
     StagingDir staging(out, /*replace=*/true);
@@ -134,6 +135,7 @@ TEST(StagingDir, UncommittedOutputVanishesAndOldOutputSurvives) {
   const std::string out = parent + "/out";
   CreateDirectories(out);
   WriteFileAtomic(out + "/old.txt", "old");
+  WriteFileAtomic(out + "/" + kOutputMarker, "");  // an earlier output of ours
   {
     StagingDir staging(out, /*replace=*/true);
     WriteFileAtomic(staging.path() + "/new.txt", "new");
@@ -142,6 +144,70 @@ TEST(StagingDir, UncommittedOutputVanishesAndOldOutputSurvives) {
   EXPECT_EQ(ReadFile(out + "/old.txt"), "old");
   EXPECT_FALSE(fs::exists(out + "/new.txt"));
   EXPECT_EQ(testing_support::CountEntries(parent), 1u) << "the partial folder must be removed";
+}
+
+// --overwrite replaces an output of ours (it holds the marker Commit wrote), an empty folder,
+// and nothing else: a folder of the user's is refused, naming what it holds, and stays whole.
+TEST(StagingDir, OverwriteReplacesOnlyOurOwnOutput) {
+  const std::string parent = Fresh("ours");
+  const std::string out = parent + "/out";
+  {
+    StagingDir staging(out, false);
+    WriteFileAtomic(staging.path() + "/a.txt", "a");
+    staging.Commit();
+  }
+  EXPECT_TRUE(fs::exists(out + "/" + kOutputMarker));
+  {
+    StagingDir again(out, true);
+    WriteFileAtomic(again.path() + "/b.txt", "b");
+    again.Commit();
+  }
+  EXPECT_TRUE(fs::exists(out + "/b.txt"));
+  EXPECT_FALSE(fs::exists(out + "/a.txt"));
+  const std::string theirs = parent + "/theirs";
+  CreateDirectories(theirs + "/rgb");
+  WriteFileAtomic(theirs + "/rgb.txt", "1.0 rgb/1.png\n");
+  EXPECT_TRUE(ThrowsErrorWith([&] { StagingDir(theirs, true); },
+                              "theirs: --overwrite replaces only an output of bbc, and this folder holds what bbc did "
+                              "not write ('rgb.txt', no .bbc-output); remove it yourself or choose another output folder"));
+  EXPECT_EQ(ReadFile(theirs + "/rgb.txt"), "1.0 rgb/1.png\n");
+  EXPECT_EQ(testing_support::CountEntries(parent), 2u) << "nothing staged beside them";
+  const std::string empty = parent + "/empty";
+  CreateDirectories(empty);
+  {
+    StagingDir staging(empty, true);
+    staging.Commit();
+  }
+  EXPECT_TRUE(fs::exists(empty + "/" + kOutputMarker));
+}
+
+// An output is never an input, never holds one and never lies inside one, however the paths
+// are spelled (symlinks, "..", a trailing separator).
+TEST(OutputApartFromInputs, EqualInsideAndAboveAreRefused) {
+  const std::string root = Fresh("apart");
+  CreateDirectories(root + "/seqs/room/rgb");
+  WriteFileAtomic(root + "/model.onnx", "m");
+  fs::create_symlink(root + "/seqs", root + "/link");
+  const std::vector<NamedPath> inputs = {{"--sequence", root + "/seqs/room"}, {"--model", root + "/model.onnx"}};
+  const auto error = [&](const std::string& out) {
+    return testing_support::ErrorOf([&] { CheckOutputApartFromInputs("--out", out, inputs); });
+  };
+  EXPECT_NE(error(root + "/seqs/room").find(": is the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/seqs/room/").find(": is the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/link/room").find(": is the input --sequence"), std::string::npos) << "through a symlink";
+  EXPECT_NE(error(root + "/seqs/x/../room").find(": is the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/seqs").find(": holds the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root).find(": holds the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/seqs/room/out").find(": lies inside the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/link/room/new/deeper").find(": lies inside the input --sequence"), std::string::npos);
+  EXPECT_NE(error(root + "/model.onnx").find(": is the input --model"), std::string::npos);
+  EXPECT_EQ(error(root + "/seqs/room2"), "") << "a sibling with a common prefix is apart";
+  EXPECT_EQ(error(root + "/out"), "");
+  EXPECT_EQ(error(root + "/seqs/room") .rfind("--out " + root + "/seqs/room: is the input --sequence " + root +
+                                             "/seqs/room (an output never replaces, holds or writes into an input; "
+                                             "choose another --out)", 0),
+            0u);
+  EXPECT_EQ(testing_support::ErrorOf([&] { CheckOutputApartFromInputs("--out", root, {{"--camera", ""}}); }), "");
 }
 
 TEST(StagingDir, CommitReplacesOnlyWhenAllowed) {

@@ -121,9 +121,17 @@ TEST(SynthDataset, ExistingOutputIsKeptUnlessOverwriting) {
     EXPECT_EQ(std::string(e.what()), "synth.width = -3: must be in [16, 8192]");
   }
   EXPECT_EQ(ReadFile(out + "/keep.txt"), "mine");
-  WriteSynthDataset(Small(), out, true);
-  EXPECT_FALSE(fs::exists(out + "/keep.txt"));
-  EXPECT_TRUE(fs::exists(out + "/dataset.json"));
+  // --overwrite replaces an output of ours only: the user's folder is refused and stays.
+  EXPECT_TRUE(ThrowsErrorWith([&] { WriteSynthDataset(Small(), out, true); },
+                              "synth_dataset_existing: --overwrite replaces only an output of bbc, and this folder holds "
+                              "what bbc did not write ('keep.txt', no .bbc-output)"));
+  EXPECT_EQ(ReadFile(out + "/keep.txt"), "mine");
+  const std::string ours = Fresh("existing_ours");
+  WriteSynthDataset(Small(), ours, false);
+  WriteFileAtomic(ours + "/stale.txt", "from the first run");
+  WriteSynthDataset(Small(), ours, true);
+  EXPECT_FALSE(fs::exists(ours + "/stale.txt"));
+  EXPECT_TRUE(fs::exists(ours + "/dataset.json"));
 }
 
 }  // namespace

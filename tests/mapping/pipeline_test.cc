@@ -273,7 +273,9 @@ TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
   o.val_every = 0;
   synth::WriteSynthFormat("euroc", o, root + "/euroc", true);
   std::string euroc_dir;
-  for (const auto& entry : fs::directory_iterator(root + "/euroc")) euroc_dir = entry.path().string();
+  for (const auto& entry : fs::directory_iterator(root + "/euroc")) {
+    if (entry.is_directory()) euroc_dir = entry.path().string();  // (beside it: the output marker)
+  }
   const auto euroc = OpenSequence(euroc_dir, "euroc");
   e = ErrorOf([&] { run_on(*euroc, "nodepth"); });
   EXPECT_NE(e.find("no depth image"), std::string::npos) << e;

@@ -110,6 +110,75 @@ TEST(Cli, UnwritableOutputFolder) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
 
+// No command deletes or rewrites what it did not write (issue 24): every writing command
+// refuses an --out that is, holds or lies inside one of its inputs — with and without
+// --overwrite — before it reads anything, and the inputs stay byte for byte; --overwrite of a
+// folder bbc did not write is refused too. The inputs here need not be valid: the check comes
+// first.
+TEST(Cli, OutputsNeverTouchInputs) {
+  const std::string dir = Fresh("apart");
+  const std::string seq = dir + "/seqs/room";
+  fs::create_directories(seq + "/rgb");
+  std::ofstream(seq + "/rgb.txt") << "1.0 rgb/1.png\n";
+  std::ofstream(seq + "/rgb/1.png") << "not a png";
+  std::ofstream(dir + "/model.onnx") << "not a model";
+  std::ofstream(dir + "/seqs/pts.txt") << "1 2 3\n";
+  std::ofstream(dir + "/cfg.yaml") << "synth:\n  scenes: 1\n";
+  const auto snapshot = [&] {
+    std::string all;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) {
+      all += e.path().string() + (e.is_regular_file() ? ":" + ReadFile(e.path().string()) : "") + "\n";
+    }
+    return all;
+  };
+  const std::string before = snapshot();
+  struct Case {
+    std::string args, needle;
+  };
+  const std::string img = seq + "/rgb/1.png";
+  std::vector<Case> cases;
+  for (const std::string overwrite : {"", " --overwrite"}) {
+    for (const auto& [out, relation] : std::vector<std::pair<std::string, std::string>>{
+             {seq, "is the input"}, {dir + "/seqs", "holds the input"}, {seq + "/out", "lies inside the input"}}) {
+      cases.push_back({"slam --sequence " + seq + " --model " + dir + "/model.onnx --out " + out + overwrite,
+                       relation + " --sequence " + seq});
+      cases.push_back({"data show --dataset tum --path " + seq + " --out " + out + overwrite, relation + " --path " + seq});
+      cases.push_back({"eval --model " + dir + "/model.onnx --dataset tum --path " + seq + " --out " + out + overwrite,
+                       relation + " --path " + seq});
+      cases.push_back({"eval --model " + dir + "/model.onnx --transfer --unseen " + dir + "/seqs --out " + out + overwrite,
+                       "the input --unseen " + dir + "/seqs"});
+    }
+    // bbc infer with --out at the image, the folder holding it, or below it.
+    for (const auto& [out, relation] : std::vector<std::pair<std::string, std::string>>{
+             {img, "is the input"}, {seq + "/rgb", "holds the input"}, {img + "/out", "lies inside the input"}}) {
+      cases.push_back({"infer --model " + dir + "/model.onnx --image " + img + " --sparse " + dir + "/seqs/pts.txt --out " +
+                           out + overwrite,
+                       relation + " --image " + img});
+    }
+    cases.push_back({"synth --config " + dir + "/cfg.yaml --out " + dir + overwrite, "holds the input --config"});
+    cases.push_back({"export --checkpoint " + dir + "/model.onnx --out " + dir + overwrite, "holds the input --checkpoint"});
+    cases.push_back({"ablate --model-qu " + dir + "/model.onnx --model-b " + dir + "/model.onnx --model-bc " + dir +
+                         "/model.onnx --out " + dir + overwrite,
+                     "holds the input --model-qu"});
+  }
+  cases.push_back({"demo --config " + dir + "/cfg.yaml --out " + dir, "holds the input --config"});
+  cases.push_back({"train --config " + dir + "/cfg.yaml --set data.path=" + seq + " --out " + seq, "is the input data.path"});
+  cases.push_back({"data extract-fast --dataset tum --path " + seq + " --out " + seq + "/cache.h5", "lies inside the input --path"});
+  // A benchmark's result file: never one of its configs, never a file it did not write.
+  cases.push_back({"bench net --configs " + dir + "/cfg.yaml --out " + dir + "/cfg.yaml", "is the input --configs"});
+  cases.push_back({"bench optimizer --out " + dir + "/seqs/pts.txt", "is not a result of bbc bench optimizer"});
+  // Not an input, but not ours either: --overwrite refuses the user's folder.
+  cases.push_back({"synth --scenes 1 --frames 1 --out " + dir + "/seqs --overwrite",
+                   "--overwrite replaces only an output of bbc, and this folder holds what bbc did not write"});
+  for (const Case& c : cases) {
+    const Result r = RunBbc("--quiet " + c.args);
+    EXPECT_NE(r.code, 0) << c.args;
+    EXPECT_EQ(Lines(r.err), 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
+  }
+  EXPECT_EQ(snapshot(), before) << "an input was touched";
+}
+
 TEST(Cli, FailureHalfWayLeavesNoPartialOutput) {
   const std::string dir = Fresh("halfway");
   const Result r = RunBbc("--quiet synth --scenes 2 --frames 3 --width 32 --height 24 "
@@ -299,7 +368,7 @@ TEST(Cli, ExportAndInferWritePicturesAndRefuseBadInput) {
   // A second run refuses to clobber, and the first output stays whole.
   const Result again = RunBbc(infer + "--depth " + frame + "/depth/000000.png --out " + dir + "/inferred");
   EXPECT_NE(again.code, 0);
-  EXPECT_EQ(testing_support::CountEntries(dir + "/inferred"), 6u);
+  EXPECT_EQ(testing_support::CountEntries(dir + "/inferred"), 7u);  // six files and the output marker
   // Sparse text file: a bad line is named; an empty file has no points.
   std::ofstream(dir + "/bad.txt") << "# u v depth\n10 20 1.5\n10 twenty 1.5\n";
   const Result bad = RunBbc(infer + "--sparse " + dir + "/bad.txt --out " + dir + "/bad");
