@@ -170,6 +170,7 @@ train:
   max_rejected_share: 0.3   # unusable training images (too few FAST corners on a bare wall: replaced) above this share of an epoch: an error
   sample_pictures: 2      # prediction pictures per epoch
   fast_cache: ""          # pre-extracted FAST corners (bbc data extract-fast)
+  init: ""                # weights to start from (a checkpoint of the same net; e.g. pre-trained on the randomized stream)
 
 # Evaluation of the trained model (the paper's table).
 eval:

@@ -301,14 +301,15 @@ void AddTrainCommand(CLI::App& app, std::function<void()>& run) {
   CLI::App* cmd = app.add_subcommand("train", "Train BBC-Net (checkpoints, logs, pictures, validation)");
   o->config.Add(cmd, "configs/tiny.yaml");
   cmd->add_option("--out", o->out, "Output folder")->capture_default_str();
-  cmd->add_option("--resume", o->resume, "Checkpoint to resume from");
+  cmd->add_option("--resume", o->resume, "Checkpoint to resume from, or a run folder (its newest step checkpoint; step 0 when it has none)");
   cmd->add_option("--max-steps", o->max_steps, "Stop after this many steps in total (checkpointed)")->check(NonNegative());
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->config.Load();
       // (--resume lies inside --out by design: a run resumes in its own folder.)
       CheckOutputApartFromInputs("--out", o->out, {{"--config", o->config.path}, {"data.path", config.data.path},
-                                                   {"train.fast_cache", config.train.fast_cache}});
+                                                   {"train.fast_cache", config.train.fast_cache},
+                                                   {"train.init", config.train.init}});
       RunTrainCommand(config, o->out, o->resume, o->max_steps);
     };
   });

@@ -23,6 +23,7 @@ void TrainOptions::Visit(OptionsVisitor& v) {
   v.Field("max_rejected_share", max_rejected_share);
   v.Field("sample_pictures", sample_pictures);
   v.Field("fast_cache", fast_cache);
+  v.Field("init", init);
 }
 
 std::string TrainOptions::Validate() const {

@@ -49,6 +49,10 @@ struct TrainOptions {
   int sample_pictures = 2;
   // Pre-extracted FAST corners for the training split (bbc data extract-fast); "" = detect.
   std::string fast_cache;
+  // A checkpoint whose weights a fresh run starts from (same net.*; the optimizer, schedule
+  // and step start fresh; ignored by --resume): pre-train on the randomized stream, then
+  // fine-tune on NYUv2 or ScanNet (docs/design.md, "The training world"). "" = random init.
+  std::string init;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <mutex>
 #include <numeric>
+#include <sstream>
 
 #include "common/check.h"
 #include "common/config.h"
@@ -82,6 +83,46 @@ void AppendCsv(const std::string& path, const std::string& header, const std::st
   if (!out) BBC_THROW() << path << ": cannot write";
   if (fresh) out << header << "\n";
   out << line << "\n";
+}
+
+// Keeps the header and the rows of a log whose `column` is below `limit`, rewriting the file
+// atomically when a row goes: a resumed run drops what the killed run logged after its
+// checkpoint, so its logs equal an uninterrupted run's (docs/reliability.md, "Resume").
+void TruncateLog(const std::string& path, size_t column, int64_t limit) {
+  if (!fs::exists(path)) return;
+  std::istringstream in(ReadFile(path));
+  std::string kept, line;
+  bool header = true, dropped = false;
+  while (std::getline(in, line)) {
+    bool keep = header;
+    if (!header) {
+      std::stringstream cells(line);
+      std::string cell;
+      for (size_t c = 0; c <= column && std::getline(cells, cell, ','); ++c) {
+      }
+      keep = !cell.empty() && std::strtoll(cell.c_str(), nullptr, 10) < limit;
+    }
+    header = false;
+    if (keep) {
+      kept += line + "\n";
+    } else {
+      dropped = true;
+    }
+  }
+  if (dropped) WriteFileAtomic(path, kept);
+}
+
+// The newest step checkpoint of a run folder ("" when it holds none).
+std::string LatestStepCheckpoint(const std::string& out) {
+  std::string latest;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(out + "/checkpoints", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".pt" && entry.path().string() > latest) {
+      latest = entry.path().string();  // step_%08lld: by name is by step
+    }
+  }
+  return latest;
 }
 
 // Reads a CSV column by name (for the curves of resumed runs).
@@ -189,14 +230,29 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   Distributed dist(run.distributed);
   const int world = run.distributed.world_size, rank = run.distributed.rank;
   if (run.max_steps < -1) BBC_THROW() << "--max-steps " << run.max_steps << ": must be >= 0";
+  // --resume of a run folder: its newest step checkpoint, or step 0 when the run was killed
+  // before its first one (the folder is then started afresh, below).
+  std::string resume = run.resume;
+  if (!resume.empty() && fs::is_directory(resume)) {
+    resume = LatestStepCheckpoint(run.resume);
+    if (resume.empty() && fs::weakly_canonical(run.resume) != fs::weakly_canonical(run.out)) {
+      BBC_THROW() << "--resume " << run.resume << ": holds no step checkpoint (checkpoints/step_*.pt), and it is not --out "
+                  << run.out << " (where a run killed before its first checkpoint restarts)";
+    }
+  }
   // A fresh run into a folder that holds one would mix the two (step files of both, a
-  // second step-0 row in train_log.csv, the config rewritten).
-  if (dist.is_main() && run.resume.empty()) {
+  // second step-0 row in train_log.csv, the config rewritten). A run of ours killed before
+  // its first checkpoint is no dead end: it starts afresh.
+  bool restart = false;
+  if (dist.is_main() && resume.empty()) {
     for (const char* part : {"/train_log.csv", "/checkpoints"}) {
-      if (fs::exists(run.out + part)) {
-        BBC_THROW() << run.out << ": holds a training run already (" << part + 1 << "); resume it with --resume "
-                    << run.out << "/checkpoints/<checkpoint>.pt, or give another --out";
+      if (!fs::exists(run.out + part)) continue;
+      if (LatestStepCheckpoint(run.out).empty() && fs::exists(run.out + "/" + kOutputMarker)) {
+        restart = true;
+        continue;
       }
+      BBC_THROW() << run.out << ": holds a training run already (" << part + 1 << "); resume it with --resume "
+                  << run.out << ", or give another --out";
     }
   }
 
@@ -226,17 +282,45 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   auto optimizer = MakeOptimizer(model, o);
   CheckpointState state;
   state.config_yaml = OptionsToYaml(config);
-  if (!run.resume.empty()) {
-    const CheckpointState loaded = LoadCheckpoint(run.resume, model, optimizer.get());
+  if (!resume.empty()) {
+    const CheckpointState loaded = LoadCheckpoint(resume, model, optimizer.get());
     state.step = loaded.step;
     state.nonfinite = loaded.nonfinite;
     state.best_val_rmse = loaded.best_val_rmse;
-    LogInfo("train: resumed from " + run.resume + " at step " + std::to_string(state.step));
+    LogInfo("train: resumed from " + resume + " at step " + std::to_string(state.step));
+  } else if (!o.init.empty()) {
+    // Pre-trained weights (e.g. on the randomized stream); optimizer, schedule and step start fresh.
+    LoadCheckpoint(o.init, model, nullptr);
+    torch::manual_seed(o.seed);  // the checkpoint's generator state is not this run's
+    LogInfo("train: weights from train.init = " + o.init);
   }
   dist.BroadcastModel(*model);  // every rank starts from rank 0's weights
   // The output folders only now: a run that fails on its data or its --resume checkpoint
   // leaves nothing behind.
+  // A fresh run that fails before its first checkpoint (on its data, say) removes the folder
+  // it created; one killed then restarts afresh (above).
+  const bool created_out = !fs::exists(run.out);
+  struct RemoveUnlessCheckpointed {
+    std::string folder;
+    bool keep = false;
+    ~RemoveUnlessCheckpointed() {
+      std::error_code ec;
+      if (!keep && !folder.empty()) fs::remove_all(folder, ec);
+    }
+  } cleanup{dist.is_main() && created_out && resume.empty() ? run.out : std::string()};
   if (dist.is_main()) {
+    if (restart) {
+      LogInfo("train: " + run.out + " holds a run stopped before its first checkpoint; starting it afresh");
+      for (const char* part : {"train_log.csv", "val_log.csv", "curves.png", "samples", "checkpoints"}) {
+        fs::remove_all(run.out + "/" + part);
+      }
+    }
+    if (!resume.empty()) {
+      // The rows the killed run logged past its checkpoint go (train_log by step; val_log's
+      // row of an epoch is logged before the epoch's checkpoint, at that checkpoint's step).
+      TruncateLog(run.out + "/train_log.csv", 0, state.step);
+      TruncateLog(run.out + "/val_log.csv", 1, state.step + 1);
+    }
     CreateDirectories(run.out + "/checkpoints");
     CreateDirectories(run.out + "/samples");
     WriteFileAtomic(run.out + "/" + kOutputMarker, "a bbc train run\n");
@@ -279,7 +363,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   };
 
   ProgressBar progress("train", dist.is_main() ? stop_step - state.step : 0, "steps");
-  std::string last_checkpoint = run.resume;
+  std::string last_checkpoint = resume;
   // The step checkpoints already there (a resumed run): train.keep_last counts them too.
   std::vector<std::string> kept;
   if (dist.is_main()) {
@@ -403,6 +487,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     last_checkpoint = run.out + "/checkpoints/" + name;
     if (dist.is_main()) {
       save(name);
+      cleanup.keep = true;
       kept.push_back(last_checkpoint);
       while (static_cast<int>(kept.size()) > o.keep_last) {
         fs::remove(kept.front());
@@ -418,6 +503,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
     }
   }
   progress.Finish();
+  cleanup.keep = true;
   summary.steps = state.step;
   summary.nonfinite = state.nonfinite;
   summary.rejected = rejected;

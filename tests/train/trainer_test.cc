@@ -12,6 +12,7 @@
 
 #include "common/check.h"
 #include "common/config.h"
+#include "common/file_util.h"
 #include "common/image_io.h"
 #include "data/synth_dataset.h"
 #include "train/checkpoint.h"
@@ -76,12 +77,23 @@ TEST(Trainer, ResumeIsExactAndWorkersDoNotChangeTheResult) {
   first.max_steps = 4;
   const TrainSummary b = Train(config, first);
   ASSERT_EQ(b.steps, 4);
+  // As if the run had gone on past its step-4 checkpoint and been killed: rows logged
+  // after the checkpoint (two steps, and an epoch's validation) that a resume must drop.
+  TrainRun overrun;
+  overrun.out = first.out;
+  overrun.resume = b.last_checkpoint;
+  overrun.max_steps = 6;
+  ASSERT_EQ(Train(config, overrun).steps, 6);
+  std::ofstream(first.out + "/val_log.csv", std::ios::app) << "1,8,0.5,0.4,0.9,1,0.3,0.5,2,0.6,0.55\n";
   TrainRun second;
   second.out = first.out;
   second.resume = b.last_checkpoint;
   const TrainSummary c = Train(config, second);
   ASSERT_EQ(c.steps, 8);
   ASSERT_EQ(c.step_losses.size(), 4u);
+  // The logs hold each step once, as the uninterrupted run's (byte for byte: no timing column).
+  EXPECT_EQ(ReadFile(first.out + "/train_log.csv"), ReadFile(straight.out + "/train_log.csv"));
+  EXPECT_EQ(ReadFile(first.out + "/val_log.csv"), ReadFile(straight.out + "/val_log.csv"));
   for (int i = 0; i < 4; ++i) {
     EXPECT_DOUBLE_EQ(b.step_losses[i], a.step_losses[i]) << "step " << i;
     EXPECT_DOUBLE_EQ(c.step_losses[i], a.step_losses[4 + i]) << "step " << 4 + i;
@@ -97,6 +109,102 @@ TEST(Trainer, ResumeIsExactAndWorkersDoNotChangeTheResult) {
   }
   EXPECT_EQ(step_checkpoints, config.train.keep_last);
   EXPECT_GT(a.best_val_rmse, 0.0);
+}
+
+// A run killed before its first checkpoint is no dead end: a fresh `bbc train` into its
+// folder (or --resume of the folder) starts it afresh, and its logs are an uninterrupted run's.
+TEST(Trainer, ARunKilledBeforeItsFirstCheckpointStartsAfresh) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.train.epochs = 1;
+  TrainRun straight;
+  straight.out = Fresh("afresh_straight");
+  Train(config, straight);
+  for (const bool by_resume : {false, true}) {
+    TrainRun run;
+    run.out = Fresh(by_resume ? "afresh_resume" : "afresh_train");
+    // What a kill during the first epoch leaves: the marker, a config, logged steps, a
+    // sample picture and a staged checkpoint nobody holds.
+    fs::create_directories(run.out + "/checkpoints");
+    fs::create_directories(run.out + "/samples");
+    std::ofstream(run.out + "/" + kOutputMarker) << "a bbc train run\n";
+    std::ofstream(run.out + "/train_log.csv") << "step,epoch\n0,0\n1,0\n";
+    std::ofstream(run.out + "/samples/epoch_0000_0.png") << "half a picture";
+    std::ofstream(run.out + "/checkpoints/step_00000004.pt.tmp-999999-0") << "half a checkpoint";
+    if (by_resume) run.resume = run.out;
+    const TrainSummary s = Train(config, run);
+    EXPECT_EQ(s.steps, 4);
+    EXPECT_EQ(ReadFile(run.out + "/train_log.csv"), ReadFile(straight.out + "/train_log.csv"));
+    EXPECT_FALSE(fs::exists(run.out + "/checkpoints/step_00000004.pt.tmp-999999-0"));
+    EXPECT_TRUE(fs::exists(run.out + "/checkpoints/step_00000004.pt"));
+  }
+  // --resume of a run folder with step checkpoints takes the newest.
+  TrainRun more;
+  more.out = straight.out;
+  more.resume = straight.out;
+  config.train.epochs = 2;
+  EXPECT_EQ(Train(config, more).steps, 8);
+  // A folder bbc did not write is never cleared, and a folder with no checkpoint is no --resume.
+  TrainRun foreign;
+  foreign.out = Fresh("afresh_foreign");
+  fs::create_directories(foreign.out);
+  std::ofstream(foreign.out + "/train_log.csv") << "mine\n";
+  EXPECT_NE(TrainError(config, foreign).find("holds a training run already"), std::string::npos);
+  EXPECT_EQ(ReadFile(foreign.out + "/train_log.csv"), "mine\n");
+  TrainRun elsewhere;
+  elsewhere.out = Fresh("afresh_elsewhere");
+  elsewhere.resume = foreign.out;
+  EXPECT_NE(TrainError(config, elsewhere).find("holds no step checkpoint"), std::string::npos);
+}
+
+// A fresh run that fails before its first checkpoint leaves no folder behind.
+TEST(Trainer, AFreshRunThatFailsLeavesNoFolder) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.train.max_nonfinite = 1;
+  TrainRun run;
+  run.out = Fresh("fails") + "/run";
+  run.loss_hook = [](int64_t, torch::Tensor& loss) { loss = loss * std::numeric_limits<float>::quiet_NaN(); };
+  EXPECT_NE(TrainError(config, run).find("last checkpoint none is intact"), std::string::npos);
+  EXPECT_FALSE(fs::exists(run.out));
+}
+
+// train.init: a fresh run starts from a checkpoint's weights (pre-training), not its step.
+TEST(Trainer, InitStartsFromACheckpointsWeights) {
+  torch::set_num_threads(1);
+  ProjectConfig config = SmallConfig();
+  config.train.epochs = 1;
+  TrainRun pre;
+  pre.out = Fresh("init_pre");
+  const TrainSummary a = Train(config, pre);
+  config.train.init = a.last_checkpoint;
+  config.train.learning_rate = 1e-30;  // the weights cannot move: they must be the checkpoint's
+  TrainRun tuned;
+  tuned.out = Fresh("init_tuned");
+  tuned.max_steps = 1;
+  const TrainSummary b = Train(config, tuned);
+  EXPECT_EQ(b.steps, 1);
+  BBCNet from = LoadModel(a.last_checkpoint), to = LoadModel(b.last_checkpoint);
+  config.train.init = "";
+  TrainRun fresh;
+  fresh.out = Fresh("init_fresh");
+  fresh.max_steps = 1;
+  BBCNet scratch = LoadModel(Train(config, fresh).last_checkpoint);
+  const auto p = from->named_parameters(), q = to->named_parameters(), r = scratch->named_parameters();
+  ASSERT_EQ(p.size(), q.size());
+  double moved = 0, differs = 0;
+  for (size_t k = 0; k < p.size(); ++k) {
+    moved = std::max(moved, (p[k].value() - q[k].value()).abs().max().item<double>());
+    differs = std::max(differs, (p[k].value() - r[k].value()).abs().max().item<double>());
+  }
+  EXPECT_LT(moved, 1e-6);
+  EXPECT_GT(differs, 1e-3);
+  // A checkpoint of another network is one clear error.
+  config.train.init = a.last_checkpoint;
+  config.net.encoder_channels = {8, 12, 16, 32};
+  TrainRun other;
+  other.out = Fresh("init_other");
+  EXPECT_NE(TrainError(config, other).find("checkpoint does not fit this network"), std::string::npos);
 }
 
 // The stream (data.kind synth-stream) trains, validates on its held-out rooms and resumes
