@@ -56,21 +56,11 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
               100.0 * s.data_wait_seconds / std::max(s.seconds, 1e-9), s.last_checkpoint.c_str());
 }
 
-namespace {
-
-// Refuses to replace the files of an earlier run unless asked to.
-void CheckNotThere(const std::vector<std::string>& paths, bool overwrite) {
-  if (overwrite) return;
-  for (const std::string& path : paths) {
-    if (std::filesystem::exists(path)) BBC_THROW() << path << ": exists (give --overwrite to replace it)";
-  }
-}
-
-}  // namespace
 
 void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& out,
                     bool overwrite) {
-  CheckNotThere({out + "/eval.md", out + "/eval.csv"}, overwrite);
+  // eval.md and eval.csv are staged together: a kill leaves the old pair or the new one.
+  StagingDir staging(out, overwrite);
   const EvalModel model = OpenEvalModel(model_path);
   const ProjectConfig& trained = model.trained;
   const ForwardFn& forward = model.forward;
@@ -99,17 +89,18 @@ void RunEvalCommand(const ProjectConfig& config, const std::string& model_path, 
     BBC_THROW() << used.data.path << ": no frame could be evaluated (" << dataset->size()
                 << " in the split; every one unreadable, without valid depth or without enough sparse points)";
   }
-  CreateDirectories(out);
   const std::string markdown = EvalMarkdown(rows);
-  WriteFileAtomic(out + "/eval.md", "# Evaluation of " + model_path + " on " + used.data.kind + " " +
-                                        used.data.path + " (" + used.data.split + ")\n\n" + markdown);
-  WriteFileAtomic(out + "/eval.csv", EvalCsv(rows));
+  WriteFileAtomic(staging.path() + "/eval.md", "# Evaluation of " + model_path + " on " + used.data.kind + " " +
+                                                   used.data.path + " (" + used.data.split + ")\n\n" + markdown);
+  WriteFileAtomic(staging.path() + "/eval.csv", EvalCsv(rows));
+  staging.Commit();
   std::printf("%s\nwritten: %s/eval.md, %s/eval.csv\n", markdown.c_str(), out.c_str(), out.c_str());
 }
 
 void RunTransferEvalCommand(const ProjectConfig& config, const std::string& model_path, const std::string& unseen,
                             const std::string& real_frames, const std::string& out, bool overwrite) {
-  CheckNotThere({out + "/eval.md", out + "/eval.csv", out + "/pictures"}, overwrite);
+  // eval.md, eval.csv and pictures/ are staged together: a kill leaves the old set or the new one.
+  StagingDir staging(out, overwrite);
   const EvalModel model = OpenEvalModel(model_path);
   const std::vector<EvalSet> sets = TransferSets(model.trained, unseen, real_frames);
   // Pictures of the first frames of each set (every real frame: there are few).
@@ -121,26 +112,21 @@ void RunTransferEvalCommand(const ProjectConfig& config, const std::string& mode
     std::snprintf(file, sizeof(file), "%s_%02d.png", name.c_str(), index);
     pictures.emplace_back(file, PredictionPicture(p));
   });
-  // Everything is computed: now write, the pictures in a staged folder.
-  CreateDirectories(out);
-  {
-    StagingDir staging(out + "/pictures", overwrite);
-    for (const auto& [file, image] : pictures) WriteImage(staging.path() + "/" + file, image);
-    staging.Commit();
-  }
+  CreateDirectories(staging.path() + "/pictures");
+  for (const auto& [file, image] : pictures) WriteImage(staging.path() + "/pictures/" + file, image);
   const std::string markdown = SuiteMarkdown(results);
-  WriteFileAtomic(out + "/eval.md", "# Transfer evaluation of " + model_path + "\n\n" + markdown);
-  WriteFileAtomic(out + "/eval.csv", SuiteCsv(results));
+  WriteFileAtomic(staging.path() + "/eval.md", "# Transfer evaluation of " + model_path + "\n\n" + markdown);
+  WriteFileAtomic(staging.path() + "/eval.csv", SuiteCsv(results));
+  staging.Commit();
   std::printf("%s\nwritten: %s/eval.md, %s/eval.csv, %s/pictures/\n", markdown.c_str(), out.c_str(), out.c_str(),
               out.c_str());
 }
 
 void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint, const std::string& format,
                       const std::string& out, bool overwrite) {
-  std::vector<std::string> targets;
-  if (format != "torchscript") targets.push_back(out + "/model.onnx");
-  if (format != "onnx") targets.push_back(out + "/model.pt");
-  CheckNotThere(targets, overwrite);
+  // Both model files are staged in one folder and moved into place together: a kill leaves the
+  // old export or the new one, never model.onnx without model.pt.
+  StagingDir staging(out, overwrite);
   ProjectConfig resolved = config;
   BBCNet model{nullptr};
   if (!checkpoint.empty()) {
@@ -149,7 +135,8 @@ void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint
     torch::manual_seed(config.train.seed);
     model = BBCNet(config.net);
   }
-  ExportModel(model, OptionsToYaml(resolved), format, out);
+  ExportModel(model, OptionsToYaml(resolved), format, staging.path());
+  staging.Commit();
   std::printf("export: %s (%.2f M parameters, %d bases, stride %d) -> %s%s%s\n",
               checkpoint.empty() ? "freshly initialized weights" : checkpoint.c_str(), model->NumParameters() / 1e6,
               resolved.net.num_bases, resolved.net.Stride(), out.c_str(),

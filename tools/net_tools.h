@@ -21,7 +21,8 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
                      int64_t max_steps);
 // `bbc eval`: evaluates a checkpoint on config.data; writes eval.md and eval.csv into `out`
 // and prints the Markdown table.
-// An existing eval.md / eval.csv in `out` is an error unless `overwrite`.
+// `out` is staged (StagingDir): an existing folder is an error unless `overwrite`, and then
+// replaced only when bbc wrote it.
 void RunEvalCommand(const ProjectConfig& config, const std::string& model, const std::string& out,
                     bool overwrite = false);
 
@@ -36,7 +37,8 @@ void RunTransferEvalCommand(const ProjectConfig& config, const std::string& mode
 
 // `bbc export`: from a checkpoint, or (checkpoint empty) freshly initialized weights of
 // config.net seeded by config.train.seed; format onnx, torchscript or both.
-// An existing model file of `format` in `out` is an error unless `overwrite`.
+// `out` is staged (StagingDir): both model files appear together; an existing folder is an
+// error unless `overwrite`, and then replaced only when bbc wrote it.
 void RunExportCommand(const ProjectConfig& config, const std::string& checkpoint, const std::string& format,
                       const std::string& out, bool overwrite = false);
 

@@ -321,9 +321,11 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
       TruncateLog(run.out + "/train_log.csv", 0, state.step);
       TruncateLog(run.out + "/val_log.csv", 1, state.step + 1);
     }
+    // The marker first: a run killed at any moment after this is recognised as ours.
+    CreateDirectories(run.out);
+    WriteFileAtomic(run.out + "/" + kOutputMarker, "a bbc train run\n");
     CreateDirectories(run.out + "/checkpoints");
     CreateDirectories(run.out + "/samples");
-    WriteFileAtomic(run.out + "/" + kOutputMarker, "a bbc train run\n");
     WriteFileAtomic(run.out + "/config.yaml", state.config_yaml);
   }
 

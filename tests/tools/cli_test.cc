@@ -521,7 +521,7 @@ TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
   int killed = 0;
   for (const char* seconds : {"1.0", "1.3", "1.6", "1.9", "2.2", "2.5", "2.8", "3.1", "3.4"}) {
     const std::string resume = newest();
-    if (resume.empty()) fs::remove_all(out);  // killed before its first checkpoint: start afresh
+    // Killed before its first checkpoint: a fresh run into the folder starts it afresh.
     const Result r = RunBbc(train + (resume.empty() ? "" : "--resume " + resume + " ") + "--out " + out, seconds);
     killed += r.code != 0;
     if (r.code == 0) break;
@@ -538,6 +538,42 @@ TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
   // Nothing half-written is left: no temporary checkpoint files.
   for (const auto& e : fs::directory_iterator(out + "/checkpoints")) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+}
+
+// `bbc export` killed with SIGKILL at any moment leaves the previous pair of model files or
+// the new one, never model.onnx of one export beside model.pt of another, never a temporary
+// file in the folder; the next run removes what the killed one staged.
+TEST(Cli, ExportKilledAtAnyMomentLeavesTheOldPairOrTheNew) {
+  const std::string dir = Fresh("export_killed");
+  const std::string source = BBC_SOURCE_DIR;
+  const std::string base = "--quiet --threads 1 export --config " + source + "/configs/tiny.yaml ";
+  ASSERT_EQ(RunBbc(base + "--set train.seed=1 --out " + dir + "/m").code, 0);
+  ASSERT_EQ(RunBbc(base + "--set train.seed=2 --out " + dir + "/new").code, 0);
+  const auto pair = [&](const std::string& folder) {
+    return ReadFile(folder + "/model.onnx") + "|" + ReadFile(folder + "/model.pt");
+  };
+  const std::string old_pair = pair(dir + "/m"), new_pair = pair(dir + "/new");
+  ASSERT_NE(old_pair, new_pair);
+  int killed = 0;
+  for (const char* seconds : {"0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9", "1.1"}) {
+    const Result r = RunBbc(base + "--set train.seed=2 --overwrite --out " + dir + "/m", seconds);
+    killed += r.code != 0;
+    const std::string now = pair(dir + "/m");
+    EXPECT_TRUE(now == old_pair || now == new_pair) << "after a kill at " << seconds << " s";
+    for (const auto& e : fs::directory_iterator(dir + "/m")) {
+      const std::string name = e.path().filename().string();
+      EXPECT_TRUE(name == "model.onnx" || name == "model.pt" || name == ".bbc-output") << name;
+    }
+    if (r.code == 0) break;
+  }
+  std::printf("killed %d times\n", killed);
+  EXPECT_GE(killed, 2);
+  ASSERT_EQ(RunBbc(base + "--set train.seed=2 --overwrite --out " + dir + "/m").code, 0);
+  EXPECT_EQ(pair(dir + "/m"), new_pair);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".old-"), std::string::npos) << e.path();
   }
 }
 
