@@ -1,5 +1,8 @@
 #include "data/dataset.h"
 
+#include <cmath>
+#include <cstdlib>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +28,29 @@ void DatasetOptions::Visit(OptionsVisitor& v) {
   v.Field("depth_scale", depth_scale);
 }
 
+namespace {
+
+// "fx fy cx cy": four finite numbers, fx and fy > 0; "" when they are, else what is wrong.
+std::string IntrinsicsProblem(const std::string& text, double* k) {
+  std::istringstream s(text);
+  std::string cell[4], rest;
+  if (!(s >> cell[0] >> cell[1] >> cell[2] >> cell[3]) || (s >> rest)) return "expected 4 numbers 'fx fy cx cy'";
+  for (int i = 0; i < 4; ++i) {
+    char* end = nullptr;
+    k[i] = std::strtod(cell[i].c_str(), &end);
+    if (cell[i].empty() || end != cell[i].c_str() + cell[i].size() || !std::isfinite(k[i])) return "'" + cell[i] + "' is not a finite number ('fx fy cx cy')";
+  }
+  if (!(k[0] > 0 && k[1] > 0)) return "fx and fy must be > 0 ('fx fy cx cy')";
+  return "";
+}
+
+std::string IntrinsicsProblemOf(const std::string& text) {
+  double k[4];
+  return text.empty() ? std::string() : IntrinsicsProblem(text, k);
+}
+
+}  // namespace
+
 std::string DatasetOptions::Validate() const {
   Validator v("data");
   return v.Require(FindDatasetFormat(kind) != nullptr, "kind", "'" + kind + "'", "must be one of " + DatasetFormatList())
@@ -34,6 +60,9 @@ std::string DatasetOptions::Validate() const {
       .InRange("pose_tolerance", pose_tolerance, 0.0, 1.0)
       .Require(depth_scale >= 0, "depth_scale", depth_scale, "must be >= 0 (0 = the format's)")
       .Require(depth_scale == 0 || kind == "tum", "depth_scale", depth_scale, "only the tum reader takes one (the other formats carry theirs)")
+      .Require(IntrinsicsProblemOf(intrinsics).empty(), "intrinsics", "'" + intrinsics + "'", IntrinsicsProblemOf(intrinsics))
+      .Require(intrinsics.empty() || !(kind == "native" || kind == "euroc" || kind == "synth-stream"), "intrinsics",
+               "'" + intrinsics + "'", "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
       .message();
 }
 
@@ -71,13 +100,10 @@ std::vector<size_t> SelectSplit(size_t count, const DatasetOptions& options) {
 
 std::optional<PinholeCamera> IntrinsicsOverride(const DatasetOptions& options, int width, int height) {
   if (options.intrinsics.empty()) return std::nullopt;
-  std::istringstream s(options.intrinsics);
-  double fx, fy, cx, cy;
-  std::string rest;
-  if (!(s >> fx >> fy >> cx >> cy) || (s >> rest) || !(fx > 0) || !(fy > 0)) {
-    BBC_THROW() << "data.intrinsics = '" << options.intrinsics << "': expected 'fx fy cx cy'";
-  }
-  return PinholeCamera(fx, fy, cx, cy, width, height);
+  double k[4];
+  const std::string problem = IntrinsicsProblem(options.intrinsics, k);
+  if (!problem.empty()) BBC_THROW() << "data.intrinsics = '" << options.intrinsics << "': " << problem;
+  return PinholeCamera(k[0], k[1], k[2], k[3], width, height);
 }
 
 namespace {

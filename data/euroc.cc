@@ -111,8 +111,15 @@ CameraSensor ReadSensorYaml(const std::string& path) {
     if (sensor.distortion.size() != 4 && sensor.distortion.size() != 5) {
       BBC_THROW() << path << ": 'distortion_coefficients' must be [k1, k2, p1, p2] (or with k3)";
     }
-    if (!(resolution[0] >= 1 && resolution[1] >= 1 && k[0] > 0 && k[1] > 0)) {
-      BBC_THROW() << path << ": bad resolution or intrinsics";
+    // Bounded before the undistortion maps are allocated (OpenCV's own allocator error otherwise).
+    for (const double r : resolution) {
+      if (!(r >= 1 && r <= 16384 && r == std::floor(r))) {
+        BBC_THROW() << path << ": resolution [" << resolution[0] << ", " << resolution[1]
+                    << "]: must be whole numbers of pixels in [1, 16384]";
+      }
+    }
+    if (!(k[0] > 0 && k[1] > 0 && std::isfinite(k[0]) && std::isfinite(k[1]) && std::isfinite(k[2]) && std::isfinite(k[3]))) {
+      BBC_THROW() << path << ": bad intrinsics (fx, fy must be > 0, all finite)";
     }
     sensor.camera = PinholeCamera(k[0], k[1], k[2], k[3], static_cast<int>(resolution[0]),
                                   static_cast<int>(resolution[1]));

@@ -113,12 +113,16 @@ void CheckRootGroup(const std::string& path) {
 
 }  // namespace
 
-std::unique_lock<std::recursive_mutex> Lock() {
+namespace {
+std::recursive_mutex& Mutex() {
   static std::recursive_mutex mutex;
-  std::unique_lock<std::recursive_mutex> lock(mutex);
-  Init();
-  return lock;
+  return mutex;
 }
+}  // namespace
+
+Lock::Lock() : lock_(Mutex()) { Init(); }
+
+Lock::~Lock() { H5Eclear2(H5E_DEFAULT); }
 
 Handle::~Handle() {
   if (id_ < 0) return;

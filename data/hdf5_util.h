@@ -12,8 +12,20 @@
 
 namespace bbc::h5 {
 
-// Serializes all HDF5 calls in the process.
-std::unique_lock<std::recursive_mutex> Lock();
+// Serializes all HDF5 calls in the process. On release it clears the calling thread's HDF5 error stack:
+// a failed call leaves records there that hold library objects, and a thread that ends with
+// them (a data-loading worker) makes HDF5's shutdown at exit loop ("HDF5: infinite loop
+// closing library" after our own error line).
+class Lock {
+ public:
+  Lock();
+  ~Lock();
+  Lock(const Lock&) = delete;
+  Lock& operator=(const Lock&) = delete;
+
+ private:
+  std::unique_lock<std::recursive_mutex> lock_;
+};
 
 // Owns an hid_t and closes it with the matching H5*close.
 class Handle {

@@ -122,6 +122,18 @@ class TumDataset : public Dataset {
       BBC_THROW() << root_
                   << ": not a folder (expected a TUM RGB-D sequence with rgb.txt, depth.txt)";
     }
+    if (!fs::exists(root_ + "/rgb.txt")) {
+      // An empty folder, or the folder above the sequences: name what was expected (and a
+      // sequence below, if there is one) before any camera question.
+      std::string below;
+      std::error_code ec;
+      for (const auto& entry : fs::directory_iterator(root_, ec)) {
+        if (fs::exists(entry.path() / "rgb.txt") && (below.empty() || entry.path().string() < below)) below = entry.path().string();
+      }
+      BBC_THROW() << root_ << ": not a TUM sequence: no rgb.txt"
+                  << (below.empty() ? std::string(" (a sequence folder holds rgb.txt, depth.txt, rgb/ and depth/)")
+                                    : " (it holds sequences: give one, e.g. " + below + ")");
+    }
     freiburg_ = FreiburgCamera(root_);
     if (!options.intrinsics.empty()) {
       IntrinsicsOverride(options, 640, 480);  // fails early when malformed
@@ -130,6 +142,14 @@ class TumDataset : public Dataset {
                   << "set data.intrinsics to 'fx fy cx cy'";
     }
     const std::vector<ListEntry> rgb = ReadList(root_ + "/rgb.txt");
+    // Frames are taken in rgb.txt's order: a list out of time order would run a sequence
+    // backwards or back and forth.
+    for (size_t i = 1; i < rgb.size(); ++i) {
+      if (!(rgb[i].time > rgb[i - 1].time)) {
+        BBC_THROW() << root_ << "/rgb.txt: timestamp " << rgb[i].stamp << " (entry " << i + 1 << ") is not after "
+                    << rgb[i - 1].stamp << " (TUM lists are in increasing time order)";
+      }
+    }
     const std::vector<ListEntry> depth = ReadList(root_ + "/depth.txt");
     std::vector<TimedPose> gt;  // T_world_cam
     const std::string gt_path = root_ + "/groundtruth.txt";

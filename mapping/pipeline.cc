@@ -52,7 +52,7 @@ std::string SlamOptions::Validate() const {
       .Merge(fusion.Validate())
       .InRange("min_sparse_points", min_sparse_points, 1, 100000)
       .InRange("inference_queue", inference_queue, 1, 64)
-      .AtLeast("max_frames", max_frames, 0)
+      .Require(max_frames == 0 || max_frames >= 2, "max_frames", max_frames, "must be 0 (every frame) or >= 2")
       .AtLeast("report_keyframes", report_keyframes, 0)
       .Require(mesh_threshold > 0 && mesh_threshold < 10, "mesh_threshold", mesh_threshold, "must be in (0, 10)")
       .InRange("mesh_samples", mesh_samples, 1000, 10000000)
@@ -196,8 +196,12 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   size_t frames = sequence.size();
   if (options.max_frames > 0) frames = std::min(frames, static_cast<size_t>(options.max_frames));
   if (frames < 2) {
-    BBC_THROW() << "sequence " << run.out << ": " << frames
+    BBC_THROW() << "slam: the sequence has " << frames
                 << " frame(s), at least 2 are needed (an empty folder, or no associated images?)";
+  }
+  if (sequence.skipped() > 0) {
+    LogWarning("slam: " + std::to_string(sequence.skipped()) + " frame(s) of the sequence dropped by its reader (" +
+               sequence.kind() + ": no depth image associated with them); metrics.json counts them");
   }
   const std::string& mode = options.frontend.mode;
   // mono: the map's scale is free (docs/design.md, "SLAM integration").
@@ -530,6 +534,9 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   Json metrics;
   metrics["mode"] = mode;
   metrics["frames"] = static_cast<int64_t>(frames);
+  // Frames the sequence's reader dropped (TUM: rgb.txt stamps without a depth image within
+  // data.association_tolerance), also warned about when the run starts.
+  metrics["frames_dropped_by_reader"] = static_cast<int64_t>(sequence.skipped());
   metrics["keyframes"] = static_cast<int64_t>(keyframes.size());
   metrics["dense_keyframes"] = static_cast<int64_t>(dense.size());
   metrics["skipped_keyframes"] = skipped_keyframes;

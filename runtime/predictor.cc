@@ -203,7 +203,7 @@ BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {
       points += row[x] > 0;
     }
   }
-  if (!(points > 0)) BBC_THROW() << "Predict: the sparse depth has no points";
+  if (!(points > 0)) BBC_THROW() << "Predict: the sparse depth has no points (every pixel is 0, none has a depth)";
   cv::Mat image;
   gray.convertTo(image, CV_32F);
   const int s = info_.stride;
@@ -228,9 +228,20 @@ BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {
 
 BasisDepth Predictor::Predict(const cv::Mat& gray, const std::vector<SparseDepthPoint>& points) {
   cv::Mat sparse(gray.size(), CV_32FC1, cv::Scalar(0));
+  int inside = 0;
   for (const SparseDepthPoint& p : points) {
     const int x = static_cast<int>(std::lround(p.u)), y = static_cast<int>(std::lround(p.v));
-    if (x >= 0 && y >= 0 && x < sparse.cols && y < sparse.rows && sparse.at<float>(y, x) == 0) sparse.at<float>(y, x) = p.depth;
+    if (x >= 0 && y >= 0 && x < sparse.cols && y < sparse.rows) {
+      ++inside;
+      if (sparse.at<float>(y, x) == 0) sparse.at<float>(y, x) = p.depth;
+    }
+  }
+  // Say why there is nothing to fit rather than "no points".
+  if (points.empty()) BBC_THROW() << "Predict: no sparse points given";
+  if (inside == 0) {
+    BBC_THROW() << "Predict: all " << points.size() << " sparse points lie outside the " << gray.cols << "x" << gray.rows
+                << " image (the first at u = " << points[0].u << ", v = " << points[0].v
+                << "; pixels are 0 <= u < " << gray.cols << ", 0 <= v < " << gray.rows << ")";
   }
   return Predict(gray, sparse);
 }

@@ -1,6 +1,7 @@
 #include "runtime/sparse_text.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -19,10 +20,22 @@ std::vector<SparseDepthPoint> ParseSparseText(const std::string& text, const std
     std::istringstream s(line);
     SparseDepthPoint p;
     std::string rest;
-    if (!(static_cast<bool>(s >> p.u >> p.v >> p.depth) && !(s >> rest)))
+    // strtod reads "nan" and "inf" (a stream does not): they are named as bad values below.
+    std::string cells[3];
+    if (!(static_cast<bool>(s >> cells[0] >> cells[1] >> cells[2]) && !(s >> rest)))
       BBC_THROW() << source << ":" << number << ": expected 'u v depth', got '" << line << "'";
+    double values[3];
+    for (int k = 0; k < 3; ++k) {
+      char* end = nullptr;
+      values[k] = std::strtod(cells[k].c_str(), &end);
+      if (end != cells[k].c_str() + cells[k].size() || cells[k].empty())
+        BBC_THROW() << source << ":" << number << ": expected 'u v depth', got '" << line << "'";
+    }
+    p.u = values[0];
+    p.v = values[1];
+    p.depth = values[2];
     if (!(std::isfinite(p.u) && std::isfinite(p.v) && std::isfinite(p.depth) && p.depth > 0))
-      BBC_THROW() << source << ":" << number << ": coordinates must be finite and the depth > 0";
+      BBC_THROW() << source << ":" << number << ": '" << line << "': coordinates must be finite and the depth > 0";
     points.push_back(p);
   }
   return points;

@@ -207,7 +207,7 @@ std::unique_ptr<Dataset> OpenFiniteDataset(const ProjectConfig& config) {
 
 struct DataShowOptions {
   DatasetFlags data;
-  size_t index = 0;
+  int64_t index = 0;  // signed: CLI11 would read -1 into a size_t as 2^64 − 1
   int seed = 0;
   std::string out;
   bool overwrite = false;
@@ -217,7 +217,7 @@ void AddDataShowCommand(CLI::App& data, std::function<void()>& run) {
   auto o = std::make_shared<DataShowOptions>();
   CLI::App* cmd = data.add_subcommand("show", "Write one frame's pictures and print it as JSON");
   o->data.Add(cmd);
-  cmd->add_option("--index", o->index, "Frame index")->capture_default_str();
+  cmd->add_option("--index", o->index, "Frame index")->capture_default_str()->check(NonNegative());
   cmd->add_option("--protocol", o->data.flags[2].value, "Sparse protocol: fast, random or mixed");
   cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
   cmd->add_option("--out", o->out, "Output folder")->required();
@@ -227,7 +227,7 @@ void AddDataShowCommand(CLI::App& data, std::function<void()>& run) {
       const ProjectConfig config = o->data.Load();
       CheckOutputApartFromInputs("--out", o->out, {{"--config", o->data.config.path}, {"--path", config.data.path}});
       const auto dataset = OpenDataset(config.data, &config.synth);
-      std::printf("%s\n", ShowFrame(*dataset, o->index, config.sparse, o->seed, o->out, o->overwrite).dump().c_str());
+      std::printf("%s\n", ShowFrame(*dataset, static_cast<size_t>(o->index), config.sparse, o->seed, o->out, o->overwrite).dump().c_str());
     };
   });
 }
@@ -409,9 +409,12 @@ void AddInferCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--min-confidence", infer.fit.min_confidence, "Fit only points at least this confident")
       ->capture_default_str()
       ->check(UnitInterval());
-  cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")->capture_default_str();
+  cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")
+      ->capture_default_str()
+      ->check(NonNegative());
   cmd->add_option("--mask-threshold", infer.confidence_threshold, "Confidence below this is masked in depth_masked.png")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(UnitInterval());
   cmd->add_option("--out", infer.out, "Output folder")->required();
   cmd->add_flag("--overwrite", infer.overwrite, "Replace an existing output folder");
   cmd->callback([&run, o] {
@@ -595,6 +598,22 @@ int Main(int argc, char** argv) {
   AddInfoCommand(app, run);
   AddBenchCommands(app, run);
 
+  // The command is the first word that is not an option or its value: name an unknown one
+  // (CLI11 would say "A subcommand is required").
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--threads" || word == "--log-level") {
+      ++i;
+      continue;
+    }
+    if (word.empty() || word[0] == '-') continue;
+    const auto commands = app.get_subcommands([&](const CLI::App* c) { return c->check_name(word); });
+    if (commands.empty()) {
+      std::fprintf(stderr, "bbc: error: unknown command '%s' (see bbc --help)\n", word.c_str());
+      return 2;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -304,7 +304,9 @@ TEST(Export, BadInputsGiveClearErrors) {
   EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(cv::Mat(48, 64, CV_8UC3), TestSparse(48, 64)); },
                               "Predict: the image must be single-channel 8-bit or float grey, got type 16"));  // colour
   EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, cv::Mat(48, 64, CV_32FC1, cv::Scalar(0))); },
-                              "Predict: the sparse depth has no points"));  // no point
+                              "Predict: the sparse depth has no points (every pixel is 0, none has a depth)"));  // no point
+  EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, std::vector<SparseDepthPoint>{{100000, 5, 1}, {-3, 2, 1}}); },
+                              "Predict: all 2 sparse points lie outside the 64x48 image (the first at u = 100000, v = 5"));
   cv::Mat nan_sparse = TestSparse(48, 64);
   nan_sparse.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_TRUE(ThrowsErrorWith([&] { p->Predict(gray, nan_sparse); },

@@ -222,9 +222,10 @@ TEST(SparseText, ReadsPointsAndNamesTheBadLine) {
   };
   EXPECT_EQ(error_of("1 2 3\n1 2\n"), "p.txt:2: expected 'u v depth', got '1 2'");
   EXPECT_EQ(error_of("1 2 3 4\n"), "p.txt:1: expected 'u v depth', got '1 2 3 4'");
-  EXPECT_EQ(error_of("1 2 -1\n"), "p.txt:1: coordinates must be finite and the depth > 0");
-  EXPECT_EQ(error_of("nan 2 1\n"), "p.txt:1: expected 'u v depth', got 'nan 2 1'");
-  EXPECT_EQ(error_of("1 2 1e999\n"), "p.txt:1: expected 'u v depth', got '1 2 1e999'");
+  EXPECT_EQ(error_of("1 2 -1\n"), "p.txt:1: '1 2 -1': coordinates must be finite and the depth > 0");
+  EXPECT_EQ(error_of("1 2 3\nnan 2 1\n"), "p.txt:2: 'nan 2 1': coordinates must be finite and the depth > 0");
+  EXPECT_EQ(error_of("1 2 1e999\n"), "p.txt:1: '1 2 1e999': coordinates must be finite and the depth > 0");
+  EXPECT_EQ(error_of("1 2 3x\n"), "p.txt:1: expected 'u v depth', got '1 2 3x'");
   EXPECT_EQ(error_of(std::string("1 2\0 3\n", 7)), "p.txt:1: expected 'u v depth', got '1 2\\x00 3'");
   EXPECT_TRUE(ThrowsErrorWith([&] { ReadSparseText(testing::TempDir() + "/no_such_points.txt"); },
                               "no_such_points.txt: cannot open sparse point file"));

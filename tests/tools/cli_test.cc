@@ -12,6 +12,7 @@
 
 #include "common/file_util.h"
 #include "common/image_io.h"
+#include "common/json_io.h"
 
 namespace fs = std::filesystem;
 
@@ -575,6 +576,100 @@ TEST(Cli, ExportKilledAtAnyMomentLeavesTheOldPairOrTheNew) {
     EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
     EXPECT_EQ(e.path().filename().string().find(".old-"), std::string::npos) << e.path();
   }
+}
+
+// The rest of issue 24's sweep: each case one line naming the file / field / value, a
+// non-zero exit and nothing written (or exit 0 with a counted warning where frames drop).
+TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
+  const std::string dir = Fresh("sweep");
+  const std::string source = BBC_SOURCE_DIR;
+  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false "
+                   "--set synth.scenes=1 --set synth.frames=12 --set synth.val_every=0 --out " + dir + "/seqs").code, 0);
+  const std::string seq = dir + "/seqs/rgbd_dataset_freiburg3_synth_0000";
+  ASSERT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --format onnx --out " + dir + "/model").code, 0);
+  ASSERT_EQ(RunBbc("--quiet synth --format nyu-h5 --scenes 2 --frames 3 --width 64 --height 48 --out " + dir + "/nyu").code, 0);
+  for (const auto& e : fs::recursive_directory_iterator(dir + "/nyu")) {
+    if (e.path().extension() == ".h5") fs::resize_file(e.path(), 3000);  // every file truncated
+  }
+  ASSERT_EQ(RunBbc("--quiet synth --format euroc --scenes 1 --frames 3 --width 64 --height 48 --out " + dir + "/euroc").code, 0);
+  std::string sensor;
+  for (const auto& e : fs::recursive_directory_iterator(dir + "/euroc")) {
+    if (e.path().filename() == "sensor.yaml" && e.path().parent_path().filename() == "cam0") sensor = e.path().string();
+  }
+  ASSERT_FALSE(sensor.empty());
+  std::string yaml = ReadFile(sensor);
+  const size_t at = yaml.find("resolution:");
+  ASSERT_NE(at, std::string::npos);
+  yaml = yaml.substr(0, at) + "resolution: [100000, 100000]" + yaml.substr(yaml.find('\n', at));
+  std::ofstream(sensor) << yaml;
+  const std::string euroc = fs::path(sensor).parent_path().parent_path().parent_path().string();
+  // A sequence whose rgb.txt runs backwards in time.
+  fs::copy(seq, dir + "/rgbd_dataset_freiburg3_back", fs::copy_options::recursive);
+  {
+    std::istringstream in(ReadFile(seq + "/rgb.txt"));
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty() && line[0] != '#') lines.push_back(line);
+    }
+    std::ofstream out(dir + "/rgbd_dataset_freiburg3_back/rgb.txt");
+    for (auto it = lines.rbegin(); it != lines.rend(); ++it) out << *it << "\n";
+  }
+  fs::create_directories(dir + "/empty");
+  std::ofstream(dir + "/far.txt") << "100000 5 1\n";
+  std::string image;
+  for (const auto& e : fs::directory_iterator(seq + "/rgb")) image = e.path().string();
+  const std::string slam = "--quiet slam --config " + source + "/configs/slam.yaml --model " + dir + "/model/model.onnx ";
+  struct Case {
+    std::string args, needle;
+  };
+  const std::vector<Case> cases = {
+      {"foo --bar", "unknown command 'foo'"},
+      {slam + "--sequence " + dir + "/empty --out " + dir + "/o", "empty: not a TUM sequence: no rgb.txt"},
+      {slam + "--sequence " + dir + "/seqs --out " + dir + "/o", "seqs: not a TUM sequence: no rgb.txt (it holds sequences: give one, e.g. "},
+      {slam + "--sequence " + dir + "/rgbd_dataset_freiburg3_back --out " + dir + "/o", "rgb.txt: timestamp"},
+      {slam + "--sequence " + seq + " --set slam.max_frames=1 --out " + dir + "/o", "slam.max_frames = 1: must be 0 (every frame) or >= 2"},
+      {"--quiet data show --dataset tum --path " + seq + " --index -1 --out " + dir + "/o", "--index"},
+      {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/far.txt --out " + dir + "/o",
+       "all 1 sparse points lie outside the 320x240 image (the first at u = 100000, v = 5"},
+      {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/far.txt --huber -1 --out " + dir + "/o",
+       "--huber"},
+      {"--quiet --threads 2 train --config " + source + "/configs/tiny.yaml --set data.kind=nyu-h5 --set data.path=" + dir +
+           "/nyu --set train.workers=2 --out " + dir + "/o",
+       "cannot open as HDF5"},
+      {"--quiet data show --dataset native --path " + dir + "/empty --set data.intrinsics='500 500 320 240' --out " + dir + "/o",
+       "data.intrinsics = '500 500 320 240': the native reader carries its own camera"},
+      {"--quiet data show --dataset tum --path " + seq + " --set data.intrinsics='500 nan 320 240' --out " + dir + "/o",
+       "data.intrinsics = '500 nan 320 240': 'nan' is not a finite number"},
+      {"--quiet data show --dataset tum --path " + seq + " --set data.intrinsics='500 500 320' --out " + dir + "/o",
+       "expected 4 numbers 'fx fy cx cy'"},
+      {"--quiet data show --dataset euroc --path " + euroc + " --out " + dir + "/o",
+       "sensor.yaml: resolution [100000, 100000]: must be whole numbers of pixels in [1, 16384]"},
+  };
+  for (const Case& c : cases) {
+    const Result r = RunBbc(c.args);
+    EXPECT_NE(r.code, 0) << c.args;
+    EXPECT_EQ(Lines(r.err), 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/o")) << c.args;
+  }
+  // Frames without depth are dropped by the TUM reader: bbc slam warns and counts them.
+  fs::copy(seq, dir + "/rgbd_dataset_freiburg3_holes", fs::copy_options::recursive);
+  {
+    std::istringstream in(ReadFile(seq + "/depth.txt"));
+    std::ofstream out(dir + "/rgbd_dataset_freiburg3_holes/depth.txt");
+    int kept = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line[0] == '#' || kept++ % 4 != 1) out << line << "\n";  // every 4th depth image listed no more
+    }
+  }
+  const Result holes = RunBbc(slam + "--sequence " + dir + "/rgbd_dataset_freiburg3_holes --out " + dir + "/holes");
+  ASSERT_EQ(holes.code, 0) << holes.err;
+  // (The writer's sequences already have frames without a depth image within the tolerance.)
+  const int dropped = ReadJsonFile(dir + "/holes/metrics.json")["frames_dropped_by_reader"].get<int>();
+  EXPECT_GE(dropped, 3);
+  EXPECT_NE((holes.out + holes.err).find(std::to_string(dropped) + " frame(s) of the sequence dropped by its reader"),
+            std::string::npos)
+      << holes.out << holes.err;
 }
 
 // `bbc slam` end to end through the CLI (an exported, freshly initialized tiny model: the
