@@ -29,6 +29,9 @@ if(BBC_SANITIZE)
   add_link_options(-fsanitize=${BBC_SANITIZE_FLAGS})
 endif()
 
+# The runtime's TorchScript backend, BBCNet::runtime_torchscript (runtime/CMakeLists.txt).
+option(BBC_RUNTIME_TORCHSCRIPT "Build the runtime's TorchScript backend (links LibTorch privately)" ON)
+
 # libFuzzer targets (fuzz/, docs/reliability.md): clang only, every library instrumented for
 # coverage, ASan and UBSan. scripts/fuzz.sh configures such a build in its own folder.
 option(BBC_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments the whole build)" OFF)

@@ -7,3 +7,7 @@ bbc_add_library(NAME bbc_bench
   DEPS bbc_common
   PRIVATE_DEPS bbc_unseen bbc_mapping bbc_export bbc_slam bbc_runtime bbc_train bbc_data bbc_synth bbc_losses bbc_net
                opencv_imgproc)
+if(BBC_RUNTIME_TORCHSCRIPT)
+  target_link_libraries(bbc_bench PRIVATE bbc_runtime_torchscript)
+  target_compile_definitions(bbc_bench PRIVATE BBC_RUNTIME_TORCHSCRIPT)
+endif()

@@ -15,6 +15,9 @@
 #include "net/bbcnet.h"
 #include "net/least_squares_fit.h"
 #include "runtime/predictor.h"
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+#include "runtime/torchscript.h"
+#endif
 #include "train/project_config.h"
 #include "train/trainer.h"
 
@@ -101,6 +104,9 @@ Json RunTrainBenchmark(const TrainBenchmarkOptions& options) {
 }
 
 Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+  EnableTorchScriptModels();  // the TorchScript rows
+#endif
   torch::manual_seed(0);
   Json result;
   result["reference"] = ReferenceConvolution(options.repeats);

@@ -1,7 +1,7 @@
 #pragma once
 
-// Internal to bbc_runtime (not installed): what predictor.cc and the TorchScript backend
-// share. No LibTorch here either.
+// Internal to bbc_runtime and bbc_runtime_torchscript (not installed): what predictor.cc and
+// the TorchScript backend share. No LibTorch here either.
 
 #include <memory>
 #include <string>
@@ -14,9 +14,5 @@ namespace bbc {
 // info->path when a key is missing or invalid (predictor.cc).
 void FillModelInfo(ModelInfo* info);
 
-#ifdef BBC_RUNTIME_TORCHSCRIPT
-// A TorchScript export (model.pt); throws bbc::Error naming the file (torchscript_backend.cc).
-std::unique_ptr<Predictor> OpenTorchScriptPredictor(const std::string& path);
-#endif
 
 }  // namespace bbc

@@ -1,5 +1,7 @@
 #include "runtime/predictor.h"
 
+#include <atomic>
+
 #include <onnx/checker.h>
 #include <onnx/onnx_pb.h>
 
@@ -165,16 +167,19 @@ class OnnxPredictor : public Predictor {
 
 }  // namespace
 
+namespace {
+std::atomic<Predictor::TorchScriptOpener> torchscript_opener{nullptr};
+}  // namespace
+
+void Predictor::SetTorchScriptOpener(TorchScriptOpener opener) { torchscript_opener = opener; }
+
 std::unique_ptr<Predictor> Predictor::Open(const std::string& path) {
   const std::string bytes = ReadFile(path);
   if (bytes.empty()) throw Error(path + ": empty model file");
   if (bytes.compare(0, 4, "PK\x03\x04") == 0) {
-#ifdef BBC_RUNTIME_TORCHSCRIPT
-    return OpenTorchScriptPredictor(path);
-#else
-    throw Error(path + ": a TorchScript model, but this runtime was built without BBC_RUNTIME_TORCHSCRIPT; "
-                "export with --format onnx");
-#endif
+    if (const TorchScriptOpener open = torchscript_opener.load()) return open(path);
+    throw Error(path + ": a TorchScript model (model.pt), and this program opens ONNX models only (it does not link "
+                "LibTorch); give the export's model.onnx");
   }
   return std::make_unique<OnnxPredictor>(path, bytes);
 }

@@ -34,7 +34,12 @@ class Predictor {
   // Picks the backend from the file's content (a zip archive is TorchScript, anything else
   // is parsed as ONNX). Throws bbc::Error naming the file when it is missing, truncated,
   // corrupt, not a BBC-Net export, or needs a backend this build lacks.
+  // TorchScript needs LibTorch, which BBCNet::runtime does not link: a program opens model.pt
+  // only after BBCNet::runtime_torchscript's EnableTorchScriptModels() (runtime/torchscript.h).
   static std::unique_ptr<Predictor> Open(const std::string& path);
+  // What Open() calls for a TorchScript file (nullptr: none, an error naming the file).
+  using TorchScriptOpener = std::unique_ptr<Predictor> (*)(const std::string& path);
+  static void SetTorchScriptOpener(TorchScriptOpener opener);
   virtual ~Predictor() = default;
 
   const ModelInfo& info() const { return info_; }

@@ -1,5 +1,6 @@
-// The TorchScript backend of the runtime (built with BBC_RUNTIME_TORCHSCRIPT). LibTorch stays
-// inside this translation unit: no runtime header includes it.
+// The TorchScript backend of the runtime (BBCNet::runtime_torchscript, built with
+// BBC_RUNTIME_TORCHSCRIPT). LibTorch stays inside this translation unit and this library:
+// BBCNet::runtime itself does not link it.
 
 #include <torch/script.h>
 
@@ -9,6 +10,7 @@
 #include "common/zip_check.h"
 #include "runtime/backends.h"
 #include "runtime/predictor.h"
+#include "runtime/torchscript.h"
 
 namespace bbc {
 namespace {
@@ -75,8 +77,9 @@ class TorchScriptPredictor : public Predictor {
 
 }  // namespace
 
-std::unique_ptr<Predictor> OpenTorchScriptPredictor(const std::string& path) {
-  return std::make_unique<TorchScriptPredictor>(path);
+void EnableTorchScriptModels() {
+  Predictor::SetTorchScriptOpener(
+      [](const std::string& path) -> std::unique_ptr<Predictor> { return std::make_unique<TorchScriptPredictor>(path); });
 }
 
 }  // namespace bbc

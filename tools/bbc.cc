@@ -21,42 +21,24 @@
 #include "data/fast_cache.h"
 #include "data/inspect.h"
 #include "common/file_util.h"
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+#include "runtime/torchscript.h"
+#endif
 #include "common/timer.h"
 #include "data/synth_dataset.h"
 #include "unseen/unseen_world.h"
 #include "tools/demo.h"
 #include "tools/infer.h"
 #include "tools/net_tools.h"
-#include "tools/slam_command.h"
+#include "tools/ablate_command.h"
+#include "tools/cli_support.h"
+#include "tools/slam_run.h"
 #include "train/project_config.h"
 
 namespace bbc {
 
 namespace {
 
-// Numeric option checks with short messages: CLI11's PositiveNumber / NonNegativeNumber print
-// the double's 309-digit maximum as their bound, and CLI::Range lets NaN through (both of its
-// comparisons are false). `open` excludes the lower bound.
-CLI::Validator InRange(double lower, double upper, bool open = false) {
-  const auto text = [](double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  };
-  const std::string rule = upper == std::numeric_limits<double>::infinity()
-                               ? std::string(open ? "> " : ">= ") + text(lower)
-                               : std::string("in ") + (open ? "(" : "[") + text(lower) + ", " + text(upper) + "]";
-  return CLI::Validator(
-      [=](std::string& input) {
-        double value = 0;
-        const bool ok = CLI::detail::lexical_cast(input, value) && (open ? value > lower : value >= lower) && value <= upper;
-        return ok ? std::string() : "must be " + rule + ", got " + input;
-      },
-      rule);
-}
-CLI::Validator Positive() { return InRange(0, std::numeric_limits<double>::infinity(), true); }
-CLI::Validator NonNegative() { return InRange(0, std::numeric_limits<double>::infinity()); }
-CLI::Validator UnitInterval() { return InRange(0, 1); }
 
 }  // namespace
 
@@ -388,43 +370,6 @@ void AddExportCommand(CLI::App& app, std::function<void()>& run) {
   });
 }
 
-struct InferCommandOptions {
-  InferOptions infer;
-  std::string protocol = "fast";
-};
-
-void AddInferCommand(CLI::App& app, std::function<void()>& run) {
-  auto o = std::make_shared<InferCommandOptions>();
-  InferOptions& infer = o->infer;
-  CLI::App* cmd = app.add_subcommand("infer", "Run an exported model on one image (runtime, no LibTorch)");
-  cmd->add_option("--model", infer.model, "model.onnx or model.pt")->required();
-  cmd->add_option("--image", infer.image, "PNG or JPEG image (converted to grey)")->required();
-  cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");
-  cmd->add_option("--depth", infer.depth_png, "Depth PNG to sample sparse points from (and to score against)");
-  cmd->add_option("--depth-scale", infer.depth_scale, "Depth PNG units per metre")->capture_default_str()->check(Positive());
-  cmd->add_option("--protocol", o->protocol, "fast or random (with --depth)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"fast", "random"}));
-  cmd->add_option("--seed", infer.seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--min-confidence", infer.fit.min_confidence, "Fit only points at least this confident")
-      ->capture_default_str()
-      ->check(UnitInterval());
-  cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")
-      ->capture_default_str()
-      ->check(NonNegative());
-  cmd->add_option("--mask-threshold", infer.confidence_threshold, "Confidence below this is masked in depth_masked.png")
-      ->capture_default_str()
-      ->check(UnitInterval());
-  cmd->add_option("--out", infer.out, "Output folder")->required();
-  cmd->add_flag("--overwrite", infer.overwrite, "Replace an existing output folder");
-  cmd->callback([&run, o] {
-    run = [o] {
-      o->infer.sparse.protocol = o->protocol;
-      RunInfer(o->infer);
-    };
-  });
-}
-
 struct InfoCommandOptions {
   ConfigFlags config;
   int height = 228, width = 304;
@@ -571,21 +516,12 @@ void AddBenchCommands(CLI::App& app, std::function<void()>& run) {
 }
 
 int Main(int argc, char** argv) {
-  ConfigureAllocator();
-  CLI::App app{"BBC-Net C++: depth completion with balanced bases and confidence, for dense "
-               "monocular SLAM"};
-  app.set_version_flag("--version", std::string("bbc ") + BBC_VERSION_STRING);
-  app.require_subcommand(1);
-  app.fallthrough();
-  int threads = 0;
-  bool quiet = false;
-  std::string log_level = "info";
-  // Bounded: pthreadpool hangs creating 100000 threads.
-  app.add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")->check(InRange(0, 1024));
-  app.add_flag("--quiet", quiet, "No progress bars; warnings and errors only");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
-
-  std::function<void()> run;
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+  EnableTorchScriptModels();  // bbc opens model.pt as well as model.onnx
+#endif
+  CommandLine cli("bbc", "BBC-Net C++: depth completion with balanced bases and confidence, for dense monocular SLAM");
+  CLI::App& app = cli.app();
+  std::function<void()>& run = cli.run();
   AddSynthCommand(app, run);
   AddDemoCommand(app, run);
   AddSlamCommand(app, run);
@@ -597,48 +533,7 @@ int Main(int argc, char** argv) {
   AddInferCommand(app, run);
   AddInfoCommand(app, run);
   AddBenchCommands(app, run);
-
-  // The command is the first word that is not an option or its value: name an unknown one
-  // (CLI11 would say "A subcommand is required").
-  for (int i = 1; i < argc; ++i) {
-    const std::string word = argv[i];
-    if (word == "--threads" || word == "--log-level") {
-      ++i;
-      continue;
-    }
-    if (word.empty() || word[0] == '-') continue;
-    const auto commands = app.get_subcommands([&](const CLI::App* c) { return c->check_name(word); });
-    if (commands.empty()) {
-      std::fprintf(stderr, "bbc: error: unknown command '%s' (see bbc --help)\n", word.c_str());
-      return 2;
-    }
-    break;
-  }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "bbc: error: %s (see bbc --help)\n", e.what());
-    return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
-  }
-
-  try {
-    SetLogLevel(quiet && !app.get_option("--log-level")->count() ? "warn" : log_level);
-    ProgressBar::SetQuiet(quiet);
-    const int workers = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
-    cv::setNumThreads(workers);
-    SetTorchThreads(workers);
-    if (run) run();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bbc: error: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+  return cli.Run(argc, argv, SetTorchThreads);
 }
 
 }  // namespace

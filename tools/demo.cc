@@ -9,7 +9,7 @@
 #include "common/logging.h"
 #include "data/synth_dataset.h"
 #include "tools/net_tools.h"
-#include "tools/slam_command.h"
+#include "tools/slam_run.h"
 #include "unseen/unseen_world.h"
 
 namespace bbc {

@@ -1,5 +1,9 @@
 #include "tools/infer.h"
 
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
+
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -13,6 +17,7 @@
 #include "common/json_io.h"
 #include "runtime/predictor.h"
 #include "runtime/sparse_text.h"
+#include "tools/cli_support.h"
 
 namespace bbc {
 
@@ -72,6 +77,47 @@ void RunInfer(const InferOptions& o) {
   WriteFileAtomic(dir + "/result.json", result.dump(2) + "\n");
   stage.Commit();
   std::printf("%s\n", result.dump(2).c_str());
+}
+
+namespace {
+
+struct InferCommandOptions {
+  InferOptions infer;
+  std::string protocol = "fast";
+};
+
+}  // namespace
+
+void AddInferCommand(CLI::App& app, std::function<void()>& run) {
+  auto o = std::make_shared<InferCommandOptions>();
+  InferOptions& infer = o->infer;
+  CLI::App* cmd = app.add_subcommand("infer", "Run an exported model on one image (runtime, no LibTorch)");
+  cmd->add_option("--model", infer.model, "model.onnx or model.pt")->required();
+  cmd->add_option("--image", infer.image, "PNG or JPEG image (converted to grey)")->required();
+  cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");
+  cmd->add_option("--depth", infer.depth_png, "Depth PNG to sample sparse points from (and to score against)");
+  cmd->add_option("--depth-scale", infer.depth_scale, "Depth PNG units per metre")->capture_default_str()->check(Positive());
+  cmd->add_option("--protocol", o->protocol, "fast or random (with --depth)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"fast", "random"}));
+  cmd->add_option("--seed", infer.seed, "Sampling seed")->capture_default_str();
+  cmd->add_option("--min-confidence", infer.fit.min_confidence, "Fit only points at least this confident")
+      ->capture_default_str()
+      ->check(UnitInterval());
+  cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")
+      ->capture_default_str()
+      ->check(NonNegative());
+  cmd->add_option("--mask-threshold", infer.confidence_threshold, "Confidence below this is masked in depth_masked.png")
+      ->capture_default_str()
+      ->check(UnitInterval());
+  cmd->add_option("--out", infer.out, "Output folder")->required();
+  cmd->add_flag("--overwrite", infer.overwrite, "Replace an existing output folder");
+  cmd->callback([&run, o] {
+    run = [o] {
+      o->infer.sparse.protocol = o->protocol;
+      RunInfer(o->infer);
+    };
+  });
 }
 
 }  // namespace bbc

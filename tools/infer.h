@@ -2,10 +2,15 @@
 
 // `bbc infer`: one image through an exported model with the runtime (no LibTorch).
 
+#include <functional>
 #include <string>
 
 #include "data/sparse.h"
 #include "runtime/basis_depth.h"
+
+namespace CLI {
+class App;
+}
 
 namespace bbc {
 
@@ -28,5 +33,8 @@ struct InferOptions {
 // bases.png (all N, signed colour map), result.json; prints result.json. With a depth PNG
 // the metrics against it are part of result.json.
 void RunInfer(const InferOptions& options);
+
+// Registers `infer` on `app` (bbc and bbc-slam); its callback sets `run`.
+void AddInferCommand(CLI::App& app, std::function<void()>& run);
 
 }  // namespace bbc

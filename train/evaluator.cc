@@ -20,6 +20,9 @@
 #include "train/checkpoint.h"
 #include "common/config.h"
 #include "runtime/predictor.h"
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+#include "runtime/torchscript.h"
+#endif
 
 namespace bbc {
 
@@ -374,6 +377,9 @@ cv::Mat PredictionPicture(const EvalPicture& p) {
 
 
 EvalModel OpenEvalModel(const std::string& path) {
+#ifdef BBC_RUNTIME_TORCHSCRIPT
+  EnableTorchScriptModels();  // model.pt through the runtime
+#endif
   EvalModel out;
   std::shared_ptr<Predictor> predictor;
   if (std::filesystem::path(path).extension() != ".onnx") {

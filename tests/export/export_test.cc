@@ -16,11 +16,15 @@
 #include "export/export_model.h"
 #include "runtime/inference_worker.h"
 #include "runtime/predictor.h"
+#include "runtime/torchscript.h"
 #include "tests/test_support.h"
 #include "train/project_config.h"
 
 namespace bbc {
 namespace {
+
+// The runtime opens model.pt through BBCNet::runtime_torchscript.
+[[maybe_unused]] const bool kTorchScript = (EnableTorchScriptModels(), true);
 
 using testing_support::ThrowsErrorWith;
 

@@ -24,12 +24,13 @@ struct Result {
   std::string out, err;
 };
 
-// Runs bbc with `args`; with `kill_after_seconds`, SIGKILL after that long (coreutils timeout).
-Result RunBbc(const std::string& args, const std::string& kill_after_seconds = "") {
+// Runs `tool` (bbc or bbc-slam) with `args`; with `kill_after_seconds`, SIGKILL after that
+// long (coreutils timeout).
+Result RunTool(const std::string& tool, const std::string& args, const std::string& kill_after_seconds = "") {
   const std::string dir = testing::TempDir();
   const std::string out = dir + "/cli_stdout.txt", err = dir + "/cli_stderr.txt";
   const std::string killer = kill_after_seconds.empty() ? "" : "timeout -s KILL " + kill_after_seconds + " ";
-  const std::string command = killer + std::string(BBC_TOOL_PATH) + " " + args + " >" + out + " 2>" + err;
+  const std::string command = killer + tool + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(command.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -38,9 +39,13 @@ Result RunBbc(const std::string& args, const std::string& kill_after_seconds = "
   // A crash is never a clean refusal: a test that only checks code != 0 must not pass on one.
   // (timeout's own exit 137 is how a requested kill shows up.)
   if (kill_after_seconds.empty() && (WIFSIGNALED(status) || r.code >= 128)) {
-    ADD_FAILURE() << "bbc " << args << " died (status " << status << "): " << r.err;
+    ADD_FAILURE() << tool << " " << args << " died (status " << status << "): " << r.err;
   }
   return r;
+}
+
+Result RunBbc(const std::string& args, const std::string& kill_after_seconds = "") {
+  return RunTool(BBC_TOOL_PATH, args, kill_after_seconds);
 }
 
 int Lines(const std::string& text) {
@@ -670,6 +675,57 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   EXPECT_NE((holes.out + holes.err).find(std::to_string(dropped) + " frame(s) of the sequence dropped by its reader"),
             std::string::npos)
       << holes.out << holes.err;
+}
+
+// bbc-slam: the SLAM side in a process without LibTorch. It links no LibTorch library, and
+// on the same sequence and model writes what `bbc slam` writes (all but timing and memory).
+TEST(Cli, BbcSlamLinksNoLibTorchAndWritesWhatBbcSlamWrites) {
+  const std::string dir = Fresh("bbc_slam");
+  const std::string source = BBC_SOURCE_DIR;
+  const Result ldd = RunTool("ldd", BBC_SLAM_TOOL_PATH);
+  ASSERT_EQ(ldd.code, 0) << ldd.err;
+  for (const char* lib : {"libtorch", "libc10", "libcaffe2"}) EXPECT_EQ(ldd.out.find(lib), std::string::npos) << lib;
+  EXPECT_NE(ldd.out.find("libopencv_dnn"), std::string::npos) << ldd.out;  // the runtime's backend
+  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false "
+                   "--set synth.scenes=1 --set synth.frames=24 --set synth.val_every=0 --out " + dir + "/seq").code, 0);
+  const std::string seq = dir + "/seq/rgbd_dataset_freiburg3_synth_0000";
+  ASSERT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --out " + dir + "/model").code, 0);
+  const std::string slam = "--quiet --threads 2 slam --config " + source + "/configs/slam.yaml --sequence " + seq +
+                           " --mode rgbd ";
+  const std::string args = slam + "--model " + dir + "/model/model.onnx --out ";
+  const Result with_torch = RunBbc(args + dir + "/bbc");
+  ASSERT_EQ(with_torch.code, 0) << with_torch.err;
+  const Result without = RunTool(BBC_SLAM_TOOL_PATH, args + dir + "/lite");
+  ASSERT_EQ(without.code, 0) << without.err;
+  for (const char* file : {"trajectory.txt", "keyframes.txt", "mesh.ply"}) {
+    EXPECT_EQ(ReadFile(dir + "/bbc/" + file), ReadFile(dir + "/lite/" + file)) << file;
+  }
+  int depths = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/bbc/depth/gba")) {
+    EXPECT_EQ(ReadFile(e.path().string()), ReadFile(dir + "/lite/depth/gba/" + e.path().filename().string())) << e.path();
+    ++depths;
+  }
+  EXPECT_GT(depths, 0);
+  Json a = ReadJsonFile(dir + "/bbc/metrics.json"), b = ReadJsonFile(dir + "/lite/metrics.json");
+  for (const char* key : {"frames_per_second", "rss_mib", "timing_s"}) {
+    a.erase(key);
+    b.erase(key);
+  }
+  EXPECT_EQ(a.dump(1), b.dump(1));
+  // A TorchScript export is named as such; infer runs too.
+  const Result pt = RunTool(BBC_SLAM_TOOL_PATH, slam + "--model " + dir + "/model/model.pt --out " + dir + "/pt");
+  EXPECT_NE(pt.code, 0);
+  EXPECT_EQ(Lines(pt.err), 1) << pt.err;
+  EXPECT_NE(pt.err.find("model.pt: a TorchScript model (model.pt), and this program opens ONNX models only"), std::string::npos)
+      << pt.err;
+  std::string image;
+  for (const auto& e : fs::directory_iterator(seq + "/rgb")) image = e.path().string();
+  std::ofstream(dir + "/pts.txt") << "10 10 1.5\n100 80 2.0\n200 150 2.5\n300 200 3.0\n";
+  const Result infer = RunTool(BBC_SLAM_TOOL_PATH, "--quiet infer --model " + dir + "/model/model.onnx --image " + image +
+                                                       " --sparse " + dir + "/pts.txt --out " + dir + "/infer");
+  ASSERT_EQ(infer.code, 0) << infer.err;
+  EXPECT_TRUE(fs::is_regular_file(dir + "/infer/depth.png"));
+  EXPECT_EQ(RunTool(BBC_SLAM_TOOL_PATH, "train").code, 2);  // not a command of bbc-slam
 }
 
 // `bbc slam` end to end through the CLI (an exported, freshly initialized tiny model: the

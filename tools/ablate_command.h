@@ -1,6 +1,6 @@
 #pragma once
 
-// `bbc slam`: the SLAM integration demo on one sequence (mapping/pipeline.h).
+// `bbc ablate`: the paper's SLAM ablation on synthetic sequences (trains its models: LibTorch).
 
 #include <functional>
 
@@ -14,21 +14,6 @@ class App;
 }
 
 namespace bbc {
-
-struct SlamCommandOptions {
-  std::string sequence;
-  // A dataset kind of data/dataset.h that holds a sequence.
-  std::string format = "tum";
-  std::string model;
-  // rgbd, gt-pose or mono (sets slam.frontend.mode).
-  std::string mode;
-  // YAML with fx, fy, cx, cy, width, height (formats without intrinsics).
-  std::string camera;
-  std::string config = "configs/slam.yaml";
-  std::vector<std::string> overrides;
-  std::string out;
-  bool overwrite = false;
-};
 
 struct AblateCommandOptions {
   // Exported models: Qu et al.-R (no balance loss, no confidence), balanced training (+B),
@@ -57,13 +42,7 @@ struct AblateCommandOptions {
 // +full, +full,M; depth RMSE and APE per sequence) into ablation.md and ablation.csv.
 void RunAblateCommand(const AblateCommandOptions& options);
 
-
-
-// Runs `bbc slam` and prints the metrics table and the report's path. Throws bbc::Error.
-void RunSlamCommand(const SlamCommandOptions& options);
-
-// Register the subcommands; their callbacks set `run`.
-void AddSlamCommand(CLI::App& app, std::function<void()>& run);
+// Registers `ablate`; its callback sets `run`.
 void AddAblateCommand(CLI::App& app, std::function<void()>& run);
 
 }  // namespace bbc

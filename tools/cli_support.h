@@ -1,0 +1,45 @@
+#pragma once
+
+// What the two executables share (bbc, and bbc-slam without LibTorch): option checks with
+// short messages, --set style overrides, and the command-line driver (global flags, one
+// error line, exit codes).
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace bbc {
+
+// Numeric option checks with short messages: CLI11's PositiveNumber / NonNegativeNumber print
+// the double's 309-digit maximum as their bound, and CLI::Range lets NaN through (both of its
+// comparisons are false). `open` excludes the lower bound.
+CLI::Validator InRange(double lower, double upper, bool open = false);
+CLI::Validator Positive();
+CLI::Validator NonNegative();
+CLI::Validator UnitInterval();
+
+// A repeatable "KEY=VALUE" config override option (--set, --train-set).
+void AddOverrideOption(CLI::App* cmd, const std::string& name, std::vector<std::string>& target, const std::string& help);
+
+// An executable's command line: --threads, --quiet, --log-level and --version, subcommands
+// registered on app() whose callbacks set run(); Run() parses, names an unknown command,
+// sets the thread counts (OpenCV, and `set_threads` when given) and runs. Errors are one line
+// "<name>: error: …" on stderr: exit 1, or CLI11's code (>= 2) for command-line errors.
+class CommandLine {
+ public:
+  CommandLine(const std::string& name, const std::string& description);
+  CLI::App& app() { return app_; }
+  std::function<void()>& run() { return run_; }
+  int Run(int argc, char** argv, void (*set_threads)(int) = nullptr);
+
+ private:
+  std::string name_;
+  CLI::App app_;
+  std::function<void()> run_;
+  int threads_ = 0;
+  bool quiet_ = false;
+  std::string log_level_ = "info";
+};
+
+}  // namespace bbc

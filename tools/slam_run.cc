@@ -1,0 +1,108 @@
+#include "tools/slam_run.h"
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+
+#include "common/check.h"
+#include "common/config.h"
+#include "common/file_util.h"
+#include "data/dataset.h"
+#include "mapping/pipeline.h"
+#include "mapping/slam_setup.h"
+#include "tools/cli_support.h"
+
+namespace bbc {
+namespace {
+
+// --camera FILE: the intrinsics of a sequence whose format has none, and optionally the
+// depth PNGs' units per metre (tum only; absent or 0 = the format's 5000).
+struct CameraFile {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  int width = 0, height = 0;
+  double depth_scale = 0;
+  void Visit(OptionsVisitor& v) {
+    v.Field("fx", fx);
+    v.Field("fy", fy);
+    v.Field("cx", cx);
+    v.Field("cy", cy);
+    v.Field("width", width);
+    v.Field("height", height);
+    v.Field("depth_scale", depth_scale);
+  }
+};
+
+
+}  // namespace
+
+void RunSlamCommand(const SlamCommandOptions& o) {
+  CheckOutputApartFromInputs("--out", o.out, {{"--sequence", o.sequence}, {"--model", o.model}, {"--config", o.config},
+                                              {"--camera", o.camera}});
+  std::vector<std::string> overrides = o.overrides;
+  if (!o.mode.empty()) overrides.push_back("slam.frontend.mode=" + o.mode);
+  const SlamOptions options = LoadSlamOptions(o.config, overrides);
+
+  DatasetOptions data;
+  data.kind = o.format;
+  data.path = o.sequence;
+  data.split = "all";
+  if (!std::filesystem::exists(o.sequence)) BBC_THROW() << "--sequence " << o.sequence << ": no such file or folder";
+  cv::Size camera_size;
+  if (!o.camera.empty()) {
+    if (!std::filesystem::exists(o.camera)) BBC_THROW() << "--camera " << o.camera << ": no such file";
+    CameraFile camera;
+    LoadOptions(o.camera, {}, VisitFn([&](OptionsVisitor& v) { camera.Visit(v); }));
+    for (const auto& [key, value] : {std::pair<const char*, double>{"fx", camera.fx}, {"fy", camera.fy},
+                                     {"cx", camera.cx}, {"cy", camera.cy}, {"width", camera.width},
+                                     {"height", camera.height}}) {
+      if (!(value > 0)) BBC_THROW() << o.camera << ": " << key << " missing or not > 0";
+    }
+    if (camera.depth_scale < 0) BBC_THROW() << o.camera << ": depth_scale " << camera.depth_scale << ": must be > 0 (or absent)";
+    if (camera.depth_scale > 0 && o.format != "tum") {
+      BBC_THROW() << o.camera << ": depth_scale is for --format tum (" << o.format << " carries its own)";
+    }
+    data.depth_scale = camera.depth_scale;
+    camera_size = cv::Size(camera.width, camera.height);
+    data.intrinsics = std::to_string(camera.fx) + " " + std::to_string(camera.fy) + " " + std::to_string(camera.cx) +
+                      " " + std::to_string(camera.cy);
+  }
+  const std::string data_invalid = data.Validate();
+  if (!data_invalid.empty()) BBC_THROW() << "--format " << o.format << ": " << data_invalid;
+  const auto sequence = OpenDataset(data);
+  if (sequence->size() == 0) BBC_THROW() << "--sequence " << o.sequence << ": no frames";
+
+  const Frame first = sequence->Get(0);
+  if (camera_size.area() > 0 && camera_size != first.image.size()) {
+    BBC_THROW() << o.camera << ": width x height " << camera_size.width << "x" << camera_size.height
+                << " does not match the images (" << first.image.cols << "x" << first.image.rows << ")";
+  }
+  SlamRun run = NetworkRun(o.model, first.image.size());
+  run.sequence = sequence.get();
+  const std::string mesh = o.sequence + "/mesh.ply";
+  if (std::filesystem::is_regular_file(mesh)) run.ground_truth_mesh = mesh;
+  run.out = o.out;
+  run.overwrite = o.overwrite;
+  const SlamSummary summary = RunSlam(run, options);
+  std::printf("%s\nslam: %d frames, %d keyframes -> %s/report.html\n", summary.table.c_str(), summary.frames,
+              summary.keyframes, summary.out.c_str());
+}
+
+void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
+  CLI::App* cmd = app.add_subcommand("slam", "Run the SLAM integration demo on a sequence: trajectory, dense "
+                                            "depths, TSDF mesh, metrics and report.html");
+  auto options = std::make_shared<SlamCommandOptions>();
+  cmd->add_option("--sequence", options->sequence, "Sequence folder or file")->required();
+  cmd->add_option("--format", options->format, "tum, euroc, scannet-sens, scannet-frames or native")
+      ->capture_default_str();
+  cmd->add_option("--model", options->model, "Exported model (model.onnx or model.pt)")->required();
+  cmd->add_option("--mode", options->mode, "mono, rgbd or gt-pose; default: the config's");
+  cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height [, depth_scale (tum: PNG units per metre)]");
+  cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();
+  AddOverrideOption(cmd, "--set", options->overrides, "Override a config key, e.g. --set slam.optimizer.window=6");
+  cmd->add_option("--out", options->out, "Output folder")->required();
+  cmd->add_flag("--overwrite", options->overwrite, "Replace an existing output folder");
+  cmd->callback([&run, options] { run = [options] { RunSlamCommand(*options); }; });
+}
+
+
+}  // namespace bbc
