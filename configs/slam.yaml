@@ -65,6 +65,7 @@ slam:
     voxel_size: 0.02        # m
     truncation: 0.08        # m
     max_depth: 6.0          # depths beyond are not fused, m
+    block_voxels: 8         # voxels per block side (Open3D's 16 costs 1.25x the memory for the same mesh)
   min_sparse_points: 16     # keyframes with fewer map-point depths get no dense depth
   global_ba: true           # GBA (poses, weights, map points) at the end (not in gt-pose)
   inference_queue: 4        # keyframes that may wait for the network (a full queue blocks the tracker)

@@ -114,6 +114,7 @@ void FusionOptions::Visit(OptionsVisitor& v) {
   v.Field("voxel_size", voxel_size);
   v.Field("truncation", truncation);
   v.Field("max_depth", max_depth);
+  v.Field("block_voxels", block_voxels);
 }
 
 std::string FusionOptions::Validate() const {
@@ -122,6 +123,8 @@ std::string FusionOptions::Validate() const {
       .Positive("truncation", truncation)
       .Positive("max_depth", max_depth)
       .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
+      .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
+               block_voxels, "must be 4, 8, 16 or 32")
       .message();
 }
 

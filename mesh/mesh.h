@@ -41,6 +41,10 @@ struct FusionOptions {
   double truncation = 0.08;
   // Depths beyond this (metres) are not integrated.
   double max_depth = 6.0;
+  // Voxels per side of the volume's blocks (Open3D's volume_unit_resolution). A block is
+  // allocated whole around every fused depth, at 48 bytes a voxel: 8 (its default is 16)
+  // keeps the same mesh at 0.8× the peak memory of a 200-frame run (BENCHMARKS.md).
+  int block_voxels = 8;
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.fusion.<key> = value: must be …".
   std::string Validate() const;

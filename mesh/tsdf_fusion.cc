@@ -16,7 +16,7 @@ namespace integration = open3d::pipelines::integration;
 
 struct TsdfFusion::Volume {
   explicit Volume(const FusionOptions& options)
-      : tsdf(options.voxel_size, options.truncation, integration::TSDFVolumeColorType::RGB8) {}
+      : tsdf(options.voxel_size, options.truncation, integration::TSDFVolumeColorType::RGB8, options.block_voxels) {}
   integration::ScalableTSDFVolume tsdf;
 };
 

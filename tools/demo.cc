@@ -1,18 +1,41 @@
 #include "tools/demo.h"
 
+#include <cerrno>
 #include <cstdio>
+#include <opencv2/core/utility.hpp>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>  // environ
+#include <vector>
 #include <filesystem>
 
 #include "common/check.h"
 #include "common/config.h"
 #include "common/file_util.h"
 #include "common/logging.h"
+#include "common/progress.h"
 #include "data/synth_dataset.h"
 #include "tools/net_tools.h"
 #include "tools/slam_run.h"
 #include "unseen/unseen_world.h"
 
 namespace bbc {
+namespace {
+
+// Runs argv[0] with `args` (no shell), waits, returns its exit code (128 + signal if killed).
+int RunProcess(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) BBC_THROW() << args[0] << ": cannot start";
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+}  // namespace
 
 void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   CreateDirectories(options.out);
@@ -68,7 +91,26 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   slam.config = options.slam_config;
   slam.out = options.out + "/slam";
   slam.overwrite = true;
-  RunSlamCommand(slam);
+  // The SLAM step runs where a user's SLAM would: in bbc-slam, a process without LibTorch
+  // (docs/design.md, "The SLAM side without LibTorch"), when it stands beside bbc.
+  const std::string bbc_slam = (std::filesystem::read_symlink("/proc/self/exe", ec).parent_path() / "bbc-slam").string();
+  if (!ec && std::filesystem::is_regular_file(bbc_slam)) {
+    std::vector<std::string> args = {bbc_slam, "--threads", std::to_string(cv::getNumThreads())};
+    if (ProgressBar::quiet()) args.push_back("--quiet");
+    for (const std::string& a : {std::string("slam"), std::string("--sequence"), slam.sequence, std::string("--format"),
+                                 slam.format, std::string("--model"), slam.model, std::string("--mode"), slam.mode,
+                                 std::string("--config"), slam.config, std::string("--out"), slam.out,
+                                 std::string("--overwrite")}) {
+      args.push_back(a);
+    }
+    std::printf("demo: %s slam … --out %s\n", bbc_slam.c_str(), slam.out.c_str());
+    std::fflush(stdout);
+    const int code = RunProcess(args);
+    if (code != 0) BBC_THROW() << "demo 5/5: bbc-slam failed (exit " << code << "; its error is above)";
+  } else {
+    LogInfo("demo: no bbc-slam beside bbc; the SLAM step runs in this process");
+    RunSlamCommand(slam);
+  }
   std::printf("demo: pictures: %s/preview/scene_0000/{preview,overview,trajectory}.png, %s/unseen/*/preview.png, "
               "%s/curves.png, %s/samples/, %s/eval/pictures/\ndemo: SLAM report: %s/slam/report.html\n",
               options.out.c_str(), options.out.c_str(), train.c_str(), train.c_str(), options.out.c_str(),

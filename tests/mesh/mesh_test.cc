@@ -346,7 +346,7 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   FusionOptions options;
   KeyRecorder recorder;
   options.Visit(recorder);
-  EXPECT_EQ(recorder.keys, (std::set<std::string>{"voxel_size", "truncation", "max_depth"}));
+  EXPECT_EQ(recorder.keys, (std::set<std::string>{"voxel_size", "truncation", "max_depth", "block_voxels"}));
   EXPECT_EQ(options.Validate(), "");
 
   options.voxel_size = 0.0;
@@ -358,6 +358,9 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   options.truncation = 0.01;
   EXPECT_NE(options.Validate().find("slam.fusion.truncation = 0.01"), std::string::npos)
       << options.Validate();
+  options = FusionOptions{};
+  options.block_voxels = 12;
+  EXPECT_EQ(options.Validate(), "slam.fusion.block_voxels = 12: must be 4, 8, 16 or 32");
 }
 
 // ---------------------------------------------------------------------------------- render
