@@ -126,17 +126,25 @@ struct SlamBenchmarkOptions {
   // Frames of the long sequence (tiny model) and of the paper model's run.
   int frames = 1000;
   int paper_frames = 60;
-  std::string synth_config = "configs/demo.yaml";
+  // The sequence's world: the classic one (a randomized room may have no collision-free
+  // camera path for a long sequence; speed and memory, not transfer, are measured here).
+  std::string synth_config = "configs/classic.yaml";
   std::string tiny_config = "configs/demo.yaml";
   std::string paper_config = "configs/bbcnet_nyu.yaml";
   std::string slam_config = "configs/slam.yaml";
   std::string scratch = "out/bench/slam_scratch";
+  // The executables whose whole-process peak memory is measured on the first
+  // `process_frames` frames with the tiny model, each as a child process in the same run
+  // ("" = skipped): bbc (links LibTorch) and bbc-slam (does not).
+  std::string bbc, bbc_slam;
+  int process_frames = 200;
 };
 
 // `bbc bench slam`: the whole pipeline's frames/s at 320×240 with the tiny and the paper
 // model (freshly initialized: speed only), seconds per stage, peak memory after a quarter of
 // the sequence and after all of it, and a fixed reference workload (OpenCV + Eigen) timed in
-// the same run, every time also given as a multiple of it.
+// the same run, every time also given as a multiple of it; and the peak resident memory of
+// the `bbc slam` and `bbc-slam slam` processes on the same frames.
 Json RunSlamBenchmark(const SlamBenchmarkOptions& options);
 
 }  // namespace bbc

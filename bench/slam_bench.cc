@@ -10,7 +10,9 @@
 
 #include "common/check.h"
 #include "common/config.h"
+#include "common/json_io.h"
 #include "common/process.h"
+#include <opencv2/core/utility.hpp>
 #include "common/timer.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
@@ -96,6 +98,29 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     row["peak_rss_mib"] = PeakRssMiB();
     row["rss_mib"] = summary.metrics.at("rss_mib");
     result[name] = row;
+  }
+  // The whole SLAM process, as a user runs it: `bbc slam` and `bbc-slam slam` as children on
+  // the same frames and model; wait4's peak RSS covers the process from its start (LibTorch
+  // loaded or not) to its end (mesh, report).
+  for (const auto& [key, exe] : {std::pair<std::string, std::string>{"bbc", o.bbc}, {"bbc_slam", o.bbc_slam}}) {
+    if (exe.empty() || !std::filesystem::exists(exe)) continue;
+    const std::string out = o.scratch + "/process_" + key;
+    Timer t;
+    const int code = RunProcess({exe, "--quiet", "--threads", std::to_string(cv::getNumThreads()), "slam", "--config",
+                                 o.slam_config, "--sequence", data.path, "--model", o.scratch + "/model_tiny/model.onnx",
+                                 "--set", "slam.max_frames=" + std::to_string(std::min(o.process_frames, o.frames)),
+                                 "--out", out, "--overwrite"});
+    if (code != 0) BBC_THROW() << "bench slam: " << exe << " slam failed (exit " << code << ")";
+    // The child's own VmHWM (metrics.json): wait4's ru_maxrss would carry this process's
+    // high-water mark over the child's exec.
+    const double peak = ReadJsonFile(out + "/metrics.json").at("peak_rss_mib").get<double>();
+    result["process"][key] = {{"frames", std::min(o.process_frames, o.frames)},
+                              {"peak_rss_mib", peak},
+                              {"seconds", t.ElapsedSeconds()}};
+  }
+  if (result.contains("process") && result["process"].contains("bbc") && result["process"].contains("bbc_slam")) {
+    result["process"]["bbc_slam_vs_bbc_peak_rss"] =
+        result["process"]["bbc_slam"]["peak_rss_mib"].get<double>() / result["process"]["bbc"]["peak_rss_mib"].get<double>();
   }
   // Within the long run: resident memory from a quarter of the sequence to its end (the
   // heap keeps freed memory, so the RSS is the high-water mark so far).

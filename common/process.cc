@@ -1,5 +1,14 @@
 #include "common/process.h"
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>  // environ
+
+#include <cerrno>
+#include <cstring>
+
+#include "common/check.h"
+
 #include <malloc.h>
 
 #include <fstream>
@@ -34,5 +43,19 @@ double PeakRssMiB() { return StatusMiB("VmHWM:"); }
 double CurrentRssMiB() { return StatusMiB("VmRSS:"); }
 
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+int RunProcess(const std::vector<std::string>& args) {
+  if (args.empty()) BBC_THROW() << "RunProcess: no program";
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) BBC_THROW() << args[0] << ": cannot start";
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) BBC_THROW() << args[0] << ": wait failed: " << std::strerror(errno);
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
 
 }  // namespace bbc

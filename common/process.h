@@ -2,6 +2,9 @@
 
 // Process-wide settings and measurements.
 
+#include <string>
+#include <vector>
+
 namespace bbc {
 
 // Keeps freed large blocks (up to 1 GiB) in the heap instead of returning them to the
@@ -18,5 +21,10 @@ double PeakRssMiB();
 double CurrentRssMiB();
 // Resets the peak to the current RSS (Linux ≥ 4.0, /proc/self/clear_refs).
 void ResetPeakRss();
+
+// Runs args[0] (a path) with `args`, no shell, and waits. Returns its exit code (128 + the
+// signal when killed). Throws bbc::Error when it cannot be started. (Not the child's memory:
+// Linux carries the parent's high-water mark into a spawned child's ru_maxrss over exec.)
+int RunProcess(const std::vector<std::string>& args);
 
 }  // namespace bbc

@@ -655,6 +655,9 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   metrics["timing_s"]["total"] = seconds;
   metrics["frames_per_second"] = frames / seconds;
   for (const auto& [frame, mib] : rss) metrics["rss_mib"].push_back({frame, mib});
+  // The process's own high-water mark so far (VmHWM: from its start, mesh and metrics included;
+  // an embedding program's memory counts too).
+  metrics["peak_rss_mib"] = PeakRssMiB();
   table += "\n" + std::to_string(frames) + " frames, " + std::to_string(keyframes.size()) + " keyframes (" +
            std::to_string(dense.size()) + " dense), " + std::to_string(odometry.lost_count()) + " lost, " +
            Fixed(frames / seconds, 1) + " frames/s\n";

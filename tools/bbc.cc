@@ -4,6 +4,7 @@
 #include <sstream>
 #include <limits>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <opencv2/core/utility.hpp>
@@ -481,6 +482,16 @@ void AddBenchSlamCommand(CLI::App& bench, std::function<void()>& run) {
   CLI::App* cmd = bench.add_subcommand("slam", "The whole SLAM pipeline's frames/s, time per stage and memory");
   cmd->add_option("--frames", o->options.frames, "Frames of the tiny model's sequence")->capture_default_str();
   cmd->add_option("--paper-frames", o->options.paper_frames, "Frames of the paper model's run")->capture_default_str();
+  cmd->add_option("--process-frames", o->options.process_frames, "Frames of the whole-process memory runs")
+      ->capture_default_str()
+      ->check(InRange(2, 1e9));
+  // The two executables: this one and bbc-slam beside it.
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    o->options.bbc = self.string();
+    o->options.bbc_slam = (self.parent_path() / "bbc-slam").string();
+  }
   AddBench("slam", run, o, cmd, RunSlamBenchmark, PrintJson);
 }
 

@@ -1,11 +1,7 @@
 #include "tools/demo.h"
 
-#include <cerrno>
 #include <cstdio>
 #include <opencv2/core/utility.hpp>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>  // environ
 #include <vector>
 #include <filesystem>
 
@@ -13,6 +9,7 @@
 #include "common/config.h"
 #include "common/file_util.h"
 #include "common/logging.h"
+#include "common/process.h"
 #include "common/progress.h"
 #include "data/synth_dataset.h"
 #include "tools/net_tools.h"
@@ -20,22 +17,6 @@
 #include "unseen/unseen_world.h"
 
 namespace bbc {
-namespace {
-
-// Runs argv[0] with `args` (no shell), waits, returns its exit code (128 + signal if killed).
-int RunProcess(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) BBC_THROW() << args[0] << ": cannot start";
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
-}  // namespace
 
 void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   CreateDirectories(options.out);

@@ -707,7 +707,7 @@ TEST(Cli, BbcSlamLinksNoLibTorchAndWritesWhatBbcSlamWrites) {
   }
   EXPECT_GT(depths, 0);
   Json a = ReadJsonFile(dir + "/bbc/metrics.json"), b = ReadJsonFile(dir + "/lite/metrics.json");
-  for (const char* key : {"frames_per_second", "rss_mib", "timing_s"}) {
+  for (const char* key : {"frames_per_second", "rss_mib", "peak_rss_mib", "timing_s"}) {
     a.erase(key);
     b.erase(key);
   }
