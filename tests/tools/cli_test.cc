@@ -54,6 +54,18 @@ int Lines(const std::string& text) {
 
 std::string Fresh(const std::string& name) { return testing_support::FreshDir("cli_" + name, true); }
 
+// A classic-world TUM sequence of `frames` frames in dir/seqs/ (its path), and a freshly
+// initialized tiny export in dir/model/ (model.onnx and model.pt): the SLAM tests' inputs.
+std::string ClassicSequenceAndTinyModel(const std::string& dir, int frames) {
+  const std::string source = BBC_SOURCE_DIR;
+  EXPECT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false "
+                   "--set synth.scenes=1 --set synth.frames=" + std::to_string(frames) + " --set synth.val_every=0 --out " +
+                   dir + "/seqs").code,
+            0);
+  EXPECT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --out " + dir + "/model").code, 0);
+  return dir + "/seqs/rgbd_dataset_freiburg3_synth_0000";
+}
+
 TEST(Cli, VersionAndHelpOnEverySubcommand) {
   const Result version = RunBbc("--version");
   EXPECT_EQ(version.code, 0);
@@ -588,10 +600,7 @@ TEST(Cli, ExportKilledAtAnyMomentLeavesTheOldPairOrTheNew) {
 TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   const std::string dir = Fresh("sweep");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false "
-                   "--set synth.scenes=1 --set synth.frames=12 --set synth.val_every=0 --out " + dir + "/seqs").code, 0);
-  const std::string seq = dir + "/seqs/rgbd_dataset_freiburg3_synth_0000";
-  ASSERT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --format onnx --out " + dir + "/model").code, 0);
+  const std::string seq = ClassicSequenceAndTinyModel(dir, 12);
   ASSERT_EQ(RunBbc("--quiet synth --format nyu-h5 --scenes 2 --frames 3 --width 64 --height 48 --out " + dir + "/nyu").code, 0);
   for (const auto& e : fs::recursive_directory_iterator(dir + "/nyu")) {
     if (e.path().extension() == ".h5") fs::resize_file(e.path(), 3000);  // every file truncated
@@ -686,10 +695,7 @@ TEST(Cli, BbcSlamLinksNoLibTorchAndWritesWhatBbcSlamWrites) {
   ASSERT_EQ(ldd.code, 0) << ldd.err;
   for (const char* lib : {"libtorch", "libc10", "libcaffe2"}) EXPECT_EQ(ldd.out.find(lib), std::string::npos) << lib;
   EXPECT_NE(ldd.out.find("libopencv_dnn"), std::string::npos) << ldd.out;  // the runtime's backend
-  ASSERT_EQ(RunBbc("--quiet synth --format tum --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false "
-                   "--set synth.scenes=1 --set synth.frames=24 --set synth.val_every=0 --out " + dir + "/seq").code, 0);
-  const std::string seq = dir + "/seq/rgbd_dataset_freiburg3_synth_0000";
-  ASSERT_EQ(RunBbc("--quiet export --config " + source + "/configs/tiny.yaml --out " + dir + "/model").code, 0);
+  const std::string seq = ClassicSequenceAndTinyModel(dir, 24);
   const std::string slam = "--quiet --threads 2 slam --config " + source + "/configs/slam.yaml --sequence " + seq +
                            " --mode rgbd ";
   const std::string args = slam + "--model " + dir + "/model/model.onnx --out ";
