@@ -1,5 +1,7 @@
 #include "bench/benchmarks.h"
 
+#include "bench/reference.h"
+
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/core/utility.hpp>
@@ -45,6 +47,7 @@ Json RunDataBenchmark(const DataBenchmarkOptions& options) {
   fs::create_directories(options.scratch);
   const int threads = cv::getNumThreads();
   Json rows = Json::array();
+  const double reference_before = ReferenceWorkloadMs();
 
   synth::SynthOptions synth;
   synth.scenes = 1;
@@ -105,6 +108,11 @@ Json RunDataBenchmark(const DataBenchmarkOptions& options) {
                   {"file_mib", fs::file_size(sens.path + "/scene0000_00.sens") / 1048576.0}});
   cv::setNumThreads(threads);
   fs::remove_all(options.scratch);
+  const Json reference = ReferenceRecord(reference_before, ReferenceWorkloadMs());
+  for (Json& row : rows) {
+    row["reference"] = reference;
+    AddReferenceRatios(row, reference["ms"].get<double>());
+  }
   return rows;
 }
 

@@ -1,5 +1,7 @@
 #include "bench/benchmarks.h"
 
+#include "bench/reference.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -217,6 +219,7 @@ Json MeasureGba(const Scene& scene, int n, bool marginalize, int repeats) {
 Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   const int repeats = std::max(1, options.repeats);
   Json result;
+  const double reference_before = ReferenceWorkloadMs();
   Json lba = Json::array();
   if (options.part != "gba") {
     const Scene scene = MakeScene(20, 1);
@@ -244,6 +247,10 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   result["num_bases"] = 4;
   result["lba"] = lba;
   result["gba"] = gba;
+  // Every time also in multiples of the reference workload timed in this run.
+  result["reference"] = ReferenceRecord(reference_before, ReferenceWorkloadMs());
+  AddReferenceRatios(result["lba"], result["reference"]["ms"].get<double>());
+  AddReferenceRatios(result["gba"], result["reference"]["ms"].get<double>());
   if (marginalized_200 > 0) {
     result["gba_speedup_at_200"] = batch_200 / marginalized_200;
     std::printf("GBA speed-up of the marginalized solve at 200 keyframes: %.1fx\n", batch_200 / marginalized_200);

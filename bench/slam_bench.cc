@@ -14,6 +14,7 @@
 #include "common/process.h"
 #include <opencv2/core/utility.hpp>
 #include "common/timer.h"
+#include "bench/reference.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
 #include "export/export_model.h"
@@ -24,28 +25,6 @@
 
 namespace bbc {
 
-namespace {
-
-// A fixed CPU workload (a 256×256 matrix product and Gaussian blurs of a 640×480 image):
-// milliseconds, the median of 5.
-double ReferenceWorkloadMs() {
-  const Eigen::MatrixXd a = Eigen::MatrixXd::Random(256, 256), b = Eigen::MatrixXd::Random(256, 256);
-  cv::Mat image(480, 640, CV_32F), blurred;
-  cv::randu(image, 0, 1);
-  std::vector<double> ms;
-  volatile double sink = 0;  // keeps the work from being optimized away
-  for (int r = 0; r < 5; ++r) {
-    Timer t;
-    for (int k = 0; k < 4; ++k) sink += (a * b).trace();
-    for (int k = 0; k < 10; ++k) cv::GaussianBlur(image, blurred, cv::Size(9, 9), 2.0);
-    sink += blurred.at<float>(0, 0);
-    ms.push_back(t.ElapsedMs());
-  }
-  std::sort(ms.begin(), ms.end());
-  return ms[2];
-}
-
-}  // namespace
 
 Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
   if (!(o.frames >= 40 && o.paper_frames >= 10)) BBC_THROW() << "bench slam: --frames >= 40 and --paper-frames >= 10";

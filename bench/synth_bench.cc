@@ -1,5 +1,7 @@
 #include "bench/benchmarks.h"
 
+#include "bench/reference.h"
+
 #include <functional>
 #include <opencv2/core/utility.hpp>
 
@@ -40,6 +42,7 @@ Json RunSynthBenchmark(const SynthBenchmarkOptions& options) {
        }}};
   Json rows = Json::array();
   const int previous_threads = cv::getNumThreads();
+  const double reference_before = ReferenceWorkloadMs();
   ProgressBar progress("bench synth", 2LL * 3 * 2 * (options.frames + 1), "frames");
   for (const auto& [width, height] : {std::pair{320, 240}, std::pair{640, 480}}) {
     classic.width = width;
@@ -76,6 +79,12 @@ Json RunSynthBenchmark(const SynthBenchmarkOptions& options) {
   }
   progress.Finish();
   cv::setNumThreads(previous_threads);
+  // Every row also in multiples of the reference workload timed in this run.
+  const Json reference = ReferenceRecord(reference_before, ReferenceWorkloadMs());
+  for (Json& row : rows) {
+    row["reference"] = reference;
+    AddReferenceRatios(row, reference["ms"].get<double>());
+  }
   return rows;
 }
 
