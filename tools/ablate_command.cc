@@ -15,7 +15,6 @@
 #include "common/progress.h"
 #include "tools/cli_support.h"
 #include "tools/net_tools.h"
-#include "tools/slam_run.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
 #include "mapping/pipeline.h"

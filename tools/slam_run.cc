@@ -32,7 +32,6 @@ struct CameraFile {
   }
 };
 
-
 }  // namespace
 
 void RunSlamCommand(const SlamCommandOptions& o) {
