@@ -324,7 +324,7 @@ void AddEvalCommand(CLI::App& app, std::function<void()>& run) {
                "world, --unseen and --real-frames (docs/design.md, \"Measuring transfer\")");
   cmd->add_option("--unseen", o->unseen, "With --transfer: TUM sequences of the unseen world (bbc synth --world unseen)");
   cmd->add_option("--real-frames", o->real_frames, "With --transfer: the real-frame folder (tum-desk/, icl-living-room/)");
-  cmd->add_flag("--overwrite", o->overwrite, "Replace an existing eval.md / eval.csv");
+  cmd->add_flag("--overwrite", o->overwrite, "Replace an earlier evaluation folder written by bbc");
   cmd->callback([&run, o] {
     run = [o] {
       const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
@@ -356,7 +356,7 @@ void AddExportCommand(CLI::App& app, std::function<void()>& run) {
       ->capture_default_str()
       ->check(CLI::IsMember({"onnx", "torchscript", "both"}));
   cmd->add_option("--out", o->out, "Output folder (model.onnx, model.pt)")->capture_default_str();
-  cmd->add_flag("--overwrite", o->overwrite, "Replace an existing model.onnx / model.pt");
+  cmd->add_flag("--overwrite", o->overwrite, "Replace an earlier export folder written by bbc");
   cmd->callback([&run, o] {
     run = [o] {
       if (o->checkpoint.empty() && o->config.path.empty()) BBC_THROW() << "bbc export: give --checkpoint or --config";

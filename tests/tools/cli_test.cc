@@ -173,15 +173,32 @@ TEST(Cli, OutputsNeverTouchInputs) {
                            out + overwrite,
                        relation + " --image " + img});
     }
-    cases.push_back({"synth --config " + dir + "/cfg.yaml --out " + dir + overwrite, "holds the input --config"});
-    cases.push_back({"export --checkpoint " + dir + "/model.onnx --out " + dir + overwrite, "holds the input --checkpoint"});
-    cases.push_back({"ablate --model-qu " + dir + "/model.onnx --model-b " + dir + "/model.onnx --model-bc " + dir +
-                         "/model.onnx --out " + dir + overwrite,
-                     "holds the input --model-qu"});
+    // The file inputs: --out at the file, at the folder holding it, or below it.
+    for (const auto& [file_out, relation] : std::vector<std::pair<std::string, std::string>>{
+             {"/cfg.yaml", "is"}, {"", "holds"}, {"/cfg.yaml/out", "lies inside"}}) {
+      cases.push_back({"synth --config " + dir + "/cfg.yaml --out " + dir + file_out + overwrite, relation + " the input --config"});
+    }
+    for (const auto& [file_out, relation] : std::vector<std::pair<std::string, std::string>>{
+             {"/model.onnx", "is"}, {"", "holds"}, {"/model.onnx/out", "lies inside"}}) {
+      cases.push_back({"export --checkpoint " + dir + "/model.onnx --out " + dir + file_out + overwrite,
+                       relation + " the input --checkpoint"});
+      cases.push_back({"ablate --model-qu " + dir + "/model.onnx --model-b " + dir + "/model.onnx --model-bc " + dir +
+                           "/model.onnx --out " + dir + file_out + overwrite,
+                       relation + " the input --model-qu"});
+    }
   }
-  cases.push_back({"demo --config " + dir + "/cfg.yaml --out " + dir, "holds the input --config"});
-  cases.push_back({"train --config " + dir + "/cfg.yaml --set data.path=" + seq + " --out " + seq, "is the input data.path"});
-  cases.push_back({"data extract-fast --dataset tum --path " + seq + " --out " + seq + "/cache.h5", "lies inside the input --path"});
+  // (demo, train and extract-fast have no --overwrite.)
+  for (const auto& [file_out, relation] : std::vector<std::pair<std::string, std::string>>{
+           {"/cfg.yaml", "is"}, {"", "holds"}, {"/cfg.yaml/out", "lies inside"}}) {
+    cases.push_back({"demo --config " + dir + "/cfg.yaml --out " + dir + file_out, relation + " the input --config"});
+    cases.push_back({"train --config " + dir + "/cfg.yaml --set data.path=" + seq + " --out " + dir + file_out,
+                     relation + " the input --config"});
+  }
+  for (const auto& [out, relation] : std::vector<std::pair<std::string, std::string>>{
+           {seq, "is"}, {dir + "/seqs", "holds"}, {seq + "/cache.h5", "lies inside"}}) {
+    cases.push_back({"train --config " + dir + "/cfg.yaml --set data.path=" + seq + " --out " + out, relation + " the input data.path"});
+    cases.push_back({"data extract-fast --dataset tum --path " + seq + " --out " + out, relation + " the input --path"});
+  }
   // A benchmark's result file: never one of its configs, never a file it did not write.
   cases.push_back({"bench net --configs " + dir + "/cfg.yaml --out " + dir + "/cfg.yaml", "is the input --configs"});
   cases.push_back({"bench optimizer --out " + dir + "/seqs/pts.txt", "is not a result of bbc bench optimizer"});
