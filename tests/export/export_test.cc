@@ -16,15 +16,19 @@
 #include "export/export_model.h"
 #include "runtime/inference_worker.h"
 #include "runtime/predictor.h"
+#ifdef BBC_RUNTIME_TORCHSCRIPT
 #include "runtime/torchscript.h"
+#endif
 #include "tests/test_support.h"
 #include "train/project_config.h"
 
 namespace bbc {
 namespace {
 
+#ifdef BBC_RUNTIME_TORCHSCRIPT
 // The runtime opens model.pt through BBCNet::runtime_torchscript.
 [[maybe_unused]] const bool kTorchScript = (EnableTorchScriptModels(), true);
+#endif
 
 using testing_support::ThrowsErrorWith;
 
