@@ -257,6 +257,10 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   std::map<std::string, std::vector<DepthMetrics>> all, confident;
   std::map<std::string, std::vector<float>> errors;
   std::vector<double> confident_shares;
+  // The map's depth scale per keyframe: the median of ground truth / map-point depth (1 in
+  // rgbd; in mono the monocular map's scale, whose spread over the keyframes is its
+  // inconsistency: issue 26).
+  std::vector<double> map_scales;
   std::vector<ReportKeyframe> strip;
   // Strip keyframes evenly over the sequence's frames.
   const int64_t strip_step = options.report_keyframes > 0 ? std::max<int64_t>(1, frames / options.report_keyframes) : 0;
@@ -285,6 +289,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     if (!kf.ground_truth.empty()) {
       // mono: each stage's depth scaled by its median ratio to the ground truth before it
       // is compared (median scaling; the map's scale is free).
+      if (cv::countNonZero(kf.sparse > 0) > 0) map_scales.push_back(MedianScale(kf.sparse, kf.ground_truth));
       const cv::Mat sparse = mono ? kf.sparse * MedianScale(kf.sparse, kf.ground_truth) : kf.sparse;
       if (mono) {
         for (auto& [stage, d] : depth) d = d * MedianScale(d, kf.ground_truth);
@@ -549,6 +554,18 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
   double confident_share = 0;
   for (double c : confident_shares) confident_share += c / confident_shares.size();
   metrics["confident_share"] = confident_share;
+  if (!map_scales.empty()) {
+    std::vector<double> sorted = map_scales;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    double mean = 0, variance = 0;
+    for (double v : map_scales) mean += v / map_scales.size();
+    for (double v : map_scales) variance += (v - mean) * (v - mean) / map_scales.size();
+    metrics["map_scale"] = {{"per_keyframe", map_scales},
+                            {"median", median},
+                            {"spread", std::sqrt(variance) / median},  // standard deviation / median
+                            {"range", (sorted.back() - sorted.front()) / median}};
+  }
   metrics["gba"] = run_gba ? (gba.ok ? std::string("ok") : "failed: " + gba.message)
                             : std::string(options.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
   std::vector<std::vector<std::string>> rows = {

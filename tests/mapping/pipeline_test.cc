@@ -128,6 +128,9 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   const Json m = ReadJsonFile(out + "/metrics.json");
   EXPECT_EQ(m.at("frames").get<int>(), static_cast<int>(sequence->size()));
   EXPECT_EQ(m.at("lost_frames").get<int>(), 0);
+  // rgbd map points carry the sensor's depth: the map's scale is 1 at every keyframe.
+  EXPECT_NEAR(m.at("map_scale").at("median").get<double>(), 1.0, 0.02);
+  EXPECT_LT(m.at("map_scale").at("spread").get<double>(), 0.02);
   // The trajectory file has every frame, in TUM's format.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(), sequence->size());
   // rgbd front end: metric and accurate.
@@ -216,6 +219,15 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   // do not meet in the TSDF (F-score 0.02 here; rgbd 0.6). docs/design.md says so.
   EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply"));
   EXPECT_TRUE(m.at("mesh").contains("fscore"));
+  // The map's scale per keyframe (ground truth / map-point depth) and its spread are reported
+  // (the ~10 % inconsistency above; issue 26's target is a spread <= 3 %).
+  const Json& scale = m.at("map_scale");
+  EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
+  EXPECT_GT(scale.at("median").get<double>(), 0.0);
+  EXPECT_GE(scale.at("spread").get<double>(), 0.0);
+  EXPECT_GE(scale.at("range").get<double>(), scale.at("spread").get<double>());
+  std::printf("mono map scale: median %.3f, spread %.3f, range %.3f\n", scale.at("median").get<double>(),
+              scale.at("spread").get<double>(), scale.at("range").get<double>());
   // The trajectory file has the tracked frames: those from the initialization on.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
             sequence->size() - m.at("frames_before_tracking").get<size_t>());
