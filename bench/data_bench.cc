@@ -87,7 +87,7 @@ Json RunDataBenchmark(const DataBenchmarkOptions& options) {
   const double stream_seconds = stream_timer.ElapsedSeconds();
   // Peak memory of streaming, measured in a fresh process (this one keeps the heap of the
   // rendering above): `bbc data stats` reads every frame and reports its own peak RSS.
-  const std::string self = options.bbc.empty() ? fs::read_symlink("/proc/self/exe").string() : options.bbc;
+  const std::string self = options.bbc.empty() ? ExecutablePath() : options.bbc;
   const auto child_peak_mib = [](const std::string& command) {
     FILE* pipe = popen(command.c_str(), "r");
     if (pipe == nullptr) BBC_THROW() << "bench data: cannot run '" << command << "'";

@@ -25,7 +25,6 @@
 
 namespace bbc {
 
-
 Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
   if (!(o.frames >= 40 && o.paper_frames >= 10)) BBC_THROW() << "bench slam: --frames >= 40 and --paper-frames >= 10";
   std::filesystem::create_directories(o.scratch);
@@ -79,8 +78,8 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     result[name] = row;
   }
   // The whole SLAM process, as a user runs it: `bbc slam` and `bbc-slam slam` as children on
-  // the same frames and model; wait4's peak RSS covers the process from its start (LibTorch
-  // loaded or not) to its end (mesh, report).
+  // the same frames and model, each one's peak memory from its start (LibTorch loaded or not)
+  // to its metrics.
   for (const auto& [key, exe] : {std::pair<std::string, std::string>{"bbc", o.bbc}, {"bbc_slam", o.bbc_slam}}) {
     if (exe.empty() || !std::filesystem::exists(exe)) continue;
     const std::string out = o.scratch + "/process_" + key;

@@ -11,6 +11,7 @@
 
 #include <malloc.h>
 
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <string>
@@ -43,6 +44,12 @@ double PeakRssMiB() { return StatusMiB("VmHWM:"); }
 double CurrentRssMiB() { return StatusMiB("VmRSS:"); }
 
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+std::string ExecutablePath() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : self.string();
+}
 
 int RunProcess(const std::vector<std::string>& args) {
   if (args.empty()) BBC_THROW() << "RunProcess: no program";

@@ -22,6 +22,9 @@ double CurrentRssMiB();
 // Resets the peak to the current RSS (Linux ≥ 4.0, /proc/self/clear_refs).
 void ResetPeakRss();
 
+// This program's executable (/proc/self/exe, symlinks resolved); "" when unknown.
+std::string ExecutablePath();
+
 // Runs args[0] (a path) with `args`, no shell, and waits. Returns its exit code (128 + the
 // signal when killed). Throws bbc::Error when it cannot be started. (Not the child's memory:
 // Linux carries the parent's high-water mark into a spawned child's ru_maxrss over exec.)

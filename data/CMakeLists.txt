@@ -1,6 +1,6 @@
 bbc_add_library(NAME bbc_data
   SRCS dataset.cc euroc.cc formats.cc frame.cc hdf5_util.cc native.cc nyu.cc scannet.cc sparse.cc augment.cc fast_cache.cc
-       inspect.cc sample.cc synth_dataset.cc synth_formats.cc synth_stream.cc tum.cc
+       inspect.cc parse.h sample.cc synth_dataset.cc synth_formats.cc synth_stream.cc tum.cc
   HDRS augment.h dataset.h euroc.h formats.h frame.h native.h nyu.h sample.h scannet.h sparse.h fast_cache.h inspect.h
        synth_dataset.h synth_stream.h tum.h
   # The synthetic world: for the writers (data/synth_dataset.h); no reader header includes it.

@@ -1,8 +1,5 @@
 #include "data/dataset.h"
 
-#include <cmath>
-#include <cstdlib>
-
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +8,7 @@
 #include "common/check.h"
 #include "common/random.h"
 #include "data/formats.h"
+#include "data/parse.h"
 #include "data/synth_stream.h"
 
 namespace bbc {
@@ -36,9 +34,7 @@ std::string IntrinsicsProblem(const std::string& text, double* k) {
   std::string cell[4], rest;
   if (!(s >> cell[0] >> cell[1] >> cell[2] >> cell[3]) || (s >> rest)) return "expected 4 numbers 'fx fy cx cy'";
   for (int i = 0; i < 4; ++i) {
-    char* end = nullptr;
-    k[i] = std::strtod(cell[i].c_str(), &end);
-    if (cell[i].empty() || end != cell[i].c_str() + cell[i].size() || !std::isfinite(k[i])) return "'" + cell[i] + "' is not a finite number ('fx fy cx cy')";
+    if (!ParseFiniteDouble(cell[i], &k[i])) return "'" + cell[i] + "' is not a finite number ('fx fy cx cy')";
   }
   if (!(k[0] > 0 && k[1] > 0)) return "fx and fy must be > 0 ('fx fy cx cy')";
   return "";
@@ -52,6 +48,7 @@ std::string IntrinsicsProblemOf(const std::string& text) {
 }  // namespace
 
 std::string DatasetOptions::Validate() const {
+  const std::string intrinsics_problem = IntrinsicsProblemOf(intrinsics);
   Validator v("data");
   return v.Require(FindDatasetFormat(kind) != nullptr, "kind", "'" + kind + "'", "must be one of " + DatasetFormatList())
       .OneOf("split", split, {"all", "train", "test"})
@@ -60,7 +57,7 @@ std::string DatasetOptions::Validate() const {
       .InRange("pose_tolerance", pose_tolerance, 0.0, 1.0)
       .Require(depth_scale >= 0, "depth_scale", depth_scale, "must be >= 0 (0 = the format's)")
       .Require(depth_scale == 0 || kind == "tum", "depth_scale", depth_scale, "only the tum reader takes one (the other formats carry theirs)")
-      .Require(IntrinsicsProblemOf(intrinsics).empty(), "intrinsics", "'" + intrinsics + "'", IntrinsicsProblemOf(intrinsics))
+      .Require(intrinsics_problem.empty(), "intrinsics", "'" + intrinsics + "'", intrinsics_problem)
       .Require(intrinsics.empty() || !(kind == "native" || kind == "euroc" || kind == "synth-stream"), "intrinsics",
                "'" + intrinsics + "'", "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
       .message();

@@ -14,6 +14,7 @@
 #include "common/check.h"
 #include "common/file_util.h"
 #include "common/image_io.h"
+#include "data/parse.h"
 #include "synth/mesh.h"
 #include "data/synth_dataset.h"
 
@@ -31,12 +32,6 @@ struct ListEntry {
   std::string file;
 };
 
-bool ParseDouble(const std::string& text, double* value) {
-  char* end = nullptr;
-  *value = std::strtod(text.c_str(), &end);
-  return end == text.c_str() + text.size() && std::isfinite(*value);
-}
-
 // rgb.txt / depth.txt: "timestamp path" lines, '#' comments.
 std::vector<ListEntry> ReadList(const std::string& path) {
   std::ifstream in(path);
@@ -48,7 +43,7 @@ std::vector<ListEntry> ReadList(const std::string& path) {
     ListEntry e;
     std::string rest;
     if (!(s >> e.stamp) || e.stamp[0] == '#') continue;
-    if (!ParseDouble(e.stamp, &e.time) || !(s >> e.file) || (s >> rest)) {
+    if (!ParseFiniteDouble(e.stamp, &e.time) || !(s >> e.file) || (s >> rest)) {
       BBC_THROW() << path << ":" << number << ": expected 'timestamp path', got '" << line << "'";
     }
     entries.push_back(e);

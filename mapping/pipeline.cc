@@ -289,8 +289,9 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
     if (!kf.ground_truth.empty()) {
       // mono: each stage's depth scaled by its median ratio to the ground truth before it
       // is compared (median scaling; the map's scale is free).
-      if (cv::countNonZero(kf.sparse > 0) > 0) map_scales.push_back(MedianScale(kf.sparse, kf.ground_truth));
-      const cv::Mat sparse = mono ? kf.sparse * MedianScale(kf.sparse, kf.ground_truth) : kf.sparse;
+      const double map_scale = MedianScale(kf.sparse, kf.ground_truth);
+      if (cv::countNonZero(kf.sparse > 0) > 0) map_scales.push_back(map_scale);
+      const cv::Mat sparse = mono ? kf.sparse * map_scale : kf.sparse;
       if (mono) {
         for (auto& [stage, d] : depth) d = d * MedianScale(d, kf.ground_truth);
       }

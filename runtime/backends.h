@@ -14,5 +14,4 @@ namespace bbc {
 // info->path when a key is missing or invalid (predictor.cc).
 void FillModelInfo(ModelInfo* info);
 
-
 }  // namespace bbc

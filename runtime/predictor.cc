@@ -165,10 +165,9 @@ class OnnxPredictor : public Predictor {
   std::vector<std::string> outputs_;
 };
 
-}  // namespace
-
-namespace {
+// What Open() calls for zip archives (Predictor::SetTorchScriptOpener).
 std::atomic<Predictor::TorchScriptOpener> torchscript_opener{nullptr};
+
 }  // namespace
 
 void Predictor::SetTorchScriptOpener(TorchScriptOpener opener) { torchscript_opener = opener; }

@@ -40,11 +40,6 @@ namespace bbc {
 
 namespace {
 
-
-}  // namespace
-
-namespace {
-
 // --config and --set on a subcommand, resolved into a ProjectConfig.
 struct ConfigFlags {
   std::string path;
@@ -485,14 +480,16 @@ void AddBenchSlamCommand(CLI::App& bench, std::function<void()>& run) {
   cmd->add_option("--process-frames", o->options.process_frames, "Frames of the whole-process memory runs")
       ->capture_default_str()
       ->check(InRange(2, 1e9));
-  // The two executables: this one and bbc-slam beside it.
-  std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    o->options.bbc = self.string();
-    o->options.bbc_slam = (self.parent_path() / "bbc-slam").string();
-  }
-  AddBench("slam", run, o, cmd, RunSlamBenchmark, PrintJson);
+  AddBench("slam", run, o, cmd,
+           [](SlamBenchmarkOptions options) {
+             // The two executables whose processes are measured: this one and bbc-slam beside it.
+             options.bbc = ExecutablePath();
+             if (!options.bbc.empty()) {
+               options.bbc_slam = (std::filesystem::path(options.bbc).parent_path() / "bbc-slam").string();
+             }
+             return RunSlamBenchmark(options);
+           },
+           PrintJson);
 }
 
 void AddBenchOptimizerCommand(CLI::App& bench, std::function<void()>& run) {

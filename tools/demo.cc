@@ -74,16 +74,13 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   slam.overwrite = true;
   // The SLAM step runs where a user's SLAM would: in bbc-slam, a process without LibTorch
   // (docs/design.md, "The SLAM side without LibTorch"), when it stands beside bbc.
-  const std::string bbc_slam = (std::filesystem::read_symlink("/proc/self/exe", ec).parent_path() / "bbc-slam").string();
-  if (!ec && std::filesystem::is_regular_file(bbc_slam)) {
+  const std::string self = ExecutablePath();
+  const std::string bbc_slam = (std::filesystem::path(self).parent_path() / "bbc-slam").string();
+  if (!self.empty() && std::filesystem::is_regular_file(bbc_slam)) {
     std::vector<std::string> args = {bbc_slam, "--threads", std::to_string(cv::getNumThreads())};
     if (ProgressBar::quiet()) args.push_back("--quiet");
-    for (const std::string& a : {std::string("slam"), std::string("--sequence"), slam.sequence, std::string("--format"),
-                                 slam.format, std::string("--model"), slam.model, std::string("--mode"), slam.mode,
-                                 std::string("--config"), slam.config, std::string("--out"), slam.out,
-                                 std::string("--overwrite")}) {
-      args.push_back(a);
-    }
+    args.insert(args.end(), {"slam", "--sequence", slam.sequence, "--format", slam.format, "--model", slam.model, "--mode",
+                             slam.mode, "--config", slam.config, "--out", slam.out, "--overwrite"});
     std::printf("demo: %s slam … --out %s\n", bbc_slam.c_str(), slam.out.c_str());
     std::fflush(stdout);
     const int code = RunProcess(args);

@@ -112,17 +112,22 @@ void TruncateLog(const std::string& path, size_t column, int64_t limit) {
   if (dropped) WriteFileAtomic(path, kept);
 }
 
-// The newest step checkpoint of a run folder ("" when it holds none).
-std::string LatestStepCheckpoint(const std::string& out) {
-  std::string latest;
+// The step checkpoints of a run folder, oldest first (step_%08lld: by name is by step).
+std::vector<std::string> StepCheckpoints(const std::string& out) {
+  std::vector<std::string> steps;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(out + "/checkpoints", ec)) {
     const std::string name = entry.path().filename().string();
-    if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".pt" && entry.path().string() > latest) {
-      latest = entry.path().string();  // step_%08lld: by name is by step
-    }
+    if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".pt") steps.push_back(entry.path().string());
   }
-  return latest;
+  std::sort(steps.begin(), steps.end());
+  return steps;
+}
+
+// The newest step checkpoint of a run folder ("" when it holds none).
+std::string LatestStepCheckpoint(const std::string& out) {
+  const std::vector<std::string> steps = StepCheckpoints(out);
+  return steps.empty() ? std::string() : steps.back();
 }
 
 // Reads a CSV column by name (for the curves of resumed runs).
@@ -245,9 +250,10 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   // its first checkpoint is no dead end: it starts afresh.
   bool restart = false;
   if (dist.is_main() && resume.empty()) {
+    const bool ours_without_checkpoint = fs::exists(run.out + "/" + kOutputMarker) && StepCheckpoints(run.out).empty();
     for (const char* part : {"/train_log.csv", "/checkpoints"}) {
       if (!fs::exists(run.out + part)) continue;
-      if (LatestStepCheckpoint(run.out).empty() && fs::exists(run.out + "/" + kOutputMarker)) {
+      if (ours_without_checkpoint) {
         restart = true;
         continue;
       }
@@ -368,13 +374,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   std::string last_checkpoint = resume;
   // The step checkpoints already there (a resumed run): train.keep_last counts them too.
   std::vector<std::string> kept;
-  if (dist.is_main()) {
-    for (const auto& entry : fs::directory_iterator(run.out + "/checkpoints")) {
-      const std::string name = entry.path().filename().string();
-      if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".pt") kept.push_back(entry.path().string());
-    }
-    std::sort(kept.begin(), kept.end());  // step_%08lld: by name is by step
-  }
+  if (dist.is_main()) kept = StepCheckpoints(run.out);
   const auto save = [&](const std::string& name) {
     const std::string path = run.out + "/checkpoints/" + name;
     SaveCheckpoint(path, model, optimizer.get(), state);
