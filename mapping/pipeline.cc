@@ -28,12 +28,8 @@ namespace bbc {
 
 void SlamOptions::Visit(OptionsVisitor& v) {
   v.Section("frontend", frontend);
-  v.Section("optimizer", optimizer);
-  v.Section("pixels", pixels);
-  v.Section("fusion", fusion);
-  v.Field("min_sparse_points", min_sparse_points);
+  DenseMapperOptions::Visit(v);
   v.Field("global_ba", global_ba);
-  v.Field("inference_queue", inference_queue);
   v.Field("max_frames", max_frames);
   v.Field("report_keyframes", report_keyframes);
   v.Field("mesh_threshold", mesh_threshold);
@@ -41,17 +37,9 @@ void SlamOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string SlamOptions::Validate() const {
-  // The optimizer's and the pixel selection's own messages name the bare key.
-  const auto prefixed = [](const std::string& section, const std::string& message) {
-    return message.empty() ? message : "slam." + section + "." + message;
-  };
   return Validator("slam")
       .Merge(frontend.Validate())
-      .Merge(prefixed("optimizer", optimizer.Validate()))
-      .Merge(prefixed("pixels", pixels.Validate()))
-      .Merge(fusion.Validate())
-      .InRange("min_sparse_points", min_sparse_points, 1, 100000)
-      .InRange("inference_queue", inference_queue, 1, 64)
+      .Merge(DenseMapperOptions::Validate("slam"))
       .Require(max_frames == 0 || max_frames >= 2, "max_frames", max_frames, "must be 0 (every frame) or >= 2")
       .AtLeast("report_keyframes", report_keyframes, 0)
       .Require(mesh_threshold > 0 && mesh_threshold < 10, "mesh_threshold", mesh_threshold, "must be in (0, 10)")
@@ -59,51 +47,19 @@ std::string SlamOptions::Validate() const {
       .message();
 }
 
-namespace {
-
-// One keyframe of the dense back end, everything at the network's size.
-struct KeyframeRecord {
-  int64_t index = 0;
-  double timestamp = 0;
-  std::optional<Pose> T_gt;
-  cv::Mat image, gray, ground_truth, sparse;
-  std::vector<SparseDepthPoint> points;
-  std::unique_ptr<BasisDepth> bases;
-  // In the optimizer (bases arrived and enough points were fitted).
-  bool dense = false;
-  // Outputs written and fused; bases and images freed.
-  bool finalized = false;
-  Eigen::VectorXd w_fit, w_lba, w_final;
-  Pose T_final;
-};
-
-// Seconds per stage, added from the worker thread too.
-class StageClock {
- public:
-  void Add(const std::string& stage, double seconds) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!seconds_.count(stage)) order_.push_back(stage);
-    seconds_[stage] += seconds;
+const char* StageName(Stage stage) {
+  switch (stage) {
+    case Stage::kSparse: return "Sp";
+    case Stage::kNearestFill: return "nearest fill";
+    case Stage::kLinearFill: return "linear fill";
+    case Stage::kNetworkFit: return "network fit";
+    case Stage::kAfterLba: return "after LBA";
+    case Stage::kAfterGba: return "after GBA";
   }
-  std::vector<std::pair<std::string, double>> Totals() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::pair<std::string, double>> out;
-    for (const std::string& s : order_) out.emplace_back(s, seconds_.at(s));
-    return out;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<std::string> order_;
-  std::map<std::string, double> seconds_;
-};
-
-// A depth as it is written and fused: 0 where not confident or not positive.
-cv::Mat OutputDepth(const cv::Mat& depth, const cv::Mat& confident) {
-  cv::Mat out = cv::max(depth, 0);
-  out.setTo(0, confident == 0);
-  return out;
+  return "?";
 }
+
+namespace {
 
 // The median of ground truth / depth over the pixels where both are positive (1 when none):
 // the per-image median scaling of monocular depth evaluation.
@@ -184,463 +140,334 @@ Similarity PoseAlignment(const std::vector<Pose>& estimate, const std::vector<Po
   return Umeyama(src, dst, with_scale);
 }
 
-}  // namespace
+// One run of `bbc slam`: our front end playing the sequence as a host SLAM does, driving the
+// plug-in (DenseMapper) per keyframe; each method has one job.
+class SlamSession {
+ public:
+  SlamSession(const SlamRun& run, const SlamOptions& options);
+  SlamSummary Run();
 
-SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
-  const std::string invalid = options_in.Validate();
-  if (!invalid.empty()) throw Error(invalid);
-  SlamOptions options = options_in;
-  if (!(run.sequence != nullptr)) BBC_THROW() << "slam: no sequence";
-  if (!(run.predict != nullptr)) BBC_THROW() << "slam: no network";
-  const Dataset& sequence = *run.sequence;
-  size_t frames = sequence.size();
-  if (options.max_frames > 0) frames = std::min(frames, static_cast<size_t>(options.max_frames));
-  if (frames < 2) {
-    BBC_THROW() << "slam: the sequence has " << frames
-                << " frame(s), at least 2 are needed (an empty folder, or no associated images?)";
-  }
-  if (sequence.skipped() > 0) {
-    LogWarning("slam: " + std::to_string(sequence.skipped()) + " frame(s) of the sequence dropped by its reader (" +
-               sequence.kind() + ": no depth image associated with them); metrics.json counts them");
-  }
-  const std::string& mode = options.frontend.mode;
-  // mono: the map's scale is free (docs/design.md, "SLAM integration").
-  const bool mono = mode == "mono";
-  Timer total;
-  StageClock clock;
-
-  // The first frame fixes the camera and the network's size.
-  Frame first = sequence.Get(0);
-  const PinholeCamera camera = first.camera;
-  const cv::Size image_size(camera.width(), camera.height());
-  const cv::Size net_size = run.network_size.empty() ? image_size : run.network_size;
-  const PinholeCamera net_camera = camera.Resized(net_size.width, net_size.height);
-  const double sx = static_cast<double>(net_size.width) / image_size.width;
-  const double sy = static_cast<double>(net_size.height) / image_size.height;
-  // An image pixel in the network's input (pixel centres map as PinholeCamera::Resized's).
-  const auto to_network = [sx, sy](const Eigen::Vector2d& uv) {
-    return Eigen::Vector2d((uv.x() + 0.5) * sx - 0.5, (uv.y() + 0.5) * sy - 0.5);
+ private:
+  // Per keyframe, what the evaluation needs beside the mapper's output.
+  struct KeyframeTruth {
+    double timestamp = 0;
+    std::optional<Pose> T_gt;
+    cv::Mat ground_truth;  // at the network's size; empty without depth
   };
-  const double min_conf = options.optimizer.min_confidence;
+  // Keyframe input: one frame through the front end, a new keyframe to the mapper.
+  void TrackFrame(size_t index, Frame frame);
+  void AddKeyframe(size_t index, const Frame& frame, const FrameResult& result);
+  // The front end's map points and keyframe pose as the host's latest estimate.
+  std::vector<HostMapPoint> HostPoints() const;
+  // Stage metrics and per-keyframe outputs of a final keyframe.
+  void OnFinal(const FinalKeyframe& kf);
+  // After the sequence: the outputs (metrics, trajectory, mesh, report).
+  SlamSummary WriteOutputs(const SolveSummary& gba, bool run_gba, const Timer& total);
+  // The depth metrics per stage as Markdown; `rows` gets its cells (the report's main table).
+  std::string DepthTable(Json* metrics, std::vector<std::vector<std::string>>* rows) const;
+  std::string TrajectoryAndMeshTables(Json* metrics, ReportData* report, const Mesh& mesh);
 
-  StagingDir staging(run.out, run.overwrite);
-  const std::string dir = staging.path();
-  for (const char* sub : {"depth/sparse", "depth/fit", "depth/lba", "depth/gba", "confidence"}) {
-    CreateDirectories(dir + "/" + sub);
-  }
+  const SlamRun& run_;
+  const SlamOptions& options_;
+  const Dataset& sequence_;
+  size_t frames_ = 0;
+  bool mono_ = false;
+  PinholeCamera camera_;
+  Frame first_;
+  StagingDir staging_;
+  std::string dir_;
+  Odometry odometry_;
+  std::unique_ptr<DenseMapper> mapper_;
+  // Seconds of our own stages (the mapper times its own).
+  std::vector<std::pair<std::string, double>> clock_;
+  void Time(const std::string& stage, double seconds);
 
-  Odometry odometry(options.frontend, camera);
-  // The network on its own thread; its time is measured there.
-  InferenceWorker worker(
-      [&](int64_t id, const cv::Mat& gray, const cv::Mat& sparse) {
-        Timer t;
-        BasisDepth out = run.predict(id, gray, sparse);
-        clock.Add("inference", t.ElapsedSeconds());
-        return out;
-      },
-      static_cast<size_t>(options.inference_queue));
-  DepthWeightOptimizer optimizer(options.optimizer);
-
-  std::vector<std::unique_ptr<KeyframeRecord>> keyframes;
-
-  std::deque<KeyframeRecord*> pending;
-  std::vector<StampedPose> trajectory;
-  std::vector<Pose> estimate_with_gt, gt_poses;
-  int skipped_keyframes = 0, lost_frames = 0, skipped_frames = 0;
-  std::vector<std::pair<int64_t, double>> rss;
-  int num_bases = 0;
-
-  // Depth per stage, masked outputs, metrics against the ground truth, fusion: once a
-  // keyframe's estimate is final (it left the window with marginalization, or at the end),
-  // after which its bases and images are freed, so memory does not grow with the keyframes.
-  const std::vector<std::string> stages = {"Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA"};
-  std::map<std::string, std::vector<DepthMetrics>> all, confident;
-  std::map<std::string, std::vector<float>> errors;
-  std::vector<double> confident_shares;
+  std::map<int64_t, KeyframeTruth> truth_;
+  std::vector<StampedPose> trajectory_;
+  std::vector<Pose> estimate_with_gt_, gt_poses_;
+  int keyframes_ = 0, skipped_without_points_ = 0, lost_frames_ = 0, skipped_frames_ = 0;
+  std::vector<std::pair<int64_t, double>> rss_;
+  // Final keyframes in order: id and final pose.
+  std::vector<std::pair<int64_t, Pose>> finals_;
+  std::map<Stage, std::vector<DepthMetrics>> all_, confident_;
+  std::map<Stage, std::vector<float>> errors_;
+  std::vector<double> confident_shares_;
   // The map's depth scale per keyframe: the median of ground truth / map-point depth (1 in
   // rgbd; in mono the monocular map's scale, whose spread over the keyframes is its
   // inconsistency: issue 26).
-  std::vector<double> map_scales;
-  std::vector<ReportKeyframe> strip;
-  // Strip keyframes evenly over the sequence's frames.
-  const int64_t strip_step = options.report_keyframes > 0 ? std::max<int64_t>(1, frames / options.report_keyframes) : 0;
-  int64_t next_strip_frame = 0;
-  TsdfFusion fusion(options.fusion);
-  double fusion_seconds = 0;
-  std::string keyframe_lines;
-  const auto finalize = [&](KeyframeRecord& kf) {
-    const BasisDepth& b = *kf.bases;
-    const cv::Mat mask = b.ConfidenceMask(min_conf);
-    std::map<std::string, cv::Mat> depth;
-    depth["nearest fill"] = FillSparseDepth(kf.sparse, FillKind::kNearest);
-    depth["linear fill"] = FillSparseDepth(kf.sparse, FillKind::kLinear);
-    depth["network fit"] = b.Depth(kf.w_fit);
-    depth["after LBA"] = b.Depth(kf.w_lba);
-    depth["after GBA"] = b.Depth(kf.w_final);
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.index));
-    WriteDepthPng(dir + "/depth/sparse/" + name, kf.sparse, 1000.0);
-    const cv::Mat final_depth = OutputDepth(depth["after GBA"], mask);
-    WriteDepthPng(dir + "/depth/fit/" + name, OutputDepth(depth["network fit"], mask), 1000.0);
-    WriteDepthPng(dir + "/depth/lba/" + name, OutputDepth(depth["after LBA"], mask), 1000.0);
-    WriteDepthPng(dir + "/depth/gba/" + name, final_depth, 1000.0);
-    if (b.has_confidence()) WriteImage(dir + "/confidence/" + name, ColorizeConfidence(b.confidence));
-    keyframe_lines += ToTumLine({kf.timestamp, kf.T_final}) + "\n";
-    if (!kf.ground_truth.empty()) {
-      // mono: each stage's depth scaled by its median ratio to the ground truth before it
-      // is compared (median scaling; the map's scale is free).
-      const double map_scale = MedianScale(kf.sparse, kf.ground_truth);
-      if (cv::countNonZero(kf.sparse > 0) > 0) map_scales.push_back(map_scale);
-      const cv::Mat sparse = mono ? kf.sparse * map_scale : kf.sparse;
-      if (mono) {
-        for (auto& [stage, d] : depth) d = d * MedianScale(d, kf.ground_truth);
-      }
-      const int valid = cv::countNonZero(kf.ground_truth > 1e-4f);
-      if (valid > 0) confident_shares.push_back(cv::countNonZero((kf.ground_truth > 1e-4f) & mask) / double(valid));
-      all["Sp"].push_back(ComputeDepthMetrics(sparse, kf.ground_truth, sparse > 0));
-      confident["Sp"].push_back(all["Sp"].back());
-      CollectErrors(sparse, kf.ground_truth, sparse > 0, &errors["Sp"]);
-      for (const auto& [stage, d] : depth) {
-        all[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth));
-        confident[stage].push_back(ComputeDepthMetrics(d, kf.ground_truth, mask));
-        if (stage != "nearest fill") CollectErrors(d, kf.ground_truth, cv::Mat(), &errors[stage]);
-      }
-    }
-    // Fusion of the final depths (confident pixels only) at the final poses.
-    Timer fusion_timer;
-    fusion.Integrate(kf.image, final_depth, net_camera, kf.T_final);
-    fusion_seconds += fusion_timer.ElapsedSeconds();
-    if (strip_step > 0 && kf.index >= next_strip_frame && static_cast<int>(strip.size()) < options.report_keyframes) {
-      strip.push_back({kf.index, kf.image, kf.points, b.confidence, depth["network fit"], depth["after GBA"],
-                       kf.ground_truth, mask});
-      next_strip_frame = kf.index + strip_step;
-    }
-    // What is left: the pose, the ground truth (for the mesh metrics' visibility).
-    kf.bases.reset();
-    kf.image.release();
-    kf.gray.release();
-    kf.sparse.release();
-    kf.points.clear();
-    kf.finalized = true;
-  };
-  // With marginalization, a keyframe that left the window is never solved again.
-  const auto finalize_left = [&] {
-    if (!options.optimizer.marginalize) return;
-    const std::vector<int64_t> window = optimizer.window_ids();
-    for (auto& kf : keyframes) {
-      if (!kf->dense || kf->finalized || std::count(window.begin(), window.end(), kf->index)) continue;
-      const Keyframe& k = optimizer.keyframe(kf->index);
-      kf->w_lba = k.weights;
-      kf->w_final = k.weights;
-      kf->T_final = k.T_cam_world;
-      finalize(*kf);
-    }
-  };
+  std::vector<double> map_scales_;
+  std::vector<ReportKeyframe> strip_;
+  int64_t strip_step_ = 0, next_strip_frame_ = 0;
+  std::string keyframe_lines_;
+};
 
-
-  // Map points for the optimizer: the front end's, observations in network pixels.
-  const auto map_points = [&] {
-    std::vector<MapPoint> points;
-    points.reserve(odometry.points().size());
-    for (const FrontendPoint& p : odometry.points()) {
-      MapPoint m;
-      m.position = p.position;
-      for (const auto& [kf, uv] : p.observations) {
-        m.observations.emplace_back(kf, to_network(uv));
-      }
-      points.push_back(std::move(m));
-    }
-    return points;
+// The sequence's first frame fixes the camera and the network's size.
+SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
+    : run_(run),
+      options_(options),
+      sequence_(*run.sequence),
+      frames_(std::min(run.sequence->size(), options.max_frames > 0 ? static_cast<size_t>(options.max_frames) : run.sequence->size())),
+      mono_(options.frontend.mode == "mono"),
+      first_(frames_ >= 2 ? run.sequence->Get(0) : Frame()),
+      staging_(run.out, run.overwrite),
+      dir_(staging_.path()),
+      odometry_(options.frontend, first_.camera) {
+  camera_ = first_.camera;
+  for (const char* sub : {"depth/sparse", "depth/fit", "depth/lba", "depth/gba", "confidence"}) {
+    CreateDirectories(dir_ + "/" + sub);
+  }
+  DenseMapper::Callbacks callbacks;
+  // Before a keyframe is fitted: the front end's latest points and pose (its local BA refines
+  // them in mono), as a host hands over its estimate.
+  callbacks.before_fit = [this](int64_t id) {
+    mapper_->SetMapPoints(HostPoints());
+    mapper_->SetPose(id, odometry_.KeyframePose(id));
   };
+  callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
+  mapper_ = std::make_unique<DenseMapper>(options, camera_, run.network_size, run.predict, std::move(callbacks));
+  strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
+}
 
-  // A keyframe whose bases arrived: the single-frame fit, into the window, LBA.
-  const auto add_to_optimizer = [&](KeyframeRecord& kf) {
-    const BasisDepth& b = *kf.bases;
-    if (!(b.size() == net_size))
-      BBC_THROW() << "keyframe " << kf.index << ": the network returned " << b.size().width << "x" << b.size().height
-                  << " bases for a " << net_size.width << "x" << net_size.height << " input";
-    if (num_bases == 0) num_bases = b.num_bases();
-    BBC_CHECK_EQ(b.num_bases(), num_bases) << "keyframe " << kf.index << ": number of bases changed";
-    WeightFitOptions fit;
-    fit.min_confidence = min_conf;
-    WeightFit w;
-    try {
-      w = FitWeights(b, kf.points, fit);
-    } catch (const Error& e) {
-      ++skipped_keyframes;
-      LogWarning("keyframe " + std::to_string(kf.index) + ": no dense depth (" + e.what() + ")");
+void SlamSession::Time(const std::string& stage, double seconds) {
+  for (auto& [name, total] : clock_) {
+    if (name == stage) {
+      total += seconds;
       return;
     }
-    if (w.used < std::max(options.min_sparse_points, num_bases)) {
-      ++skipped_keyframes;
-      return;
-    }
-    kf.w_fit = w.weights;
-    Keyframe k;
-    k.id = kf.index;
-    k.T_cam_world = odometry.KeyframePose(kf.index);  // refined by the front end's local BA (mono)
-    k.basis_depth = kf.bases.get();
-    k.camera = net_camera;
-    k.weights = w.weights;
-    PixelSelectionOptions pixels = options.pixels;
-    pixels.seed = static_cast<uint64_t>(kf.index);
-    for (const Eigen::Vector2i& p : SelectPixels(kf.gray, pixels, b.confidence)) k.samples.emplace_back(p.cast<double>());
-    Timer t;
-    optimizer.SetMapPoints(map_points());
-    optimizer.AddKeyframe(k);
-    clock.Add("marginalization", t.ElapsedSeconds());
-    kf.dense = true;
-    t.Restart();
-    const SolveSummary s = optimizer.LocalBundleAdjust();
-    clock.Add("LBA", t.ElapsedSeconds());
-    if (!s.ok && s.termination != "nothing to do") LogWarning("keyframe " + std::to_string(kf.index) + ": LBA " + s.message);
-    finalize_left();
-  };
-  const auto collect = [&](bool block) {
-    while (!pending.empty()) {
-      KeyframeRecord& kf = *pending.front();
-      std::optional<BasisDepth> b;
-      if (block) {
-        b = worker.Wait(kf.index);
-      } else {
-        b = worker.Poll(kf.index);
-        if (!b) return;
-      }
-      kf.bases = std::make_unique<BasisDepth>(std::move(*b));
-      pending.pop_front();
-      add_to_optimizer(kf);
-    }
-  };
+  }
+  clock_.emplace_back(stage, seconds);
+}
 
+std::vector<HostMapPoint> SlamSession::HostPoints() const {
+  std::vector<HostMapPoint> out;
+  out.reserve(odometry_.points().size());
+  for (size_t k = 0; k < odometry_.points().size(); ++k) {
+    const FrontendPoint& p = odometry_.points()[k];
+    out.push_back({static_cast<int64_t>(k), p.position, p.observations});
+  }
+  return out;
+}
+
+void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResult& result) {
+  ++keyframes_;
+  const cv::Size net_size = mapper_->network_size();
+  KeyframeTruth& truth = truth_[static_cast<int64_t>(index)];
+  truth.timestamp = frame.timestamp;
+  truth.T_gt = frame.T_cam_world;
+  if (!frame.depth.empty()) cv::resize(frame.depth, truth.ground_truth, net_size, 0, 0, cv::INTER_NEAREST);
+  HostKeyframe kf;
+  kf.id = static_cast<int64_t>(index);
+  kf.image = frame.image;
+  kf.T_cam_world = result.T_cam_world;
+  // The map points this keyframe observes, in the front end's order.
+  for (size_t k = 0; k < odometry_.points().size(); ++k) {
+    const FrontendPoint& p = odometry_.points()[k];
+    for (const auto& [id, uv] : p.observations) {
+      if (id == kf.id) kf.observations.push_back({static_cast<int64_t>(k), uv, p.position});
+    }
+  }
+  if (kf.observations.empty()) {
+    ++skipped_without_points_;
+    return;
+  }
+  mapper_->SetMapPoints(HostPoints());  // the optimizer knows points in the front end's order
+  mapper_->AddKeyframe(kf);             // waits only when the inference queue is full
+}
+
+void SlamSession::TrackFrame(size_t i, Frame frame) {
+  const std::string source = "frame " + std::to_string(i) + " (" + frame.id + ")";
+  const std::string& mode = options_.frontend.mode;
+  if (!(frame.camera == camera_)) BBC_THROW() << source << ": the camera changed within the sequence";
+  if (mode == "gt-pose" && !frame.T_cam_world) {
+    BBC_THROW() << source << ": no ground-truth pose (gt-pose mode needs one for every frame)";
+  }
+  if (mode == "rgbd" && frame.depth.empty()) {
+    BBC_THROW() << source << ": no depth image (rgbd mode needs one for every frame)";
+  }
+  const cv::Mat gray = ToGray(frame.image);
+  Timer t;
+  const FrameResult r = odometry_.Process(gray, frame.depth, frame.T_cam_world, frame.timestamp);
+  Time("tracking", t.ElapsedSeconds());
+  if (!r.initialized) {
+    ++skipped_frames_;
+    return;
+  }
+  lost_frames_ += r.lost;
+  trajectory_.push_back({frame.timestamp, r.T_cam_world});
+  if (frame.T_cam_world) {
+    estimate_with_gt_.push_back(r.T_cam_world);
+    gt_poses_.push_back(*frame.T_cam_world);
+  }
+  if (r.keyframe) AddKeyframe(i, frame, r);
+  mapper_->Process(/*block=*/false);
+}
+
+// Depth per stage, masked outputs, metrics against the ground truth: once a keyframe's
+// estimate is final, after which the mapper frees its bases and images.
+void SlamSession::OnFinal(const FinalKeyframe& kf) {
+  const BasisDepth& b = *kf.bases;
+  const cv::Mat& mask = kf.confident;
+  std::map<Stage, cv::Mat> depth;
+  depth[Stage::kNearestFill] = FillSparseDepth(kf.sparse, FillKind::kNearest);
+  depth[Stage::kLinearFill] = FillSparseDepth(kf.sparse, FillKind::kLinear);
+  depth[Stage::kNetworkFit] = b.Depth(kf.w_fit);
+  depth[Stage::kAfterLba] = b.Depth(kf.w_lba);
+  depth[Stage::kAfterGba] = b.Depth(kf.w_final);
+  const auto masked = [&](const cv::Mat& d) {
+    cv::Mat out = cv::max(d, 0);
+    out.setTo(0, mask == 0);
+    return out;
+  };
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.id));
+  WriteDepthPng(dir_ + "/depth/sparse/" + name, kf.sparse, 1000.0);
+  WriteDepthPng(dir_ + "/depth/fit/" + name, masked(depth[Stage::kNetworkFit]), 1000.0);
+  WriteDepthPng(dir_ + "/depth/lba/" + name, masked(depth[Stage::kAfterLba]), 1000.0);
+  WriteDepthPng(dir_ + "/depth/gba/" + name, kf.depth, 1000.0);
+  if (b.has_confidence()) WriteImage(dir_ + "/confidence/" + name, ColorizeConfidence(b.confidence));
+  const KeyframeTruth& truth = truth_.at(kf.id);
+  keyframe_lines_ += ToTumLine({truth.timestamp, kf.T_final}) + "\n";
+  finals_.emplace_back(kf.id, kf.T_final);
+  if (!truth.ground_truth.empty()) {
+    const cv::Mat& gt = truth.ground_truth;
+    // mono: each stage's depth scaled by its median ratio to the ground truth before it is
+    // compared (median scaling; the map's scale is free).
+    const double map_scale = MedianScale(kf.sparse, gt);
+    if (cv::countNonZero(kf.sparse > 0) > 0) map_scales_.push_back(map_scale);
+    const cv::Mat sparse = mono_ ? kf.sparse * map_scale : kf.sparse;
+    if (mono_) {
+      for (auto& [stage, d] : depth) d = d * MedianScale(d, gt);
+    }
+    const int valid = cv::countNonZero(gt > 1e-4f);
+    if (valid > 0) confident_shares_.push_back(cv::countNonZero((gt > 1e-4f) & mask) / double(valid));
+    all_[Stage::kSparse].push_back(ComputeDepthMetrics(sparse, gt, sparse > 0));
+    confident_[Stage::kSparse].push_back(all_[Stage::kSparse].back());
+    CollectErrors(sparse, gt, sparse > 0, &errors_[Stage::kSparse]);
+    for (const auto& [stage, d] : depth) {
+      all_[stage].push_back(ComputeDepthMetrics(d, gt));
+      confident_[stage].push_back(ComputeDepthMetrics(d, gt, mask));
+      if (stage != Stage::kNearestFill) CollectErrors(d, gt, cv::Mat(), &errors_[stage]);
+    }
+  }
+  if (strip_step_ > 0 && kf.id >= next_strip_frame_ && static_cast<int>(strip_.size()) < options_.report_keyframes) {
+    strip_.push_back({kf.id, kf.image, kf.points, b.confidence, depth[Stage::kNetworkFit], depth[Stage::kAfterGba],
+                      truth.ground_truth, mask});
+    next_strip_frame_ = kf.id + strip_step_;
+  }
+}
+
+SlamSummary SlamSession::Run() {
+  Timer total;
   {
-    ProgressBar progress("slam " + mode, static_cast<int64_t>(frames), "frames");
-    for (size_t i = 0; i < frames; ++i) {
-      Frame frame = i == 0 ? std::move(first) : sequence.Get(i);
-      const std::string source = "frame " + std::to_string(i) + " (" + frame.id + ")";
-      if (!(frame.camera == camera)) BBC_THROW() << source << ": the camera changed within the sequence";
-      if (mode == "gt-pose" && !frame.T_cam_world) {
-        BBC_THROW() << source << ": no ground-truth pose (gt-pose mode needs one for every frame)";
-      }
-      if (mode == "rgbd" && frame.depth.empty()) {
-        BBC_THROW() << source << ": no depth image (rgbd mode needs one for every frame)";
-      }
-      const cv::Mat gray = ToGray(frame.image);
-      Timer t;
-      const FrameResult r = odometry.Process(gray, frame.depth, frame.T_cam_world, frame.timestamp);
-      clock.Add("tracking", t.ElapsedSeconds());
-      if (!r.initialized) {
-        ++skipped_frames;
-        progress.Advance();
-        continue;
-      }
-      lost_frames += r.lost;
-      trajectory.push_back({frame.timestamp, r.T_cam_world});
-      if (frame.T_cam_world) {
-        estimate_with_gt.push_back(r.T_cam_world);
-        gt_poses.push_back(*frame.T_cam_world);
-      }
-      if (r.keyframe) {
-        auto kf = std::make_unique<KeyframeRecord>();
-        kf->index = static_cast<int64_t>(i);
-        kf->timestamp = frame.timestamp;
-        kf->T_gt = frame.T_cam_world;
-        cv::Mat bgr = frame.image.channels() == 3 ? frame.image : cv::Mat();
-        if (bgr.empty()) cv::cvtColor(frame.image, bgr, cv::COLOR_GRAY2BGR);
-        cv::resize(bgr, kf->image, net_size, 0, 0, cv::INTER_AREA);
-        cv::resize(gray, kf->gray, net_size, 0, 0, cv::INTER_AREA);
-        if (!frame.depth.empty()) cv::resize(frame.depth, kf->ground_truth, net_size, 0, 0, cv::INTER_NEAREST);
-        // The sparse input: the depths of the map points this keyframe observes.
-        kf->sparse = cv::Mat::zeros(net_size, CV_32F);
-        for (const FrontendPoint& p : odometry.points()) {
-          for (const auto& [index, uv] : p.observations) {
-            if (index != kf->index) continue;
-            const double z = (r.T_cam_world * p.position).z();
-            const Eigen::Vector2d p_net = to_network(uv);
-            const int x = static_cast<int>(std::lround(p_net.x())), y = static_cast<int>(std::lround(p_net.y()));
-            if (!(z > 0) || x < 0 || y < 0 || x >= net_size.width || y >= net_size.height) continue;
-            if (kf->sparse.at<float>(y, x) > 0) continue;  // first point wins, as in training
-            kf->sparse.at<float>(y, x) = static_cast<float>(z);
-            kf->points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
-          }
-        }
-        if (static_cast<int>(kf->points.size()) < options.min_sparse_points) {
-          ++skipped_keyframes;
-        } else {
-          t.Restart();
-          worker.Submit(kf->index, kf->gray, kf->sparse);  // blocks only when the queue is full
-          clock.Add("waiting for the network", t.ElapsedSeconds());
-          pending.push_back(kf.get());
-        }
-        keyframes.push_back(std::move(kf));
-      }
-      collect(false);
+    ProgressBar progress("slam " + options_.frontend.mode, static_cast<int64_t>(frames_), "frames");
+    for (size_t i = 0; i < frames_; ++i) {
+      TrackFrame(i, i == 0 ? std::move(first_) : sequence_.Get(i));
       // Resident memory at every tenth of the sequence (flat when keyframes are freed).
-      if ((i + 1) % std::max<size_t>(1, frames / 10) == 0) rss.push_back({static_cast<int64_t>(i + 1), CurrentRssMiB()});
+      if ((i + 1) % std::max<size_t>(1, frames_ / 10) == 0) rss_.push_back({static_cast<int64_t>(i + 1), CurrentRssMiB()});
       progress.Advance();
     }
   }
-  collect(true);
-  if (trajectory.empty()) {
-    BBC_THROW() << "frames 0-" << frames - 1 << ": tracking never started (every frame had fewer than "
-                << "slam.frontend.min_inliers = " << options.frontend.min_inliers
+  mapper_->Process(/*block=*/true);
+  if (trajectory_.empty()) {
+    BBC_THROW() << "frames 0-" << frames_ - 1 << ": tracking never started (every frame had fewer than "
+                << "slam.frontend.min_inliers = " << options_.frontend.min_inliers
                 << " usable corners); is the sequence textureless?";
   }
-
-  // "After LBA": every keyframe's estimate before GBA (left keyframes keep their last one).
-  std::vector<KeyframeRecord*> dense;
-  for (auto& kf : keyframes) {
-    if (!kf->dense) continue;
-    dense.push_back(kf.get());
-    if (kf->finalized) continue;
-    const Keyframe& k = optimizer.keyframe(kf->index);
-    kf->w_lba = k.weights;
-    kf->w_final = k.weights;
-    kf->T_final = k.T_cam_world;
+  if (mapper_->stats().dense == 0) {
+    BBC_THROW() << "sequence: no keyframe got a dense depth (" << keyframes_ << " keyframes, "
+                << skipped_without_points_ + mapper_->stats().skipped << " with fewer than slam.min_sparse_points = "
+                << options_.min_sparse_points << " map-point depths)";
   }
-  if (dense.empty()) {
-    BBC_THROW() << "sequence: no keyframe got a dense depth (" << keyframes.size() << " keyframes, "
-                << skipped_keyframes << " with fewer than slam.min_sparse_points = " << options.min_sparse_points
-                << " map-point depths)";
-  }
-  SolveSummary gba;
   // gt-pose: the poses are the ground truth, and GBA would only move them (it solves poses).
-  const bool run_gba = options.global_ba && mode != "gt-pose";
-  if (run_gba) {
-    Timer t;
-    optimizer.SetMapPoints(map_points());
-    gba = optimizer.GlobalBundleAdjust(/*with_points=*/true);
-    clock.Add("GBA", t.ElapsedSeconds());
-    if (gba.ok) {
-      for (KeyframeRecord* kf : dense) {
-        if (kf->finalized) continue;
-        const Keyframe& k = optimizer.keyframe(kf->index);
-        kf->w_final = k.weights;
-        kf->T_final = k.T_cam_world;
-      }
-    } else {
-      LogWarning("GBA: " + gba.message + " (keeping the LBA estimate)");
-    }
-  }
+  const bool run_gba = options_.global_ba && options_.frontend.mode != "gt-pose";
+  mapper_->SetMapPoints(HostPoints());
+  const SolveSummary gba = mapper_->Finish(run_gba);
+  if (run_gba && !gba.ok) LogWarning("GBA: " + gba.message + " (keeping the LBA estimate)");
+  return WriteOutputs(gba, run_gba, total);
+}
 
-  for (KeyframeRecord* kf : dense) {
-    if (!kf->finalized) finalize(*kf);
-  }
-  clock.Add("fusion", fusion_seconds);
-  const Timer mesh_timer;
-  const Mesh mesh = fusion.ExtractMesh();
-  if (!mesh.empty()) WriteMesh(dir + "/mesh.ply", mesh);
-  clock.Add("mesh extraction", mesh_timer.ElapsedSeconds());
-
-  // Trajectory outputs and APE (SE(3) alignment; Sim(3) in mono, where the scale is free).
-  WriteTumTrajectory(dir + "/trajectory.txt", trajectory,
-                     "bbc slam: every tracked frame, timestamp tx ty tz qx qy qz qw (camera to world)");
-  WriteFileAtomic(dir + "/keyframes.txt",
-                  "# bbc slam: keyframes with a dense depth, final poses (camera to world)\n" + keyframe_lines);
-  const bool with_scale = mono;
-  Json metrics;
-  metrics["mode"] = mode;
-  metrics["frames"] = static_cast<int64_t>(frames);
-  // Frames the sequence's reader dropped (TUM: rgb.txt stamps without a depth image within
-  // data.association_tolerance), also warned about when the run starts.
-  metrics["frames_dropped_by_reader"] = static_cast<int64_t>(sequence.skipped());
-  metrics["keyframes"] = static_cast<int64_t>(keyframes.size());
-  metrics["dense_keyframes"] = static_cast<int64_t>(dense.size());
-  metrics["skipped_keyframes"] = skipped_keyframes;
-  metrics["lost_frames"] = lost_frames;
-  metrics["frames_before_tracking"] = skipped_frames;
-  metrics["segments"] = odometry.segments();
-  metrics["map_points"] = static_cast<int64_t>(odometry.points().size());
-  metrics["marginalized"] = optimizer.num_marginalized();
-  metrics["confidence_threshold"] = min_conf;
+std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::string>>* rows_out) const {
+  const double min_conf = options_.optimizer.min_confidence;
+  std::vector<std::vector<std::string>>& rows = *rows_out;
+  rows = {{"stage", "RMSE (m)", "MAE (m)", "δ1", "RMSE confident (m)", "δ1 confident", "× linear fill"}};
+  if (all_.empty()) return MarkdownTable({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}});
   double confident_share = 0;
-  for (double c : confident_shares) confident_share += c / confident_shares.size();
-  metrics["confident_share"] = confident_share;
-  if (!map_scales.empty()) {
-    std::vector<double> sorted = map_scales;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    double mean = 0, variance = 0;
-    for (double v : map_scales) mean += v / map_scales.size();
-    for (double v : map_scales) variance += (v - mean) * (v - mean) / map_scales.size();
-    metrics["map_scale"] = {{"per_keyframe", map_scales},
-                            {"median", median},
-                            {"spread", std::sqrt(variance) / median},  // standard deviation / median
-                            {"range", (sorted.back() - sorted.front()) / median}};
+  for (double c : confident_shares_) confident_share += c / confident_shares_.size();
+  const double linear = AverageMetrics(all_.at(Stage::kLinearFill)).rmse;
+  for (const Stage stage : kStages) {
+    const DepthMetrics a = AverageMetrics(all_.at(stage)), c = AverageMetrics(confident_.at(stage));
+    const bool sparse = stage == Stage::kSparse;
+    Json j;
+    j["all"] = MetricsToJson(a);
+    j["confident"] = MetricsToJson(c);
+    (*metrics)["depth"][StageName(stage)] = j;
+    rows.push_back({StageName(stage), Fixed(a.rmse, 4), Fixed(a.mae, 4), Fixed(a.delta1, 3), sparse ? "–" : Fixed(c.rmse, 4),
+                    sparse ? "–" : Fixed(c.delta1, 3), sparse ? "–" : Fixed(a.rmse / linear, 3)});
   }
-  metrics["gba"] = run_gba ? (gba.ok ? std::string("ok") : "failed: " + gba.message)
-                            : std::string(options.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
-  std::vector<std::vector<std::string>> rows = {
-      {"stage", "RMSE (m)", "MAE (m)", "δ1", "RMSE confident (m)", "δ1 confident", "× linear fill"}};
-  std::string table;
-  if (!all.empty()) {
-    const double linear = AverageMetrics(all["linear fill"]).rmse;
-    for (const std::string& stage : stages) {
-      const DepthMetrics a = AverageMetrics(all[stage]), c = AverageMetrics(confident[stage]);
-      Json j;
-      j["all"] = MetricsToJson(a);
-      j["confident"] = MetricsToJson(c);
-      metrics["depth"][stage] = j;
-      std::vector<std::string> row = {stage, Fixed(a.rmse, 4), Fixed(a.mae, 4), Fixed(a.delta1, 3),
-                                      stage == "Sp" ? "–" : Fixed(c.rmse, 4), stage == "Sp" ? "–" : Fixed(c.delta1, 3),
-                                      stage == "Sp" ? "–" : Fixed(a.rmse / linear, 3)};
-      rows.push_back(row);
-    }
-    table = MarkdownTable(rows) + "\nConfident pixels: " + Fixed(100 * confident_share, 1) + " % of the pixels with ground truth (C ≥ " +
-             Fixed(min_conf, 2) + ").\n";
-    if (mono) {
-      table += "Monocular: each stage's depth of a keyframe is scaled by its median ratio to the ground truth before it is "
-               "compared (median scaling; the map's scale is free).\n";
-    }
-    metrics["depth_scaling"] = mono ? "median ratio to the ground truth per keyframe and stage" : "none";
-  } else {
-    table = MarkdownTable({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}});
+  std::string table = MarkdownTable(rows) + "\nConfident pixels: " + Fixed(100 * confident_share, 1) +
+                      " % of the pixels with ground truth (C ≥ " + Fixed(min_conf, 2) + ").\n";
+  if (mono_) {
+    table += "Monocular: each stage's depth of a keyframe is scaled by its median ratio to the ground truth before it is "
+             "compared (median scaling; the map's scale is free).\n";
   }
+  (*metrics)["depth_scaling"] = mono_ ? "median ratio to the ground truth per keyframe and stage" : "none";
+  return table;
+}
 
-  ReportData report;
+// APE (SE(3) alignment; Sim(3) in mono, where the scale is free) and the mesh metrics
+// (NICE-SLAM's protocol) in the ground truth's world, over what the keyframes saw.
+std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* report, const Mesh& mesh) {
+  const bool with_scale = mono_;
+  std::string table;
   std::vector<std::vector<std::string>> trajectory_rows = {{"trajectory", "poses", "APE RMSE (m)", "APE max (m)", "path (m)"}};
   Similarity alignment;
   bool aligned = false;
-  if (gt_poses.size() >= 3) {
-    const ApeResult frames_ape = ComputeApe(estimate_with_gt, gt_poses, with_scale);
-    metrics["ape"]["frames"] = {{"rmse", frames_ape.rmse}, {"mean", frames_ape.mean}, {"max", frames_ape.max},
-                                {"poses", frames_ape.poses}, {"path_length", frames_ape.path_length},
-                                {"alignment", with_scale ? "Sim(3)" : "SE(3)"}};
+  if (gt_poses_.size() >= 3) {
+    const ApeResult frames_ape = ComputeApe(estimate_with_gt_, gt_poses_, with_scale);
+    (*metrics)["ape"]["frames"] = {{"rmse", frames_ape.rmse}, {"mean", frames_ape.mean}, {"max", frames_ape.max},
+                                   {"poses", frames_ape.poses}, {"path_length", frames_ape.path_length},
+                                   {"alignment", with_scale ? "Sim(3)" : "SE(3)"}};
     trajectory_rows.push_back({"every frame (front end)", std::to_string(frames_ape.poses), Fixed(frames_ape.rmse, 4),
                                Fixed(frames_ape.max, 4), Fixed(frames_ape.path_length, 3)});
     std::vector<Pose> kf_est, kf_gt;
-    for (KeyframeRecord* kf : dense) {
-      if (!kf->T_gt) continue;
-      kf_est.push_back(kf->T_final);
-      kf_gt.push_back(*kf->T_gt);
+    for (const auto& [id, T_final] : finals_) {
+      const KeyframeTruth& truth = truth_.at(id);
+      if (!truth.T_gt) continue;
+      kf_est.push_back(T_final);
+      kf_gt.push_back(*truth.T_gt);
     }
     if (kf_est.size() >= 3) {
       const ApeResult kf_ape = ComputeApe(kf_est, kf_gt, with_scale);
-      metrics["ape"]["keyframes_final"] = {{"rmse", kf_ape.rmse}, {"max", kf_ape.max}, {"poses", kf_ape.poses}};
+      (*metrics)["ape"]["keyframes_final"] = {{"rmse", kf_ape.rmse}, {"max", kf_ape.max}, {"poses", kf_ape.poses}};
       trajectory_rows.push_back({"keyframes, final (after GBA)", std::to_string(kf_ape.poses), Fixed(kf_ape.rmse, 4),
                                  Fixed(kf_ape.max, 4), Fixed(kf_ape.path_length, 3)});
       alignment = PoseAlignment(kf_est, kf_gt, with_scale);
       aligned = true;
     }
-    for (size_t i = 0; i < gt_poses.size(); ++i) {
-      report.ground_truth_path.push_back(gt_poses[i].Inverse().translation());
-      report.estimated_path.push_back(frames_ape.alignment * estimate_with_gt[i].Inverse().translation());
+    for (size_t i = 0; i < gt_poses_.size(); ++i) {
+      report->ground_truth_path.push_back(gt_poses_[i].Inverse().translation());
+      report->estimated_path.push_back(frames_ape.alignment * estimate_with_gt_[i].Inverse().translation());
     }
   }
   table += "\n" + MarkdownTable(trajectory_rows);
+  report->tables.push_back({"Trajectory", trajectory_rows});
 
-  // Mesh metrics (NICE-SLAM's protocol) in the ground truth's world, over what the keyframes saw.
-  std::vector<std::vector<std::string>> mesh_rows = {{"mesh (F-score at " + Fixed(options.mesh_threshold * 100, 0) + " cm)",
+  std::vector<std::vector<std::string>> mesh_rows = {{"mesh (F-score at " + Fixed(options_.mesh_threshold * 100, 0) + " cm)",
                                                        "accuracy (m)", "completion (m)", "precision", "recall", "F-score"}};
-  if (!run.ground_truth_mesh.empty() && aligned && !mesh.empty()) {
-    const Mesh gt_mesh = ReadMesh(run.ground_truth_mesh);
+  const PinholeCamera overview = camera_.Resized(640, 480);
+  if (!run_.ground_truth_mesh.empty() && aligned && !mesh.empty()) {
+    const Mesh gt_mesh = ReadMesh(run_.ground_truth_mesh);
     const Mesh est = TransformMesh(mesh, alignment.R, alignment.t, alignment.scale);
-    std::vector<const KeyframeRecord*> seen;
-    for (KeyframeRecord* kf : dense) {
-      if (kf->T_gt && !kf->ground_truth.empty()) seen.push_back(kf);
+    std::vector<const KeyframeTruth*> seen;
+    for (const auto& [id, T_final] : finals_) {
+      const KeyframeTruth& truth = truth_.at(id);
+      if (truth.T_gt && !truth.ground_truth.empty()) seen.push_back(&truth);
     }
-    const double near = 2 * options.mesh_threshold;
+    const PinholeCamera& net_camera = mapper_->network_camera();
+    const cv::Size net_size = mapper_->network_size();
+    const double near = 2 * options_.mesh_threshold;
     const auto visible = [&](const Eigen::Vector3d& x) {
-      for (const KeyframeRecord* kf : seen) {
+      for (const KeyframeTruth* kf : seen) {
         const Eigen::Vector3d c = *kf->T_gt * x;
         if (c.z() <= 1e-3) continue;
         const Eigen::Vector2d uv = net_camera.Project(c);
@@ -651,64 +478,142 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options_in) {
       }
       return false;
     };
-    const MeshMetrics m = CompareMeshes(est, gt_mesh, options.mesh_threshold, options.mesh_samples, 0, visible);
-    metrics["mesh"] = {{"accuracy", m.accuracy}, {"completion", m.completion}, {"precision", m.precision},
-                       {"recall", m.recall}, {"fscore", m.fscore}, {"threshold", m.threshold},
-                       {"ground_truth", run.ground_truth_mesh}};
+    const MeshMetrics m = CompareMeshes(est, gt_mesh, options_.mesh_threshold, options_.mesh_samples, 0, visible);
+    (*metrics)["mesh"] = {{"accuracy", m.accuracy}, {"completion", m.completion}, {"precision", m.precision},
+                          {"recall", m.recall}, {"fscore", m.fscore}, {"threshold", m.threshold},
+                          {"ground_truth", run_.ground_truth_mesh}};
     mesh_rows.push_back({"TSDF of the final depths", Fixed(m.accuracy, 4), Fixed(m.completion, 4), Fixed(m.precision, 3),
                          Fixed(m.recall, 3), Fixed(m.fscore, 3)});
     table += "\n" + MarkdownTable(mesh_rows);
-    report.mesh_picture = RenderMesh(est, camera.Resized(640, 480), OverviewPose(est, camera.Resized(640, 480), {0, 0, 1}));
+    report->mesh_picture = RenderMesh(est, overview, OverviewPose(est, overview, {0, 0, 1}));
   } else if (!mesh.empty()) {
-    report.mesh_picture = RenderMesh(mesh, camera.Resized(640, 480), OverviewPose(mesh, camera.Resized(640, 480), {0, 0, 1}));
+    report->mesh_picture = RenderMesh(mesh, overview, OverviewPose(mesh, overview, {0, 0, 1}));
   }
+  report->tables.push_back({"Mesh", mesh_rows});
+  return table;
+}
+
+SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, const Timer& total) {
+  const std::string& mode = options_.frontend.mode;
+  const double min_conf = options_.optimizer.min_confidence;
+  const DenseMapper::Stats& stats = mapper_->stats();
+  const Timer mesh_timer;
+  const Mesh mesh = mapper_->ExtractMesh();
+  if (!mesh.empty()) WriteMesh(dir_ + "/mesh.ply", mesh);
+  Time("mesh extraction", mesh_timer.ElapsedSeconds());
+
+  WriteTumTrajectory(dir_ + "/trajectory.txt", trajectory_,
+                     "bbc slam: every tracked frame, timestamp tx ty tz qx qy qz qw (camera to world)");
+  WriteFileAtomic(dir_ + "/keyframes.txt",
+                  "# bbc slam: keyframes with a dense depth, final poses (camera to world)\n" + keyframe_lines_);
+  Json metrics;
+  metrics["mode"] = mode;
+  metrics["frames"] = static_cast<int64_t>(frames_);
+  // Frames the sequence's reader dropped (TUM: rgb.txt stamps without a depth image within
+  // data.association_tolerance), also warned about when the run starts.
+  metrics["frames_dropped_by_reader"] = static_cast<int64_t>(sequence_.skipped());
+  metrics["keyframes"] = keyframes_;
+  metrics["dense_keyframes"] = stats.dense;
+  metrics["skipped_keyframes"] = skipped_without_points_ + stats.skipped;
+  // AddKeyframe calls that waited for a full inference queue (the tracker waited).
+  metrics["inference_queue_full"] = stats.blocked;
+  metrics["lost_frames"] = lost_frames_;
+  metrics["frames_before_tracking"] = skipped_frames_;
+  metrics["segments"] = odometry_.segments();
+  metrics["map_points"] = static_cast<int64_t>(odometry_.points().size());
+  metrics["marginalized"] = mapper_->optimizer().num_marginalized();
+  metrics["confidence_threshold"] = min_conf;
+  double confident_share = 0;
+  for (double c : confident_shares_) confident_share += c / confident_shares_.size();
+  metrics["confident_share"] = confident_share;
+  if (!map_scales_.empty()) {
+    std::vector<double> sorted = map_scales_;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    double mean = 0, variance = 0;
+    for (double v : map_scales_) mean += v / map_scales_.size();
+    for (double v : map_scales_) variance += (v - mean) * (v - mean) / map_scales_.size();
+    metrics["map_scale"] = {{"per_keyframe", map_scales_},
+                            {"median", median},
+                            {"spread", std::sqrt(variance) / median},  // standard deviation / median
+                            {"range", (sorted.back() - sorted.front()) / median}};
+  }
+  metrics["gba"] = run_gba ? (gba.ok ? std::string("ok") : "failed: " + gba.message)
+                            : std::string(options_.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
+  ReportData report;
+  std::string table = DepthTable(&metrics, &report.table_rows);
+  table += TrajectoryAndMeshTables(&metrics, &report, mesh);
 
   const double seconds = total.ElapsedSeconds();
-  auto timings = clock.Totals();
+  // Our stages first (tracking), then the mapper's, then ours after the sequence.
+  std::vector<std::pair<std::string, double>> timings = {clock_.front()};
+  for (const auto& t : mapper_->Timings()) timings.push_back(t);
+  for (size_t k = 1; k < clock_.size(); ++k) timings.push_back(clock_[k]);
   std::vector<std::vector<std::string>> timing_rows = {{"stage", "total (s)", "per keyframe (ms)"}};
   for (const auto& [stage, s] : timings) {
     metrics["timing_s"][stage] = s;
-    timing_rows.push_back({stage, Fixed(s, 3), Fixed(1e3 * s / std::max<size_t>(1, keyframes.size()), 1)});
+    timing_rows.push_back({stage, Fixed(s, 3), Fixed(1e3 * s / std::max(1, keyframes_), 1)});
   }
   metrics["timing_s"]["total"] = seconds;
-  metrics["frames_per_second"] = frames / seconds;
-  for (const auto& [frame, mib] : rss) metrics["rss_mib"].push_back({frame, mib});
+  metrics["frames_per_second"] = frames_ / seconds;
+  for (const auto& [frame, mib] : rss_) metrics["rss_mib"].push_back({frame, mib});
   // The process's own high-water mark so far (VmHWM: from its start, mesh and metrics included;
   // an embedding program's memory counts too).
   metrics["peak_rss_mib"] = PeakRssMiB();
-  table += "\n" + std::to_string(frames) + " frames, " + std::to_string(keyframes.size()) + " keyframes (" +
-           std::to_string(dense.size()) + " dense), " + std::to_string(odometry.lost_count()) + " lost, " +
-           Fixed(frames / seconds, 1) + " frames/s\n";
-  WriteJsonFile(dir + "/metrics.json", metrics);
-  WriteFileAtomic(dir + "/metrics.md", table);
+  table += "\n" + std::to_string(frames_) + " frames, " + std::to_string(keyframes_) + " keyframes (" +
+           std::to_string(stats.dense) + " dense), " + std::to_string(odometry_.lost_count()) + " lost, " +
+           Fixed(frames_ / seconds, 1) + " frames/s\n";
+  WriteJsonFile(dir_ + "/metrics.json", metrics);
+  WriteFileAtomic(dir_ + "/metrics.md", table);
 
+  const cv::Size net_size = mapper_->network_size();
   report.title = "bbc slam — " + mode;
-  report.facts = {"model: " + run.model_name, "frames: " + std::to_string(frames) + ", keyframes: " +
-                  std::to_string(keyframes.size()) + " (" + std::to_string(dense.size()) + " with dense depth)",
+  report.facts = {"model: " + run_.model_name, "frames: " + std::to_string(frames_) + ", keyframes: " +
+                  std::to_string(keyframes_) + " (" + std::to_string(stats.dense) + " with dense depth)",
                   "network input: " + std::to_string(net_size.width) + "×" + std::to_string(net_size.height) +
                       ", confidence threshold " + Fixed(min_conf, 2) + " (" + Fixed(100 * confident_share, 1) +
                       " % of the pixels pass it)",
-                  "tracking lost " + std::to_string(odometry.lost_count()) + " time(s), " +
-                      std::to_string(odometry.segments()) + " map segment(s)",
-                  std::string("trajectory alignment: ") + (with_scale ? "Sim(3) (Umeyama; monocular scale is free)" : "SE(3) (Umeyama)"),
-                  "throughput: " + Fixed(frames / seconds, 1) + " frames/s"};
-  report.table_rows = rows;
-  report.tables = {{"Trajectory", trajectory_rows}, {"Mesh", mesh_rows}, {"Timing", timing_rows}};
-  report.strip = std::move(strip);
-  for (const std::string& stage : stages) {
-    if (errors.count(stage)) report.errors.emplace_back(stage, std::move(errors[stage]));
+                  "tracking lost " + std::to_string(odometry_.lost_count()) + " time(s), " +
+                      std::to_string(odometry_.segments()) + " map segment(s)",
+                  std::string("trajectory alignment: ") + (mono_ ? "Sim(3) (Umeyama; monocular scale is free)" : "SE(3) (Umeyama)"),
+                  "throughput: " + Fixed(frames_ / seconds, 1) + " frames/s"};
+  report.tables.push_back({"Timing", timing_rows});
+  report.strip = std::move(strip_);
+  for (const Stage stage : kStages) {
+    if (errors_.count(stage)) report.errors.emplace_back(StageName(stage), std::move(errors_[stage]));
   }
   report.timings = timings;
-  WriteReport(dir, report);
-  staging.Commit();
+  WriteReport(dir_, report);
+  staging_.Commit();
 
   SlamSummary summary;
   summary.metrics = metrics;
   summary.table = table;
-  summary.out = staging.final_path();
-  summary.frames = static_cast<int>(frames);
-  summary.keyframes = static_cast<int>(keyframes.size());
+  summary.out = staging_.final_path();
+  summary.frames = static_cast<int>(frames_);
+  summary.keyframes = keyframes_;
   return summary;
+}
+
+}  // namespace
+
+SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options) {
+  const std::string invalid = options.Validate();
+  if (!invalid.empty()) throw Error(invalid);
+  if (!(run.sequence != nullptr)) BBC_THROW() << "slam: no sequence";
+  if (!(run.predict != nullptr)) BBC_THROW() << "slam: no network";
+  size_t frames = run.sequence->size();
+  if (options.max_frames > 0) frames = std::min(frames, static_cast<size_t>(options.max_frames));
+  if (frames < 2) {
+    BBC_THROW() << "slam: the sequence has " << frames
+                << " frame(s), at least 2 are needed (an empty folder, or no associated images?)";
+  }
+  if (run.sequence->skipped() > 0) {
+    LogWarning("slam: " + std::to_string(run.sequence->skipped()) + " frame(s) of the sequence dropped by its reader (" +
+               run.sequence->kind() + ": no depth image associated with them); metrics.json counts them");
+  }
+  SlamSession session(run, options);
+  return session.Run();
 }
 
 }  // namespace bbc

@@ -8,9 +8,12 @@
 // leaves → GBA (poses, weights, map points) at the end → TSDF fusion of the optimized depths
 // → outputs, metrics and report.html. No LibTorch: the network comes in as a function.
 //
-// Stages reported for every keyframe: "Sp" (the map points' own depths, at their pixels),
-// "nearest fill" / "linear fill" of the same points (the baselines of every table),
+// Stages reported for every keyframe (Stage): "Sp" (the map points' own depths, at their
+// pixels), "nearest fill" / "linear fill" of the same points (the baselines of every table),
 // "network fit", "after LBA" (each keyframe's weights when LBA last touched it), "after GBA".
+//
+// The dense back end is the plug-in class a host SLAM uses (mapping/dense_mapper.h): RunSlam is
+// our front end driving it, as a host would.
 
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -19,33 +22,21 @@
 #include "common/json_io.h"
 #include "common/options.h"
 #include "frontend/odometry.h"
-#include "mesh/mesh.h"
+#include "mapping/dense_mapper.h"
 #include "runtime/inference_worker.h"
-#include "slam/optimizer.h"
-#include "slam/pixel_selection.h"
 
 namespace bbc {
 
 class Dataset;
 
-struct SlamOptions {
-  // The defaults of configs/slam.yaml: relative factors with σ = 0.3 m (with the library's
-  // 0.05 m they outweigh the map points and the weights drift; docs/design.md).
-  SlamOptions() { optimizer.relative_sigma = 0.3; }
+// `bbc slam`'s options: the plug-in's (DenseMapperOptions: optimizer, pixels, fusion,
+// min_sparse_points, inference_queue, local_ba, at the slam. level) and the front end's and
+// run's own.
+struct SlamOptions : DenseMapperOptions {
   FrontendOptions frontend;
-  // optimizer.min_confidence also masks every output and gates the single-frame fit (the
-  // paper's confidence masking; one key for all of them).
-  OptimizerOptions optimizer;
-  // Samples of the relative depth factors per keyframe (slam/pixel_selection.h).
-  PixelSelectionOptions pixels;
-  FusionOptions fusion;
-  // Keyframes with fewer map-point depths than this get no dense depth (counted).
-  int min_sparse_points = 16;
   // Run GBA at the end (with the map points' positions); not in gt-pose, where the poses are
   // the ground truth ("after GBA" is then the LBA estimate).
   bool global_ba = true;
-  // Keyframes whose network prediction may wait at once; a full queue blocks the tracker.
-  int inference_queue = 4;
   // Frames read from the sequence (0 = all).
   int max_frames = 0;
   // Keyframes shown in the report's strip.
@@ -57,6 +48,13 @@ struct SlamOptions {
   // "" when valid, else "slam.<key> = value: must be …" (nested sections included).
   std::string Validate() const;
 };
+
+// The stages every keyframe's depth is reported at (metrics.json's "depth" keys; StageName).
+enum class Stage { kSparse, kNearestFill, kLinearFill, kNetworkFit, kAfterLba, kAfterGba };
+inline constexpr Stage kStages[] = {Stage::kSparse,     Stage::kNearestFill, Stage::kLinearFill,
+                                    Stage::kNetworkFit, Stage::kAfterLba,    Stage::kAfterGba};
+// "Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA".
+const char* StageName(Stage stage);
 
 struct SlamRun {
   // The sequence, in order; frames need depth in rgbd and a ground-truth pose in gt-pose.

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -248,6 +249,111 @@ SolveSummary DepthWeightOptimizer::FitWeightsToPoints(int64_t keyframe_id, const
   summary.final_cost = 0.5 * fit.rms * fit.rms * fit.used;
   summary.seconds = timer.ElapsedSeconds();
   return summary;
+}
+
+namespace {
+
+// A factor whose rows go through the robust loss inside it (ApplyRobustLossPerRow), for a
+// host's problem whose loss ownership is not ours to know.
+class RobustRows : public ceres::CostFunction {
+ public:
+  RobustRows(std::unique_ptr<ceres::CostFunction> inner, std::shared_ptr<const ceres::LossFunction> loss)
+      : inner_(std::move(inner)), loss_(std::move(loss)) {
+    set_num_residuals(inner_->num_residuals());
+    *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
+    ApplyRobustLossPerRow(*loss_, num_residuals(), parameter_block_sizes(), residuals, jacobians);
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  std::shared_ptr<const ceres::LossFunction> loss_;
+};
+
+}  // namespace
+
+void DepthWeightOptimizer::SetPose(int64_t id, const Pose& T_cam_world) {
+  State& s = Find(id);
+  BBC_CHECK(T_cam_world.translation().allFinite() && T_cam_world.rotation().coeffs().allFinite())
+      << "SetPose: keyframe " << id << ": non-finite pose";
+  s.keyframe.T_cam_world = T_cam_world;
+  PoseToBlock(T_cam_world, s.pose);
+}
+
+void DepthWeightOptimizer::ReadHostBlocks(const HostBlocks& host) {
+  for (size_t k = window_begin_; k < keyframes_.size(); ++k) {
+    State& s = *keyframes_[k];
+    const double* block = host.pose ? host.pose(s.keyframe.id) : nullptr;
+    if (block == nullptr) continue;
+    SetPose(s.keyframe.id, PoseFromBlock(block));
+  }
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const double* block = host.point ? host.point(static_cast<int>(k)) : nullptr;
+    if (block == nullptr) continue;
+    const Eigen::Vector3d x(block[0], block[1], block[2]);
+    BBC_CHECK(x.allFinite()) << "ReadHostBlocks: map point " << k << " is not finite";
+    points_[k].position = x;
+  }
+}
+
+int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const HostBlocks& host) {
+  BBC_CHECK(problem != nullptr) << "AddFactorsToProblem: no problem";
+  // Start from the host's values, so that the factors' selection (overlap, gates) is made there.
+  ReadHostBlocks(host);
+  std::vector<State*> solved;
+  for (size_t k = window_begin_; k < keyframes_.size(); ++k) solved.push_back(keyframes_[k].get());
+  if (solved.empty()) return 0;
+  const std::shared_ptr<const ceres::LossFunction> loss(MakeLoss(options_));
+  std::vector<Factor> factors;
+  CollectRelativeFactors<State*>(solved, nullptr, /*fixed_poses=*/false, options_, loss, &factors);
+  CollectPointFactors<State*>(solved, nullptr, points_, /*reprojection=*/false, options_, &factors);
+  const double sqrt_info = std::sqrt(options_.prior_information);
+  for (State* s : solved) {
+    Factor f;
+    f.cost = std::make_unique<PriorWeightFactor>(s->keyframe.weights, sqrt_info);
+    f.blocks = {s->keyframe.weights.data()};
+    factors.push_back(std::move(f));
+  }
+  if (prior_) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
+  // Our blocks → the host's where it has them; ours are added constant.
+  std::map<const double*, double*> to_host;
+  std::set<double*> own_poses, own_points;
+  for (State* s : solved) {
+    double* block = host.pose ? host.pose(s->keyframe.id) : nullptr;
+    if (block) to_host[s->pose] = block;
+    else own_poses.insert(s->pose);
+  }
+  for (size_t k = 0; k < points_.size(); ++k) {
+    double* block = host.point ? host.point(static_cast<int>(k)) : nullptr;
+    if (block) to_host[points_[k].position.data()] = block;
+    else own_points.insert(points_[k].position.data());
+  }
+  // Blocks of keyframes that left the window (in the marginal prior only as points) are ours.
+  int added = 0;
+  for (Factor& f : factors) {
+    std::vector<double*> blocks = f.blocks;
+    for (double*& b : blocks) {
+      const auto it = to_host.find(b);
+      if (it != to_host.end()) b = it->second;
+    }
+    std::unique_ptr<ceres::CostFunction> cost = std::move(f.cost);
+    if (f.robust && loss) cost = std::make_unique<RobustRows>(std::move(cost), loss);
+    ceres::CostFunction* guarded = f.feasible ? new FeasibilityGuard(std::move(cost), f.feasible) : cost.release();
+    problem->AddResidualBlock(guarded, nullptr, blocks);
+    ++added;
+  }
+  for (double* block : own_poses) {
+    if (!problem->HasParameterBlock(block)) continue;
+    problem->SetManifold(block, new PoseManifold);
+    problem->SetParameterBlockConstant(block);
+  }
+  for (double* block : own_points) {
+    if (problem->HasParameterBlock(block)) problem->SetParameterBlockConstant(block);
+  }
+  return added;
 }
 
 SolveSummary DepthWeightOptimizer::LocalBundleAdjust() { return Solve(Mode::kLocal); }

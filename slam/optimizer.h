@@ -59,6 +59,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -73,6 +74,10 @@
 #include "runtime/basis_depth.h"
 #include "slam/factors.h"
 #include "slam/point_factors.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace bbc {
 
@@ -208,6 +213,33 @@ class DepthWeightOptimizer {
 
   SolveSummary LocalBundleAdjust();
   SolveSummary GlobalBundleAdjust(bool with_points);
+
+  // A keyframe's pose as a host's own optimization (or front end) left it; the next solve
+  // starts from it. Throws bbc::Error for an unknown id or a non-finite pose.
+  void SetPose(int64_t id, const Pose& T_cam_world);
+
+  // The host's bundle adjustment (the paper's joint optimization in a host SLAM; docs/design.md,
+  // "The plug-in"): the host's parameter blocks for the window's poses and the map points.
+  struct HostBlocks {
+    // Keyframe `id`'s pose block in pose_manifold.h's layout ([t, q] of T_cam_world, with
+    // PoseManifold or an equivalent quaternion manifold set by the host), or nullptr: the
+    // optimizer's own copy, added constant.
+    std::function<double*(int64_t id)> pose;
+    // Map point `index`'s position block (3 doubles, world; SetMapPoints' order), or nullptr:
+    // the optimizer's own copy, added constant.
+    std::function<double*(int index)> point;
+  };
+  // Adds the window's depth-weight factors to the host's `problem`: the relative depth
+  // factors of every overlapping pair, a sparse depth factor per map-point observation (the
+  // host keeps its own reprojection factors), the prior on each weight block and the marginal
+  // prior, the robust loss applied inside the factors (per row, as the dense LBA does), so the
+  // problem's loss ownership does not matter. The weight blocks are the optimizer's own: they
+  // are solved in place and must not outlive the next AddKeyframe or SetMapPoints. The factors
+  // are linearized where the host's blocks are now (they are read first). Returns the residual
+  // blocks added (0: nothing to add).
+  int AddFactorsToProblem(ceres::Problem* problem, const HostBlocks& host);
+  // After the host's solve: its pose and point blocks read back as the current estimate.
+  void ReadHostBlocks(const HostBlocks& host);
 
   // Keyframes in insertion order, with their current estimates.
   std::vector<Keyframe> keyframes() const;

@@ -13,13 +13,27 @@ run(${CMAKE_COMMAND} --install ${BBC_BINARY_DIR} --prefix ${prefix})
 run(${CMAKE_COMMAND} -S ${CONSUMER_SOURCE_DIR} -B ${WORK_DIR}/build -DCMAKE_PREFIX_PATH=${prefix}
     -DCMAKE_BUILD_TYPE=Release)
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/build)
-# PREPARE: an optional command (';'-list) run before the consumer, e.g. exporting a model;
-# RUN: the consumer's executable name and arguments.
+# PREPARE, PREPARE_2: optional commands (';'-lists) run before the consumer, e.g. exporting a
+# model; RUN: the consumer's executable name and arguments; FORBIDDEN_LIBRARIES: a regular
+# expression no library the executable loads (ldd) may match.
 if(PREPARE)
   run(${PREPARE})
+endif()
+if(PREPARE_2)
+  run(${PREPARE_2})
 endif()
 if(NOT RUN)
   set(RUN consumer)
 endif()
 list(POP_FRONT RUN exe)
 run(${WORK_DIR}/build/${exe} ${RUN})
+if(FORBIDDEN_LIBRARIES)
+  execute_process(COMMAND ldd ${WORK_DIR}/build/${exe} RESULT_VARIABLE rc OUTPUT_VARIABLE libraries)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "ldd ${exe} failed (${rc})")
+  endif()
+  if(libraries MATCHES "${FORBIDDEN_LIBRARIES}")
+    message(FATAL_ERROR "${exe} loads ${CMAKE_MATCH_0}:\n${libraries}")
+  endif()
+  message(STATUS "${exe} loads no library matching ${FORBIDDEN_LIBRARIES}")
+endif()

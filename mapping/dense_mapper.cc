@@ -1,0 +1,449 @@
+// DenseMapper (mapping/dense_mapper.h; docs/design.md, "The plug-in"): host keyframes in, the
+// network on its worker thread, the single-frame fit (paper Eq. (4)–(6)), the window's LBA
+// and marginalization (slam/optimizer.h), the final depths fused into the TSDF.
+
+#include "mapping/dense_mapper.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+
+#include "common/check.h"
+#include "common/logging.h"
+#include "common/timer.h"
+
+namespace bbc {
+
+void DenseMapperOptions::Visit(OptionsVisitor& v) {
+  v.Section("optimizer", optimizer);
+  v.Section("pixels", pixels);
+  v.Section("fusion", fusion);
+  v.Field("min_sparse_points", min_sparse_points);
+  v.Field("inference_queue", inference_queue);
+  v.Field("local_ba", local_ba);
+}
+
+std::string DenseMapperOptions::Validate(const std::string& prefix) const {
+  // The optimizer's and the pixel selection's own messages name the bare key.
+  const auto prefixed = [&](const std::string& section, const std::string& message) {
+    return message.empty() ? message : prefix + "." + section + "." + message;
+  };
+  return Validator(prefix)
+      .Merge(prefixed("optimizer", optimizer.Validate()))
+      .Merge(prefixed("pixels", pixels.Validate()))
+      .Merge(fusion.Validate())
+      .InRange("min_sparse_points", min_sparse_points, 1, 100000)
+      .InRange("inference_queue", inference_queue, 1, 64)
+      .message();
+}
+
+// Seconds per stage, added from the worker thread too.
+class DenseMapper::Clock {
+ public:
+  void Add(const std::string& stage, double seconds) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!seconds_.count(stage)) order_.push_back(stage);
+    seconds_[stage] += seconds;
+  }
+  std::vector<std::pair<std::string, double>> Totals() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::pair<std::string, double>> out;
+    for (const std::string& s : order_) out.emplace_back(s, seconds_.at(s));
+    return out;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::string> order_;
+  std::map<std::string, double> seconds_;
+};
+
+struct DenseMapper::Record {
+  int64_t id = 0;
+  KeyframeState state = KeyframeState::kUnknown;
+  // The pose the fit starts from (the host's latest, SetPose).
+  Pose T_cam_world;
+  cv::Mat image, gray, sparse;
+  std::vector<SparseDepthPoint> points;
+  std::unique_ptr<BasisDepth> bases;
+  Eigen::VectorXd w_fit, w_lba, w_final;
+  Pose T_final;
+};
+
+DenseMapper::DenseMapper(const DenseMapperOptions& options, const PinholeCamera& camera, cv::Size network_size,
+                         InferenceWorker::PredictFunction predict, Callbacks callbacks)
+    : options_(options), camera_(camera), callbacks_(std::move(callbacks)), clock_(std::make_unique<Clock>()) {
+  const std::string invalid = options.Validate("slam");
+  if (!invalid.empty()) throw Error(invalid);
+  if (!predict) BBC_THROW() << "DenseMapper: no network";
+  image_size_ = cv::Size(camera.width(), camera.height());
+  if (image_size_.area() <= 0) BBC_THROW() << "DenseMapper: the camera has no size";
+  net_size_ = network_size.empty() ? image_size_ : network_size;
+  net_camera_ = camera.Resized(net_size_.width, net_size_.height);
+  Clock* clock = clock_.get();
+  worker_ = std::make_unique<InferenceWorker>(
+      [clock, predict = std::move(predict)](int64_t id, const cv::Mat& gray, const cv::Mat& sparse) {
+        Timer t;
+        BasisDepth out = predict(id, gray, sparse);
+        clock->Add("inference", t.ElapsedSeconds());
+        return out;
+      },
+      static_cast<size_t>(options.inference_queue));
+  optimizer_ = std::make_unique<DepthWeightOptimizer>(options.optimizer);
+  fusion_ = std::make_unique<TsdfFusion>(options.fusion);
+}
+
+DenseMapper::~DenseMapper() {
+  // The worker first: its thread may still be running the network.
+  worker_.reset();
+}
+
+// An image pixel in the network's input (pixel centres map as PinholeCamera::Resized's).
+Eigen::Vector2d DenseMapper::ToNetwork(const Eigen::Vector2d& uv) const {
+  const double sx = static_cast<double>(net_size_.width) / image_size_.width;
+  const double sy = static_cast<double>(net_size_.height) / image_size_.height;
+  return Eigen::Vector2d((uv.x() + 0.5) * sx - 0.5, (uv.y() + 0.5) * sy - 0.5);
+}
+
+DenseMapper::Record* DenseMapper::Find(int64_t id) const {
+  const auto it = by_id_.find(id);
+  return it == by_id_.end() ? nullptr : it->second;
+}
+
+KeyframeState DenseMapper::State(int64_t id) const {
+  const Record* r = Find(id);
+  return r ? r->state : KeyframeState::kUnknown;
+}
+
+void DenseMapper::Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position) {
+  auto it = point_index_.find(point_id);
+  if (it == point_index_.end()) {
+    it = point_index_.emplace(point_id, static_cast<int>(points_.size())).first;
+    points_.push_back({point_id, position, {}});
+  }
+  Point& p = points_[static_cast<size_t>(it->second)];
+  p.position = position;
+  const auto seen = std::find_if(p.observations.begin(), p.observations.end(),
+                                 [&](const auto& o) { return o.first == keyframe_id; });
+  if (seen == p.observations.end()) p.observations.emplace_back(keyframe_id, pixel);
+  else seen->second = pixel;
+}
+
+bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
+  const std::string what = "keyframe " + std::to_string(keyframe.id);
+  // Everything is checked before anything changes.
+  if (!records_.empty() && keyframe.id <= records_.back()->id) {
+    BBC_THROW() << what << ": keyframe ids must increase (the previous one was " << records_.back()->id << ")";
+  }
+  if (keyframe.image.empty() || keyframe.image.depth() != CV_8U ||
+      (keyframe.image.channels() != 1 && keyframe.image.channels() != 3)) {
+    BBC_THROW() << what << ": the image must be 8-bit grey or BGR";
+  }
+  if (keyframe.image.size() != image_size_) {
+    BBC_THROW() << what << ": the image is " << keyframe.image.cols << "x" << keyframe.image.rows << ", the camera "
+                << image_size_.width << "x" << image_size_.height;
+  }
+  if (!keyframe.T_cam_world.translation().allFinite() || !keyframe.T_cam_world.rotation().coeffs().allFinite()) {
+    BBC_THROW() << what << ": the pose is not finite";
+  }
+  if (keyframe.observations.empty()) BBC_THROW() << what << ": no map points observed (the fit needs their depths)";
+  for (const HostObservation& o : keyframe.observations) {
+    if (!o.pixel.allFinite() || !o.position.allFinite()) {
+      BBC_THROW() << what << ": map point " << o.point_id << " has a non-finite pixel or position";
+    }
+  }
+
+  auto r = std::make_unique<Record>();
+  r->id = keyframe.id;
+  r->T_cam_world = keyframe.T_cam_world;
+  cv::Mat gray, bgr;
+  if (keyframe.image.channels() == 3) {
+    bgr = keyframe.image;
+    cv::cvtColor(keyframe.image, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = keyframe.image;
+    cv::cvtColor(keyframe.image, bgr, cv::COLOR_GRAY2BGR);
+  }
+  cv::resize(bgr, r->image, net_size_, 0, 0, cv::INTER_AREA);
+  cv::resize(gray, r->gray, net_size_, 0, 0, cv::INTER_AREA);
+  // The sparse input: the depths of the map points this keyframe observes.
+  r->sparse = cv::Mat::zeros(net_size_, CV_32F);
+  for (const HostObservation& o : keyframe.observations) {
+    Observe(keyframe.id, o.point_id, o.pixel, o.position);
+    const double z = (keyframe.T_cam_world * o.position).z();
+    const Eigen::Vector2d p = ToNetwork(o.pixel);
+    const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+    if (!(z > 0) || x < 0 || y < 0 || x >= net_size_.width || y >= net_size_.height) continue;
+    if (r->sparse.at<float>(y, x) > 0) continue;  // first point wins, as in training
+    r->sparse.at<float>(y, x) = static_cast<float>(z);
+    r->points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+  }
+  ++stats_.keyframes;
+  Record& record = *r;
+  by_id_[r->id] = r.get();
+  records_.push_back(std::move(r));
+  if (static_cast<int>(record.points.size()) < options_.min_sparse_points) {
+    record.state = KeyframeState::kSkipped;
+    record.image.release();
+    record.gray.release();
+    record.sparse.release();
+    ++stats_.skipped;
+    return false;
+  }
+  Timer t;
+  if (!worker_->TrySubmit(record.id, record.gray, record.sparse)) {
+    ++stats_.blocked;
+    worker_->Submit(record.id, record.gray, record.sparse);  // waits for room in the queue
+    stats_.blocked_seconds += t.ElapsedSeconds();
+  }
+  clock_->Add("waiting for the network", t.ElapsedSeconds());
+  record.state = KeyframeState::kWaitingForNetwork;
+  pending_.push_back(&record);
+  return true;
+}
+
+void DenseMapper::SetPose(int64_t id, const Pose& T_cam_world) {
+  Record* r = Find(id);
+  if (!r) BBC_THROW() << "SetPose: no keyframe " << id;
+  if (!T_cam_world.translation().allFinite() || !T_cam_world.rotation().coeffs().allFinite()) {
+    BBC_THROW() << "SetPose: keyframe " << id << ": the pose is not finite";
+  }
+  if (r->state == KeyframeState::kFinal) BBC_THROW() << "SetPose: keyframe " << id << " is final (fused) already";
+  r->T_cam_world = T_cam_world;
+  if (r->state == KeyframeState::kInWindow) optimizer_->SetPose(id, T_cam_world);
+}
+
+void DenseMapper::SetMapPoints(const std::vector<HostMapPoint>& points) {
+  for (const HostMapPoint& p : points) {
+    if (!p.position.allFinite()) BBC_THROW() << "SetMapPoints: map point " << p.id << " is not finite";
+  }
+  for (const HostMapPoint& p : points) {
+    auto it = point_index_.find(p.id);
+    if (it == point_index_.end()) {
+      it = point_index_.emplace(p.id, static_cast<int>(points_.size())).first;
+      points_.push_back({p.id, p.position, {}});
+    }
+    Point& q = points_[static_cast<size_t>(it->second)];
+    q.position = p.position;
+    if (!p.observations.empty()) q.observations = p.observations;
+  }
+}
+
+// The host's points as the optimizer knows them: by first-seen index, observations in network pixels.
+std::vector<MapPoint> DenseMapper::OptimizerPoints() const {
+  std::vector<MapPoint> out;
+  out.reserve(points_.size());
+  for (const Point& p : points_) {
+    MapPoint m;
+    m.position = p.position;
+    for (const auto& [kf, uv] : p.observations) m.observations.emplace_back(kf, ToNetwork(uv));
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+// A keyframe whose bases arrived: the single-frame fit, into the window, LBA.
+void DenseMapper::Fit(Record& r) {
+  const BasisDepth& b = *r.bases;
+  if (!(b.size() == net_size_)) {
+    BBC_THROW() << "keyframe " << r.id << ": the network returned " << b.size().width << "x" << b.size().height
+                << " bases for a " << net_size_.width << "x" << net_size_.height << " input (a model of another stride?)";
+  }
+  if (num_bases_ == 0) num_bases_ = b.num_bases();
+  if (b.num_bases() != num_bases_) {
+    BBC_THROW() << "keyframe " << r.id << ": the network returned " << b.num_bases() << " bases, earlier ones " << num_bases_;
+  }
+  if (callbacks_.before_fit) callbacks_.before_fit(r.id);
+  const auto skip = [&] {
+    r.state = KeyframeState::kSkipped;
+    r.bases.reset();
+    r.image.release();
+    r.gray.release();
+    r.sparse.release();
+    ++stats_.skipped;
+  };
+  WeightFitOptions fit;
+  fit.min_confidence = options_.optimizer.min_confidence;
+  WeightFit w;
+  try {
+    w = FitWeights(b, r.points, fit);
+  } catch (const Error& e) {
+    LogWarning("keyframe " + std::to_string(r.id) + ": no dense depth (" + e.what() + ")");
+    skip();
+    return;
+  }
+  if (w.used < std::max(options_.min_sparse_points, num_bases_)) {
+    skip();
+    return;
+  }
+  r.w_fit = w.weights;
+  Keyframe k;
+  k.id = r.id;
+  k.T_cam_world = r.T_cam_world;
+  k.basis_depth = r.bases.get();
+  k.camera = net_camera_;
+  k.weights = w.weights;
+  PixelSelectionOptions pixels = options_.pixels;
+  pixels.seed = static_cast<uint64_t>(r.id);
+  for (const Eigen::Vector2i& p : SelectPixels(r.gray, pixels, b.confidence)) k.samples.emplace_back(p.cast<double>());
+  Timer t;
+  optimizer_->SetMapPoints(OptimizerPoints());
+  optimizer_->AddKeyframe(k);
+  clock_->Add("marginalization", t.ElapsedSeconds());
+  r.state = KeyframeState::kInWindow;
+  ++stats_.dense;
+  stats_.marginalized = optimizer_->num_marginalized();
+  if (options_.local_ba) {
+    t.Restart();
+    const SolveSummary s = optimizer_->LocalBundleAdjust();
+    clock_->Add("LBA", t.ElapsedSeconds());
+    if (!s.ok && s.termination != "nothing to do") LogWarning("keyframe " + std::to_string(r.id) + ": LBA " + s.message);
+  }
+  FinalizeLeft();
+}
+
+// With marginalization, a keyframe that left the window is never solved again.
+void DenseMapper::FinalizeLeft() {
+  if (!options_.optimizer.marginalize) return;
+  const std::vector<int64_t> window = optimizer_->window_ids();
+  for (auto& r : records_) {
+    if (r->state != KeyframeState::kInWindow || std::count(window.begin(), window.end(), r->id)) continue;
+    const Keyframe& k = optimizer_->keyframe(r->id);
+    r->w_lba = k.weights;
+    r->w_final = k.weights;
+    r->T_final = k.T_cam_world;
+    Finalize(*r);
+  }
+}
+
+// The final depth: masked, fused at the final pose, handed to on_final; bases and images freed.
+void DenseMapper::Finalize(Record& r) {
+  const BasisDepth& b = *r.bases;
+  FinalKeyframe f;
+  f.id = r.id;
+  f.image = r.image;
+  f.gray = r.gray;
+  f.sparse = r.sparse;
+  f.points = r.points;
+  f.bases = r.bases.get();
+  f.w_fit = r.w_fit;
+  f.w_lba = r.w_lba;
+  f.w_final = r.w_final;
+  f.T_final = r.T_final;
+  f.confident = b.ConfidenceMask(options_.optimizer.min_confidence);
+  f.depth = cv::max(b.Depth(r.w_final), 0);
+  f.depth.setTo(0, f.confident == 0);
+  Timer t;
+  fusion_->Integrate(r.image, f.depth, net_camera_, r.T_final);
+  clock_->Add("fusion", t.ElapsedSeconds());
+  if (callbacks_.on_final) callbacks_.on_final(f);
+  r.bases.reset();
+  r.image.release();
+  r.gray.release();
+  r.sparse.release();
+  r.points.clear();
+  r.state = KeyframeState::kFinal;
+  ++stats_.finalized;
+}
+
+int DenseMapper::Process(bool block) {
+  int dense = 0;
+  while (!pending_.empty()) {
+    Record& r = *pending_.front();
+    std::optional<BasisDepth> b;
+    if (block) {
+      b = worker_->Wait(r.id);
+    } else {
+      b = worker_->Poll(r.id);
+      if (!b) break;
+    }
+    r.bases = std::make_unique<BasisDepth>(std::move(*b));
+    pending_.erase(pending_.begin());
+    Fit(r);
+    dense += r.state == KeyframeState::kInWindow;
+  }
+  return dense;
+}
+
+SolveSummary DenseMapper::LocalBundleAdjust() {
+  Timer t;
+  const SolveSummary s = optimizer_->LocalBundleAdjust();
+  clock_->Add("LBA", t.ElapsedSeconds());
+  return s;
+}
+
+SolveSummary DenseMapper::GlobalBundleAdjust(bool with_points) {
+  Timer t;
+  if (with_points) optimizer_->SetMapPoints(OptimizerPoints());
+  const SolveSummary s = optimizer_->GlobalBundleAdjust(with_points);
+  clock_->Add("GBA", t.ElapsedSeconds());
+  return s;
+}
+
+int DenseMapper::AddFactorsToProblem(ceres::Problem* problem, const PoseBlockOf& pose, const PointBlockOf& point) {
+  optimizer_->SetMapPoints(OptimizerPoints());
+  DepthWeightOptimizer::HostBlocks blocks;
+  blocks.pose = pose;
+  if (point) {
+    blocks.point = [this, point](int index) { return point(points_.at(static_cast<size_t>(index)).id); };
+  }
+  return optimizer_->AddFactorsToProblem(problem, blocks);
+}
+
+void DenseMapper::ReadHostBlocks(const PoseBlockOf& pose, const PointBlockOf& point) {
+  DepthWeightOptimizer::HostBlocks blocks;
+  blocks.pose = pose;
+  if (point) {
+    blocks.point = [this, point](int index) { return point(points_.at(static_cast<size_t>(index)).id); };
+  }
+  optimizer_->ReadHostBlocks(blocks);
+  for (const int64_t id : optimizer_->window_ids()) Find(id)->T_cam_world = optimizer_->keyframe(id).T_cam_world;
+  if (point) {
+    for (Point& p : points_) {
+      if (const double* x = point(p.id)) p.position = Eigen::Vector3d(x[0], x[1], x[2]);
+    }
+  }
+}
+
+SolveSummary DenseMapper::Finish(bool global_ba) {
+  Process(/*block=*/true);
+  // "After LBA": every dense keyframe's estimate before GBA (final ones keep their last one).
+  const auto take = [&](bool lba) {
+    for (auto& r : records_) {
+      if (r->state != KeyframeState::kInWindow) continue;
+      const Keyframe& k = optimizer_->keyframe(r->id);
+      if (lba) r->w_lba = k.weights;
+      r->w_final = k.weights;
+      r->T_final = k.T_cam_world;
+    }
+  };
+  take(true);
+  SolveSummary gba;
+  gba.ok = true;
+  gba.termination = "nothing to do";
+  if (global_ba && stats_.dense > 0) {
+    gba = GlobalBundleAdjust(/*with_points=*/true);
+    if (gba.ok) take(false);
+  }
+  for (auto& r : records_) {
+    if (r->state == KeyframeState::kInWindow) Finalize(*r);
+  }
+  return gba;
+}
+
+std::optional<std::pair<cv::Mat, cv::Mat>> DenseMapper::Depth(int64_t id) const {
+  const Record* r = Find(id);
+  if (!r || r->state != KeyframeState::kInWindow) return std::nullopt;
+  const Keyframe& k = optimizer_->keyframe(id);
+  const cv::Mat confident = r->bases->ConfidenceMask(options_.optimizer.min_confidence);
+  cv::Mat depth = cv::max(r->bases->Depth(k.weights), 0);
+  depth.setTo(0, confident == 0);
+  return std::make_pair(depth, r->bases->confidence);
+}
+
+Mesh DenseMapper::ExtractMesh() const { return fusion_->ExtractMesh(); }
+
+std::vector<std::pair<std::string, double>> DenseMapper::Timings() const { return clock_->Totals(); }
+
+}  // namespace bbc

@@ -1,0 +1,313 @@
+// The plug-in class (mapping/dense_mapper.h) driven as a host SLAM drives it: a short synthetic
+// TUM sequence played with its ground-truth poses and the host's own map points (pixels on a
+// grid with the sensor's depth, re-observed in later keyframes), bases built from the
+// ground-truth depth with a per-keyframe error in place of a network. Every keyframe gets its
+// depth; poses the host updates change the mesh; the weight factors in the host's own Ceres
+// problem move the weights as our LBA does; bad input is one clear error and changes nothing.
+
+#include "mapping/dense_mapper.h"
+
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <random>
+#include <opencv2/imgproc.hpp>
+
+#include "common/check.h"
+#include "data/dataset.h"
+#include "data/synth_dataset.h"
+#include "slam/pose_manifold.h"
+#include "synth/gt_bases.h"
+#include "tests/test_support.h"
+
+namespace bbc {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_support::ThrowsErrorWith;
+
+const cv::Size kNetSize(160, 120);
+
+// One synthetic TUM sequence (320×240, 30 frames), written once for the suite.
+const Dataset& Sequence() {
+  static const std::unique_ptr<Dataset> sequence = [] {
+    const std::string root = (fs::temp_directory_path() / "bbc_dense_mapper_test").string();
+    fs::remove_all(root);
+    synth::SynthOptions o;
+    o.scenes = 1;
+    o.frames = 30;
+    o.format_scale = 0.5;
+    o.val_every = 0;
+    synth::WriteSynthFormat("tum", o, root + "/tum", true);
+    DatasetOptions d;
+    d.kind = "tum";
+    for (const auto& e : fs::directory_iterator(root + "/tum")) {
+      if (e.is_directory()) d.path = e.path().string();
+    }
+    return OpenDataset(d);
+  }();
+  return *sequence;
+}
+
+// The "network": ground-truth bases of the keyframe's depth with an 8 % error of its own.
+BasisDepth Bases(int64_t id) {
+  cv::Mat depth;
+  cv::resize(Sequence().Get(static_cast<size_t>(id)).depth, depth, kNetSize, 0, 0, cv::INTER_NEAREST);
+  BasisDepth b;
+  b.bases = synth::GroundTruthBases(depth, 0.08, 0.9 * id, 1.7 * id + 0.5);
+  b.confidence = cv::Mat(kNetSize, CV_32F);
+  for (int v = 0; v < kNetSize.height; ++v) {
+    for (int u = 0; u < kNetSize.width; ++u) b.confidence.at<float>(v, u) = depth.at<float>(v, u) > 0 ? 1.f : 0.f;
+  }
+  return b;
+}
+
+// A host SLAM's view of the sequence: keyframes every `step` frames with ground-truth poses,
+// map points on a grid of each keyframe (sensor depth), re-observed by later keyframes that
+// see them at their sensor depth.
+struct Host {
+  std::vector<HostKeyframe> keyframes;
+  std::map<int64_t, HostMapPoint> points;
+};
+
+Host MakeHost(int keyframes, int step) {
+  Host host;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise;
+  for (int k = 0; k < keyframes; ++k) {
+    const Frame f = Sequence().Get(static_cast<size_t>(k * step));
+    HostKeyframe kf;
+    kf.id = k * step;
+    kf.image = f.image;
+    kf.T_cam_world = *f.T_cam_world;
+    for (auto& [id, p] : host.points) {  // older points seen again
+      const Eigen::Vector3d c = kf.T_cam_world * p.position;
+      if (c.z() < 0.1) continue;
+      const Eigen::Vector2d uv = f.camera.Project(c);
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      if (u < 0 || v < 0 || u >= f.depth.cols || v >= f.depth.rows || std::abs(f.depth.at<float>(v, u) - c.z()) > 0.1 * c.z()) continue;
+      kf.observations.push_back({id, uv, p.position});
+      p.observations.emplace_back(kf.id, uv);
+    }
+    for (int v = 20; v < f.depth.rows; v += 40) {  // new points on a grid, depth noise 8 %
+      for (int u = 20; u < f.depth.cols; u += 40) {
+        const double z = f.depth.at<float>(v, u) * (1 + 0.08 * noise(rng));
+        if (!(z > 0.1)) continue;
+        const Eigen::Vector2d uv(u, v);
+        const Eigen::Vector3d X = kf.T_cam_world.Inverse() * (z * f.camera.Ray(uv));
+        const int64_t id = static_cast<int64_t>(host.points.size()) + 1000 * k;
+        host.points[id] = {id, X, {{kf.id, uv}}};
+        kf.observations.push_back({id, uv, X});
+      }
+    }
+    host.keyframes.push_back(std::move(kf));
+  }
+  return host;
+}
+
+DenseMapperOptions Options() {
+  DenseMapperOptions o;
+  o.pixels.target_count = 300;
+  return o;
+}
+
+DenseMapper::Callbacks Recording(std::map<int64_t, cv::Mat>* finals) {
+  DenseMapper::Callbacks c;
+  c.on_final = [finals](const FinalKeyframe& kf) { (*finals)[kf.id] = kf.depth.clone(); };
+  return c;
+}
+
+double DepthRmse(const cv::Mat& depth, int64_t id) {
+  cv::Mat gt;
+  cv::resize(Sequence().Get(static_cast<size_t>(id)).depth, gt, kNetSize, 0, 0, cv::INTER_NEAREST);
+  double sum = 0;
+  int n = 0;
+  for (int v = 0; v < gt.rows; ++v) {
+    for (int u = 0; u < gt.cols; ++u) {
+      if (!(gt.at<float>(v, u) > 0) || !(depth.at<float>(v, u) > 0)) continue;
+      sum += std::pow(depth.at<float>(v, u) - gt.at<float>(v, u), 2);
+      ++n;
+    }
+  }
+  return n ? std::sqrt(sum / n) : 1e9;
+}
+
+InferenceWorker::PredictFunction Network() {
+  return [](int64_t id, const cv::Mat&, const cv::Mat&) { return Bases(id); };
+}
+
+TEST(DenseMapper, EveryKeyframeGetsItsDepthAndTheWindowImprovesOnTheFit) {
+  const Host host = MakeHost(12, 2);
+  std::map<int64_t, cv::Mat> finals;
+  std::map<int64_t, double> fit_rmse;
+  DenseMapper::Callbacks callbacks = Recording(&finals);
+  callbacks.on_final = [&](const FinalKeyframe& kf) {
+    finals[kf.id] = kf.depth.clone();
+    fit_rmse[kf.id] = DepthRmse(kf.bases->Depth(kf.w_fit), kf.id);
+  };
+  DenseMapper mapper(Options(), Sequence().Get(0).camera, kNetSize, Network(), callbacks);
+  for (const HostKeyframe& kf : host.keyframes) {
+    EXPECT_TRUE(mapper.AddKeyframe(kf)) << kf.id;
+    mapper.Process();
+  }
+  EXPECT_EQ(mapper.stats().keyframes, 12);
+  mapper.Process(/*block=*/true);
+  // Window 8: the first keyframes left it, were marginalized and are final already.
+  EXPECT_EQ(mapper.stats().marginalized, 4);
+  EXPECT_EQ(finals.size(), 4u);
+  const int64_t last = host.keyframes.back().id;
+  ASSERT_EQ(mapper.State(last), KeyframeState::kInWindow);
+  const auto current = mapper.Depth(last);
+  ASSERT_TRUE(current.has_value());
+  EXPECT_EQ(current->first.size(), kNetSize);
+  const SolveSummary gba = mapper.Finish(/*global_ba=*/true);
+  EXPECT_TRUE(gba.ok) << gba.message;
+  ASSERT_EQ(finals.size(), host.keyframes.size());
+  double fit = 0, final = 0;
+  for (const HostKeyframe& kf : host.keyframes) {
+    EXPECT_EQ(mapper.State(kf.id), KeyframeState::kFinal);
+    EXPECT_FALSE(mapper.Depth(kf.id).has_value());
+    ASSERT_EQ(finals.at(kf.id).size(), kNetSize);
+    EXPECT_GT(cv::countNonZero(finals.at(kf.id) > 0), kNetSize.area() / 2) << kf.id;
+    fit += fit_rmse.at(kf.id) / finals.size();
+    final += DepthRmse(finals.at(kf.id), kf.id) / finals.size();
+  }
+  EXPECT_LT(final, 0.1);
+  EXPECT_LT(final, fit) << "the window's optimization should improve on the single-frame fit";
+  EXPECT_EQ(mapper.stats().dense, 12);
+  EXPECT_EQ(mapper.stats().finalized, 12);
+  EXPECT_FALSE(mapper.ExtractMesh().empty());
+}
+
+TEST(DenseMapper, PosesTheHostUpdatesChangeTheFusedMesh) {
+  const Host host = MakeHost(6, 3);
+  const auto run = [&](bool move) {
+    DenseMapperOptions o = Options();
+    o.local_ba = false;
+    DenseMapper mapper(o, Sequence().Get(0).camera, kNetSize, Network());
+    for (const HostKeyframe& kf : host.keyframes) mapper.AddKeyframe(kf);
+    mapper.Process(/*block=*/true);
+    if (move) {
+      // The host's own bundle adjustment moved the last keyframe by 1 m.
+      const HostKeyframe& kf = host.keyframes.back();
+      mapper.SetPose(kf.id, Pose(kf.T_cam_world.rotation(), kf.T_cam_world.translation() + Eigen::Vector3d(1, 0, 0)));
+      EXPECT_NEAR((mapper.optimizer().keyframe(kf.id).T_cam_world.translation() - kf.T_cam_world.translation()).x(), 1, 1e-12);
+    }
+    mapper.Finish(/*global_ba=*/false);
+    return mapper.ExtractMesh();
+  };
+  const Mesh still = run(false), moved = run(true);
+  ASSERT_FALSE(still.empty());
+  ASSERT_FALSE(moved.empty());
+  Eigen::Vector3d lo = still.vertices.front(), hi = lo, lo2 = moved.vertices.front(), hi2 = lo2;
+  for (const auto& v : still.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  for (const auto& v : moved.vertices) lo2 = lo2.cwiseMin(v), hi2 = hi2.cwiseMax(v);
+  // The moved keyframe's surfaces land 1 m off, outside the room: the mesh's extent grows.
+  EXPECT_GT((hi2 - lo2).sum() - (hi - lo).sum(), 0.3) << (hi - lo).transpose() << " vs " << (hi2 - lo2).transpose();
+}
+
+TEST(DenseMapper, FactorsInTheHostsProblemMoveTheWeightsAsOurLba) {
+  const Host host = MakeHost(6, 2);
+  DenseMapperOptions o = Options();
+  o.local_ba = false;
+  o.optimizer.max_iterations = 50;
+  o.optimizer.function_tolerance = 1e-12;
+  const PinholeCamera camera = Sequence().Get(0).camera;
+  DenseMapper ours(o, camera, kNetSize, Network()), hosted(o, camera, kNetSize, Network());
+  for (const HostKeyframe& kf : host.keyframes) {
+    ours.AddKeyframe(kf);
+    hosted.AddKeyframe(kf);
+  }
+  ours.Process(true);
+  hosted.Process(true);
+  std::map<int64_t, Eigen::VectorXd> fitted;
+  for (const HostKeyframe& kf : host.keyframes) fitted[kf.id] = ours.optimizer().keyframe(kf.id).weights;
+  ASSERT_TRUE(ours.LocalBundleAdjust().ok);
+
+  // The host's problem: its own pose and point blocks, held constant as LBA holds them.
+  std::map<int64_t, std::array<double, kPoseSize>> poses;
+  std::map<int64_t, std::array<double, 3>> points;
+  for (const HostKeyframe& kf : host.keyframes) PoseToBlock(kf.T_cam_world, poses[kf.id].data());
+  for (const auto& [id, p] : host.points) points[id] = {p.position.x(), p.position.y(), p.position.z()};
+  const DenseMapper::PoseBlockOf pose = [&](int64_t id) { return poses.count(id) ? poses.at(id).data() : nullptr; };
+  const DenseMapper::PointBlockOf point = [&](int64_t id) { return points.count(id) ? points.at(id).data() : nullptr; };
+  ceres::Problem problem;
+  const int added = hosted.AddFactorsToProblem(&problem, pose, point);
+  EXPECT_GT(added, 6);
+  for (auto& [id, block] : poses) {
+    if (!problem.HasParameterBlock(block.data())) continue;
+    problem.SetManifold(block.data(), new PoseManifold);
+    problem.SetParameterBlockConstant(block.data());
+  }
+  for (auto& [id, block] : points) {
+    if (problem.HasParameterBlock(block.data())) problem.SetParameterBlockConstant(block.data());
+  }
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 50;
+  solver.function_tolerance = 1e-12;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+  hosted.ReadHostBlocks(pose, point);
+  double moved = 0;
+  for (const HostKeyframe& kf : host.keyframes) {
+    const Eigen::VectorXd& a = ours.optimizer().keyframe(kf.id).weights;
+    const Eigen::VectorXd& b = hosted.optimizer().keyframe(kf.id).weights;
+    moved = std::max(moved, (a - fitted.at(kf.id)).norm());
+    EXPECT_LT((a - b).norm(), 1e-3 * std::max(1.0, a.norm())) << "keyframe " << kf.id << ": ours " << a.transpose()
+                                                               << ", the host's " << b.transpose();
+  }
+  EXPECT_GT(moved, 1e-3) << "LBA should move the weights away from the single-frame fit";
+}
+
+TEST(DenseMapper, BadInputIsOneClearErrorAndChangesNothing) {
+  const Host host = MakeHost(3, 2);
+  const PinholeCamera camera = Sequence().Get(0).camera;
+  DenseMapper mapper(Options(), camera, kNetSize, Network());
+  ASSERT_TRUE(mapper.AddKeyframe(host.keyframes[1]));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(host.keyframes[1]); }, "keyframe 2: keyframe ids must increase (the previous one was 2)"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(host.keyframes[0]); }, "keyframe 0: keyframe ids must increase"));
+  HostKeyframe empty = host.keyframes[2];
+  empty.observations.clear();
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(empty); }, "keyframe 4: no map points observed"));
+  HostKeyframe small = host.keyframes[2];
+  cv::resize(small.image, small.image, cv::Size(100, 80));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(small); }, "keyframe 4: the image is 100x80, the camera 320x240"));
+  HostKeyframe nan = host.keyframes[2];
+  nan.observations[3].position.x() = std::nan("");
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(nan); }, "has a non-finite pixel or position"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.SetPose(77, Pose()); }, "SetPose: no keyframe 77"));
+  EXPECT_EQ(mapper.stats().keyframes, 1);
+  // The refused keyframe 4 can still come, whole.
+  ASSERT_TRUE(mapper.AddKeyframe(host.keyframes[2]));
+  EXPECT_TRUE(mapper.Finish(true).ok);
+  EXPECT_EQ(mapper.stats().finalized, 2);
+  // Few map points: no dense depth, counted, no error.
+  HostKeyframe few = MakeHost(4, 2).keyframes[3];
+  few.observations.resize(5);
+  DenseMapper other(Options(), camera, kNetSize, Network());
+  EXPECT_FALSE(other.AddKeyframe(few));
+  EXPECT_EQ(other.stats().skipped, 1);
+  EXPECT_EQ(other.State(few.id), KeyframeState::kSkipped);
+
+  // A model of another stride: its bases are not of the input's size.
+  DenseMapper wrong(Options(), camera, kNetSize, [](int64_t id, const cv::Mat&, const cv::Mat&) {
+    BasisDepth b = Bases(id);
+    for (cv::Mat& m : b.bases) cv::resize(m, m, cv::Size(80, 60));
+    cv::resize(b.confidence, b.confidence, cv::Size(80, 60));
+    return b;
+  });
+  ASSERT_TRUE(wrong.AddKeyframe(host.keyframes[0]));
+  EXPECT_TRUE(ThrowsErrorWith([&] { wrong.Process(true); }, "keyframe 0: the network returned 80x60 bases for a 160x120 input"));
+  EXPECT_EQ(wrong.stats().dense, 0);
+}
+
+}  // namespace
+}  // namespace bbc
