@@ -165,7 +165,7 @@ class SlamSession {
   SlamSummary WriteOutputs(const SolveSummary& gba, bool run_gba, const Timer& total);
   // The depth metrics per stage as Markdown; `rows` gets its cells (the report's main table).
   std::string DepthTable(Json* metrics, std::vector<std::vector<std::string>>* rows) const;
-  std::string TrajectoryAndMeshTables(Json* metrics, ReportData* report, const Mesh& mesh);
+  std::string TrajectoryAndMeshTables(Json* metrics, ReportData* report, Mesh mesh);
 
   const SlamRun& run_;
   const SlamOptions& options_;
@@ -416,7 +416,7 @@ std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::
 
 // APE (SE(3) alignment; Sim(3) in mono, where the scale is free) and the mesh metrics
 // (NICE-SLAM's protocol) in the ground truth's world, over what the keyframes saw.
-std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* report, const Mesh& mesh) {
+std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* report, Mesh mesh) {
   const bool with_scale = mono_;
   std::string table;
   std::vector<std::vector<std::string>> trajectory_rows = {{"trajectory", "poses", "APE RMSE (m)", "APE max (m)", "path (m)"}};
@@ -457,7 +457,7 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
   const PinholeCamera overview = camera_.Resized(640, 480);
   if (!run_.ground_truth_mesh.empty() && aligned && !mesh.empty()) {
     const Mesh gt_mesh = ReadMesh(run_.ground_truth_mesh);
-    const Mesh est = TransformMesh(mesh, alignment.R, alignment.t, alignment.scale);
+    const Mesh est = TransformMesh(std::move(mesh), alignment.R, alignment.t, alignment.scale);  // in place
     std::vector<const KeyframeTruth*> seen;
     for (const auto& [id, T_final] : finals_) {
       const KeyframeTruth& truth = truth_.at(id);
@@ -498,7 +498,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   const double min_conf = options_.optimizer.min_confidence;
   const DenseMapper::Stats& stats = mapper_->stats();
   const Timer mesh_timer;
-  const Mesh mesh = mapper_->ExtractMesh();
+  Mesh mesh = mapper_->ExtractMesh();
   if (!mesh.empty()) WriteMesh(dir_ + "/mesh.ply", mesh);
   Time("mesh extraction", mesh_timer.ElapsedSeconds());
 
@@ -542,7 +542,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
                             : std::string(options_.global_ba ? "skipped (gt-pose: the poses are the ground truth)" : "off");
   ReportData report;
   std::string table = DepthTable(&metrics, &report.table_rows);
-  table += TrajectoryAndMeshTables(&metrics, &report, mesh);
+  table += TrajectoryAndMeshTables(&metrics, &report, std::move(mesh));
 
   const double seconds = total.ElapsedSeconds();
   // Our stages first (tracking), then the mapper's, then ours after the sequence.

@@ -1,8 +1,13 @@
 #include "mesh/mesh.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/io/TriangleMeshIO.h>
 #include <open3d/utility/Logging.h>
@@ -77,23 +82,42 @@ void WriteMesh(const std::string& path, const Mesh& mesh) {
   if (!fs::is_directory(folder, ec)) {
     BBC_THROW() << path << ": cannot write: folder '" << folder.string() << "' does not exist";
   }
-  open3d::geometry::TriangleMesh o3d_mesh;
-  o3d_mesh.vertices_ = mesh.vertices;
-  o3d_mesh.triangles_ = mesh.triangles;
-  o3d_mesh.vertex_colors_ = mesh.colors;
+  // Binary little-endian PLY as Open3D writes it (double x y z, uchar red green blue, faces as
+  // a uchar-counted list of uint), written here from the mesh itself: Open3D's writer needs a
+  // copy of the mesh in its own type, a SLAM run's largest object at its end.
   const std::string temp = path + ".tmp.ply";
-  bool ok = false;
   {
-    QuietOpen3d quiet;
-    ok = open3d::io::WriteTriangleMeshToPLY(temp, o3d_mesh, /*write_ascii=*/false,
-                                            /*compressed=*/false, /*write_vertex_normals=*/false,
-                                            /*write_vertex_colors=*/!mesh.colors.empty(),
-                                            /*write_triangle_uvs=*/false,
-                                            /*print_progress=*/false);
-  }
-  if (!ok) {
-    fs::remove(temp, ec);
-    BBC_THROW() << path << ": cannot write the PLY";
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    const bool colors = !mesh.colors.empty();
+    out << "ply\nformat binary_little_endian 1.0\ncomment bbc\nelement vertex " << mesh.vertices.size()
+        << "\nproperty double x\nproperty double y\nproperty double z\n";
+    if (colors) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    out << "element face " << mesh.triangles.size() << "\nproperty list uchar uint vertex_indices\nend_header\n";
+    static_assert(sizeof(double) == 8 && sizeof(uint32_t) == 4, "PLY sizes");
+    std::vector<char> row;
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+      row.clear();
+      const double xyz[3] = {mesh.vertices[i].x(), mesh.vertices[i].y(), mesh.vertices[i].z()};
+      row.insert(row.end(), reinterpret_cast<const char*>(xyz), reinterpret_cast<const char*>(xyz) + sizeof(xyz));
+      if (colors) {
+        for (int k = 0; k < 3; ++k) {
+          row.push_back(static_cast<char>(static_cast<uint8_t>(std::lround(std::clamp(mesh.colors[i][k], 0.0, 1.0) * 255.0))));
+        }
+      }
+      out.write(row.data(), static_cast<std::streamsize>(row.size()));
+    }
+    for (const Eigen::Vector3i& t : mesh.triangles) {
+      char face[13];
+      face[0] = 3;
+      const uint32_t index[3] = {static_cast<uint32_t>(t[0]), static_cast<uint32_t>(t[1]), static_cast<uint32_t>(t[2])};
+      std::memcpy(face + 1, index, sizeof(index));
+      out.write(face, sizeof(face));
+    }
+    out.close();
+    if (!out) {
+      fs::remove(temp, ec);
+      BBC_THROW() << path << ": cannot write the PLY";
+    }
   }
   fs::rename(temp, target, ec);
   if (ec) {
@@ -102,9 +126,7 @@ void WriteMesh(const std::string& path, const Mesh& mesh) {
   }
 }
 
-Mesh TransformMesh(const Mesh& mesh, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
-                   double scale) {
-  Mesh out = mesh;
+Mesh TransformMesh(Mesh out, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double scale) {
   const Eigen::Matrix3d sR = scale * R;
   for (Eigen::Vector3d& v : out.vertices) v = sR * v + t;
   return out;

@@ -32,8 +32,8 @@ Mesh ReadMesh(const std::string& path);
 // rename). Throws bbc::Error naming the path, also for a mesh without triangles (ReadMesh
 // would refuse the file) or with out-of-range indices.
 void WriteMesh(const std::string& path, const Mesh& mesh);
-// The same mesh with every vertex mapped by x → scale · R x + t.
-Mesh TransformMesh(const Mesh& mesh, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double scale = 1.0);
+// The same mesh with every vertex mapped by x → scale · R x + t (pass an rvalue to map in place).
+Mesh TransformMesh(Mesh mesh, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double scale = 1.0);
 
 struct FusionOptions {
   // TSDF voxel side and truncation distance (at least one voxel), metres.
@@ -41,16 +41,16 @@ struct FusionOptions {
   double truncation = 0.08;
   // Depths beyond this (metres) are not integrated.
   double max_depth = 6.0;
-  // Voxels per side of the volume's blocks (Open3D's volume_unit_resolution). A block is
-  // allocated whole around every fused depth, at 48 bytes a voxel: 8 (its default is 16)
-  // keeps the same mesh at 0.8× the peak memory of a 200-frame run (BENCHMARKS.md).
+  // Voxels per side of the volume's blocks. A block is allocated whole where the truncation
+  // band of a fused depth passes, at 7 bytes a voxel.
   int block_voxels = 8;
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.fusion.<key> = value: must be …".
   std::string Validate() const;
 };
 
-// Open3D 0.16's ScalableTSDFVolume (colour RGB8).
+// Projective TSDF fusion with a weight per pixel, in blocks allocated where depths are fused;
+// the mesh by Open3D 0.16's marching cubes (mesh/tsdf_fusion.cc; docs/design.md, "Fusion").
 class TsdfFusion {
  public:
   // Throws bbc::Error with Validate()'s message.
@@ -59,12 +59,16 @@ class TsdfFusion {
   TsdfFusion(const TsdfFusion&) = delete;
   TsdfFusion& operator=(const TsdfFusion&) = delete;
   // image: CV_8UC3 (BGR) or CV_8UC1 of the depth's size; depth: CV_32F metres, 0 or NaN =
-  // none (such pixels are skipped). Throws bbc::Error on mismatched sizes or types.
+  // none (such pixels are skipped); weight: CV_32F of the depth's size, each pixel's weight in
+  // the running averages (≤ 0 = skipped; empty: 1 everywhere). Throws bbc::Error on mismatched
+  // sizes or types.
   void Integrate(const cv::Mat& image, const cv::Mat& depth, const PinholeCamera& camera,
-                 const Pose& T_cam_world);
+                 const Pose& T_cam_world, const cv::Mat& weight = cv::Mat());
   // Marching cubes of the volume (empty when nothing was integrated).
   Mesh ExtractMesh() const;
   int integrated() const { return integrated_; }
+  // Memory of the voxels so far.
+  size_t bytes() const;
 
  private:
   struct Volume;

@@ -290,6 +290,37 @@ TEST(TsdfFusionTest, PlaneFromThreeViews) {
   EXPECT_TRUE(near_fusion.ExtractMesh().empty());
 }
 
+// Each pixel's weight is its share of the running average: planes at 1.46 m (weight 1) and
+// 1.50 m (weight 3), within the truncation of each other, meet at 1.49 m; pixels of weight 0
+// are not fused; the volume keeps 7 bytes a voxel and the mesh is welded (each vertex shared
+// by the triangles around it).
+TEST(TsdfFusionTest, PixelWeightsAverageTheSurfacesAndZeroWeightIsNotFused) {
+  FusionOptions options;
+  options.voxel_size = 0.02;
+  options.truncation = 0.08;
+  TsdfFusion fusion(options);
+  const cv::Mat image(kCamera.height(), kCamera.width(), CV_8UC3, cv::Scalar(90, 90, 90));
+  cv::Mat weight(kCamera.height(), kCamera.width(), CV_32F, cv::Scalar(1.0f));
+  weight.colRange(0, kCamera.width() / 2).setTo(0.0f);  // the left half never fused
+  fusion.Integrate(image, PlaneDepth(kCamera, Pose(), 1.46), kCamera, Pose(), weight);
+  fusion.Integrate(image, PlaneDepth(kCamera, Pose(), 1.50), kCamera, Pose(), weight * 3);
+  const Mesh mesh = fusion.ExtractMesh();
+  ASSERT_FALSE(mesh.empty());
+  double mean_z = 0, x_min = 1e9;
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    mean_z += v.z() / mesh.vertices.size();
+    x_min = std::min(x_min, v.x());
+  }
+  EXPECT_NEAR(mean_z, 1.49, 0.004);
+  EXPECT_GT(x_min, -0.05) << "pixels of weight 0 were fused";
+  const size_t voxels = fusion.bytes() / 7;
+  EXPECT_EQ(fusion.bytes(), 7 * voxels);
+  EXPECT_EQ(voxels % (8 * 8 * 8), 0u);  // whole blocks
+  EXPECT_LT(mesh.vertices.size(), mesh.triangles.size()) << "a welded grid has about twice as many triangles as vertices";
+  EXPECT_TRUE(ThrowsErrorWith([&] { fusion.Integrate(image, PlaneDepth(kCamera, Pose(), 1.5), kCamera, Pose(), cv::Mat(3, 3, CV_32F)); },
+                              "the weight must be a CV_32F image of the depth's size"));
+}
+
 TEST(TsdfFusionTest, GreyImageAndEmptyVolume) {
   TsdfFusion fusion(FusionOptions{});
   EXPECT_EQ(fusion.integrated(), 0);
