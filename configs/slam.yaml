@@ -60,15 +60,16 @@ slam:
     level_threshold_factor: 0.75
     border: 4
     min_confidence: 0.5     # samples need at least this confidence
-  # TSDF fusion of the final depths (Open3D ScalableTSDFVolume).
+  # TSDF fusion of the final depths (mesh/tsdf_fusion.cc: 7 bytes a voxel; marching cubes on Open3D's tables).
   fusion:
     voxel_size: 0.02        # m
     truncation: 0.08        # m
     max_depth: 6.0          # depths beyond are not fused, m
-    block_voxels: 8         # voxels per block side (Open3D's 16 costs 1.25x the memory for the same mesh)
+    block_voxels: 8         # voxels per block side (4, 8, 16 or 32)
   min_sparse_points: 16     # keyframes with fewer map-point depths get no dense depth
   global_ba: true           # GBA (poses, weights, map points) at the end (not in gt-pose)
   inference_queue: 4        # keyframes that may wait for the network (a full queue blocks the tracker)
+  local_ba: true            # our LBA after each keyframe's fit (a host SLAM may put the factors in its own BA instead)
   max_frames: 0             # frames read (0 = all)
   report_keyframes: 6       # keyframes in the report's strip
   mesh_threshold: 0.05      # mesh F-score threshold, m (NICE-SLAM: 5 cm)
