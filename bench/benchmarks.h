@@ -88,9 +88,14 @@ struct RuntimeBenchmarkOptions {
   std::vector<std::pair<int, int>> sizes = {{228, 304}, {480, 640}};
   int repeats = 3;
   std::string scratch = "out/bench/runtime_scratch";
+  // The ONNX Runtime peer (bench/peer/ort_peer.sh, npm's onnxruntime-node in a temporary
+  // folder), timed on the same exports after our rows ("" = none).
+  std::string peer = "bench/peer/ort_peer.sh";
 };
-// Latency of eager LibTorch, TorchScript (runtime) and OpenCV DNN (runtime, ONNX) per config
-// and size; GFLOP/s against the reference convolution measured in the same run; peak memory.
+// Latency of eager LibTorch, TorchScript (runtime), OpenCV DNN and XNNPACK (runtime, ONNX)
+// per config and size, and of the ONNX Runtime peer on the same exports; GFLOP/s against the
+// reference convolution measured in the same run; peak memory; each engine's latency × the
+// peer's ("vs_onnxruntime").
 Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options);
 
 // `bbc bench optimizer`: speed of the depth-weight optimizer (slam/optimizer.h) on one

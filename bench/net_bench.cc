@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "common/check.h"
 #include "common/config.h"
+#include "common/file_util.h"
+#include "common/json_io.h"
 #include "common/process.h"
 #include "common/progress.h"
 #include "common/timer.h"
@@ -111,7 +114,7 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
   Json result;
   result["reference"] = ReferenceConvolution(options.repeats);
   Json rows = Json::array();
-  ProgressBar progress("bench runtime", static_cast<int64_t>(options.configs.size() * options.sizes.size() * 3), "runs");
+  ProgressBar progress("bench runtime", static_cast<int64_t>(options.configs.size() * options.sizes.size() * 4), "runs");
   for (const std::string& path : options.configs) {
     ProjectConfig config;
     LoadOptions(path, {}, config);
@@ -119,6 +122,8 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
     net->eval();
     const std::string dir = options.scratch + "/" + std::filesystem::path(path).stem().string();
     ExportModel(net, OptionsToYaml(config), "both", dir);
+    // For the peer, which pads its inputs to the stride as Predictor::Predict does.
+    WriteFileAtomic(dir + "/stride", std::to_string(Predictor::Open(dir + "/model.onnx")->info().stride));
     for (const auto& [height, width] : options.sizes) {
       cv::Mat gray(height, width, CV_8UC1), sparse(height, width, CV_32FC1, cv::Scalar(0));
       cv::randu(gray, 0, 255);
@@ -135,7 +140,11 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
       }
       // The machine is shared: the reference is measured again next to every row.
       const double local_reference = ReferenceConvolution(options.repeats)["gflops_per_s"].get<double>();
-      for (const std::string backend : {"eager", "torchscript", "opencv_dnn"}) {
+      std::vector<std::string> backends = {"eager", "torchscript", "opencv_dnn"};
+#ifdef BBC_HAVE_XNNPACK
+      backends.push_back("xnnpack");
+#endif
+      for (const std::string& backend : backends) {
         ResetPeakRss();
         const double rss_before = PeakRssMiB();
         double ms = 0;
@@ -143,7 +152,8 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
           torch::NoGradGuard no_grad;
           ms = TimeMs(options.repeats, [&] { net->forward(g, d); });
         } else {
-          auto predictor = Predictor::Open(dir + (backend == "torchscript" ? "/model.pt" : "/model.onnx"));
+          auto predictor = Predictor::Open(dir + (backend == "torchscript" ? "/model.pt" : "/model.onnx"),
+                                           backend == "xnnpack" ? "xnnpack" : backend == "opencv_dnn" ? "opencv-dnn" : "auto");
           ms = TimeMs(options.repeats, [&] { predictor->Predict(gray, sparse); });
         }
         const double gflops = flops / 1e9 / (ms / 1e3);
@@ -163,6 +173,36 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
     }
   }
   progress.Finish();
+  // The peer, on the same exports and threads, after our rows (it runs in its own process).
+  if (!options.peer.empty() && std::filesystem::exists(options.peer)) {
+    const std::string out = options.scratch + "/onnxruntime.json";
+    std::vector<std::string> args = {"/bin/bash", options.peer, out, options.scratch, std::to_string(cv::getNumThreads()),
+                                     std::to_string(options.repeats)};
+    for (const auto& [height, width] : options.sizes) args.push_back(std::to_string(height) + "x" + std::to_string(width));
+    int code = -1;
+    try {
+      code = RunProcess(args);
+    } catch (const Error&) {
+    }
+    if (code != 0 || !std::filesystem::exists(out)) {
+      result["onnxruntime"] = {{"skipped", "the peer script failed"}};
+    } else {
+      const Json peer = ReadJsonFile(out);
+      result["onnxruntime"] = peer;
+      if (peer.is_array()) {
+        for (const Json& p : peer) {
+          const std::string config = p.at("config").get<std::string>();
+          for (Json& row : rows) {
+            if (std::filesystem::path(row["config"].get<std::string>()).stem().string() != config ||
+                row["height"] != p.at("height") || row["width"] != p.at("width")) {
+              continue;
+            }
+            row["vs_onnxruntime"] = row["latency_ms"].get<double>() / p.at("latency_ms").get<double>();
+          }
+        }
+      }
+    }
+  }
   result["rows"] = rows;
   return result;
 }

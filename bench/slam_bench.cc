@@ -53,6 +53,9 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     }
     SlamOptions options = base;
     options.max_frames = frames;
+    // The paper model: keyframes queue for the network (up to 64) and the tracker goes on; the
+    // fit and LBA of a keyframe lag behind (issue 25's "tracker never waits").
+    if (name == "paper") options.inference_queue = 64;
     SlamRun run = NetworkRun(model_dir + "/model.onnx", size);
     run.sequence = sequence.get();
     run.out = o.scratch + "/run_" + name;
@@ -73,6 +76,11 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
       row["seconds_per_reference"][stage] = seconds.get<double>() * 1e3 / reference_ms;
     }
     row["keyframes"] = summary.keyframes;
+    row["inference_queue"] = options.inference_queue;
+    // Dense keyframes per second of the whole run, and how often the tracker waited for a full queue.
+    row["keyframes_per_second"] = summary.metrics.at("dense_keyframes").get<double>() / total;
+    row["inference_queue_full"] = summary.metrics.at("inference_queue_full");
+    row["engine"] = run.model_name;
     row["peak_rss_mib"] = PeakRssMiB();
     row["rss_mib"] = summary.metrics.at("rss_mib");
     result[name] = row;

@@ -22,8 +22,8 @@ struct SlamConfig {
 // The network side of a run: the model on the worker thread, at its training scale (the
 // base resize of the config it carries, as training and evaluation apply it) for images of
 // `image_size`.
-SlamRun NetworkRun(const std::string& model, cv::Size image_size) {
-  std::shared_ptr<Predictor> predictor(Predictor::Open(model));
+SlamRun NetworkRun(const std::string& model, cv::Size image_size, const std::string& engine) {
+  std::shared_ptr<Predictor> predictor(Predictor::Open(model, engine));
   cv::Size size = image_size;
   const auto it = predictor->info().metadata.find("bbc.config");
   if (it != predictor->info().metadata.end()) {
@@ -41,7 +41,7 @@ SlamRun NetworkRun(const std::string& model, cv::Size image_size) {
     return predictor->Predict(gray, sparse);
   };
   run.network_size = size;
-  run.model_name = model;
+  run.model_name = model + " (" + predictor->info().engine + ")";
   return run;
 }
 

@@ -19,7 +19,8 @@ SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::stri
 
 // The network side of a run: the exported model (ONNX or TorchScript) on the worker thread,
 // at its training scale — the base resize of the `augment` section of the config it carries,
-// as training and evaluation apply it — for images of `image_size`.
-SlamRun NetworkRun(const std::string& model, cv::Size image_size);
+// as training and evaluation apply it — for images of `image_size`, on the runtime's
+// `engine` (Predictor::Open).
+SlamRun NetworkRun(const std::string& model, cv::Size image_size, const std::string& engine = "auto");
 
 }  // namespace bbc

@@ -11,6 +11,23 @@ bbc_add_library(NAME bbc_runtime
   PRIVATE_DEPS opencv_dnn opencv_imgproc onnx nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)
 target_link_libraries(bbc_runtime PUBLIC Threads::Threads)
+# The XNNPACK engine (Debian's libxnnpack-dev and libpthreadpool-dev): the default for ONNX
+# exports when found; without it the runtime uses OpenCV DNN alone.
+find_library(XNNPACK_LIBRARY XNNPACK)
+find_library(PTHREADPOOL_LIBRARY NAMES pthreadpool libpthreadpool.so.0)
+find_path(XNNPACK_INCLUDE_DIR xnnpack.h)
+find_path(PTHREADPOOL_INCLUDE_DIR pthreadpool.h)
+if(XNNPACK_LIBRARY AND PTHREADPOOL_LIBRARY AND XNNPACK_INCLUDE_DIR AND PTHREADPOOL_INCLUDE_DIR)
+  target_sources(bbc_runtime PRIVATE xnnpack_backend.cc)
+  target_compile_definitions(bbc_runtime PRIVATE BBC_HAVE_XNNPACK)
+  target_include_directories(bbc_runtime PRIVATE ${XNNPACK_INCLUDE_DIR} ${PTHREADPOOL_INCLUDE_DIR})
+  target_link_libraries(bbc_runtime PRIVATE ${XNNPACK_LIBRARY} ${PTHREADPOOL_LIBRARY})
+  set(BBC_HAVE_XNNPACK ON CACHE INTERNAL "the runtime has its XNNPACK engine")
+  message(STATUS "BBCNet::runtime: XNNPACK engine (${XNNPACK_LIBRARY})")
+else()
+  set(BBC_HAVE_XNNPACK OFF CACHE INTERNAL "the runtime has its XNNPACK engine")
+  message(STATUS "BBCNet::runtime: no XNNPACK (libxnnpack-dev, libpthreadpool-dev): OpenCV DNN only")
+endif()
 if(BBC_RUNTIME_TORCHSCRIPT)
   bbc_add_library(NAME bbc_runtime_torchscript
     SRCS torchscript_backend.cc

@@ -15,3 +15,15 @@ namespace bbc {
 void FillModelInfo(ModelInfo* info);
 
 }  // namespace bbc
+
+namespace onnx {
+class ModelProto;
+}
+
+namespace bbc {
+
+// The XNNPACK engine for a parsed, checked export (runtime/xnnpack_backend.cc, built with
+// BBC_HAVE_XNNPACK); throws bbc::Error naming the node it does not run.
+std::unique_ptr<Predictor> OpenXnnpack(const ModelInfo& info, const onnx::ModelProto& model);
+
+}  // namespace bbc

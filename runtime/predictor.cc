@@ -98,21 +98,30 @@ void CheckTensorSizes(const onnx::GraphProto& graph, const std::string& path, in
   }
 }
 
+// The export's protobuf, checked (the ONNX checker, every tensor's size), and its bbc.*
+// metadata as ModelInfo.
+ModelInfo ParseOnnx(const std::string& path, const std::string& bytes, onnx::ModelProto* model) {
+  ModelInfo info;
+  info.backend = "onnx";
+  info.path = path;
+  if (!model->ParseFromString(bytes)) throw Error(path + ": not a valid ONNX file (corrupt or truncated protobuf)");
+  for (const auto& p : model->metadata_props()) info.metadata[p.key()] = p.value();
+  FillModelInfo(&info);
+  try {
+    onnx::checker::check_model(*model);
+  } catch (const std::exception& e) {
+    throw Error(path + ": the ONNX checker rejects the model (corrupt or truncated?): " + e.what());
+  }
+  CheckTensorSizes(model->graph(), path);
+  return info;
+}
+
 class OnnxPredictor : public Predictor {
  public:
-  OnnxPredictor(const std::string& path, const std::string& bytes) {
-    info_.backend = "onnx";
-    info_.path = path;
-    onnx::ModelProto model;
-    if (!model.ParseFromString(bytes)) throw Error(path + ": not a valid ONNX file (corrupt or truncated protobuf)");
-    for (const auto& p : model.metadata_props()) info_.metadata[p.key()] = p.value();
-    FillModelInfo(&info_);
-    try {
-      onnx::checker::check_model(model);
-    } catch (const std::exception& e) {
-      throw Error(path + ": the ONNX checker rejects the model (corrupt or truncated?): " + e.what());
-    }
-    CheckTensorSizes(model.graph(), path);
+  OnnxPredictor(const ModelInfo& info, const std::string& bytes) {
+    info_ = info;
+    info_.engine = "opencv-dnn";
+    const std::string& path = info_.path;
     try {
       net_ = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
     } catch (const cv::Exception& e) {
@@ -172,7 +181,10 @@ std::atomic<Predictor::TorchScriptOpener> torchscript_opener{nullptr};
 
 void Predictor::SetTorchScriptOpener(TorchScriptOpener opener) { torchscript_opener = opener; }
 
-std::unique_ptr<Predictor> Predictor::Open(const std::string& path) {
+std::unique_ptr<Predictor> Predictor::Open(const std::string& path, const std::string& engine) {
+  if (engine != "auto" && engine != "opencv-dnn" && engine != "xnnpack") {
+    throw Error("engine = \"" + engine + "\": must be auto, opencv-dnn or xnnpack");
+  }
   const std::string bytes = ReadFile(path);
   if (bytes.empty()) throw Error(path + ": empty model file");
   if (bytes.compare(0, 4, "PK\x03\x04") == 0) {
@@ -180,7 +192,20 @@ std::unique_ptr<Predictor> Predictor::Open(const std::string& path) {
     throw Error(path + ": a TorchScript model (model.pt), and this program opens ONNX models only (it does not link "
                 "LibTorch); give the export's model.onnx");
   }
-  return std::make_unique<OnnxPredictor>(path, bytes);
+  onnx::ModelProto model;
+  const ModelInfo info = ParseOnnx(path, bytes, &model);
+#ifdef BBC_HAVE_XNNPACK
+  if (engine != "opencv-dnn") {
+    try {
+      return OpenXnnpack(info, model);
+    } catch (const Error&) {
+      if (engine == "xnnpack") throw;  // "auto": a graph it does not run goes to OpenCV DNN
+    }
+  }
+#else
+  if (engine == "xnnpack") throw Error(path + ": this build has no XNNPACK engine (built without libxnnpack-dev)");
+#endif
+  return std::make_unique<OnnxPredictor>(info, bytes);
 }
 
 BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {

@@ -1,7 +1,7 @@
 #pragma once
 
-// Runs an exported BBC-Net (model.onnx through OpenCV DNN, or model.pt through LibTorch's
-// TorchScript when built with BBC_RUNTIME_TORCHSCRIPT) without any LibTorch header.
+// Runs an exported BBC-Net (model.onnx through XNNPACK or OpenCV DNN, or model.pt through
+// LibTorch's TorchScript when built with BBC_RUNTIME_TORCHSCRIPT) without any LibTorch header.
 
 #include <map>
 #include <memory>
@@ -12,8 +12,10 @@
 namespace bbc {
 
 struct ModelInfo {
-  // "onnx" or "torchscript".
+  // The file's kind: "onnx" or "torchscript".
   std::string backend;
+  // What runs it: "xnnpack" or "opencv-dnn" (ONNX), "libtorch" (TorchScript).
+  std::string engine;
   std::string path;
   int num_bases = 0;
   // Input sizes are padded to a multiple of this inside Predict.
@@ -36,7 +38,9 @@ class Predictor {
   // corrupt, not a BBC-Net export, or needs a backend this build lacks.
   // TorchScript needs LibTorch, which BBCNet::runtime does not link: a program opens model.pt
   // only after BBCNet::runtime_torchscript's EnableTorchScriptModels() (runtime/torchscript.h).
-  static std::unique_ptr<Predictor> Open(const std::string& path);
+  // `engine` for ONNX: "auto" (XNNPACK when this build has it and the graph is one it runs,
+  // else OpenCV DNN), "xnnpack" or "opencv-dnn" (docs/design.md, "Export and runtime").
+  static std::unique_ptr<Predictor> Open(const std::string& path, const std::string& engine = "auto");
   // What Open() calls for a TorchScript file (nullptr: none, an error naming the file).
   using TorchScriptOpener = std::unique_ptr<Predictor> (*)(const std::string& path);
   static void SetTorchScriptOpener(TorchScriptOpener opener);

@@ -19,6 +19,7 @@ class TorchScriptPredictor : public Predictor {
  public:
   explicit TorchScriptPredictor(const std::string& path) {
     info_.backend = "torchscript";
+    info_.engine = "libtorch";
     info_.path = path;
     torch::jit::ExtraFilesMap extra{{"bbc_metadata.json", ""}};
     // LibTorch does not check the archive's CRCs and can crash on corrupt contents (common/zip_check.h).

@@ -505,9 +505,10 @@ void AddBenchOptimizerCommand(CLI::App& bench, std::function<void()>& run) {
 void AddBenchRuntimeCommand(CLI::App& bench, std::function<void()>& run) {
   auto o = std::make_shared<BenchCommand<RuntimeBenchmarkOptions>>();
   o->options.configs = {"configs/bbcnet_nyu.yaml", "configs/tiny.yaml"};
-  CLI::App* cmd = bench.add_subcommand("runtime", "Exported-model latency: eager, TorchScript, OpenCV DNN");
+  CLI::App* cmd = bench.add_subcommand("runtime", "Exported-model latency: eager, TorchScript, OpenCV DNN, XNNPACK");
   cmd->add_option("--configs", o->options.configs, "Configs to measure")->capture_default_str();
   cmd->add_option("--repeats", o->options.repeats, "Timed repetitions")->capture_default_str()->check(Positive());
+  cmd->add_option("--peer", o->options.peer, "ONNX Runtime peer script (\"\" = none)")->capture_default_str();
   AddBench("runtime", run, o, cmd, RunRuntimeBenchmark, PrintJson);
 }
 

@@ -26,7 +26,7 @@ void RunInfer(const InferOptions& o) {
     BBC_THROW() << "bbc infer: give exactly one of --sparse and --depth";
   CheckOutputApartFromInputs("--out", o.out, {{"--model", o.model}, {"--image", o.image}, {"--sparse", o.sparse_txt},
                                               {"--depth", o.depth_png}});
-  auto predictor = Predictor::Open(o.model);
+  auto predictor = Predictor::Open(o.model, o.engine);
   cv::Mat gray = ReadImage(o.image, cv::IMREAD_GRAYSCALE);
   std::vector<SparseDepthPoint> points;
   cv::Mat depth_gt;
@@ -52,6 +52,7 @@ void RunInfer(const InferOptions& o) {
 
   Json result = {{"model", o.model},
                  {"backend", predictor->info().backend},
+                 {"engine", predictor->info().engine},
                  {"image", o.image},
                  {"width", gray.cols},
                  {"height", gray.rows},
@@ -93,6 +94,9 @@ void AddInferCommand(CLI::App& app, std::function<void()>& run) {
   InferOptions& infer = o->infer;
   CLI::App* cmd = app.add_subcommand("infer", "Run an exported model on one image (runtime, no LibTorch)");
   cmd->add_option("--model", infer.model, "model.onnx or model.pt")->required();
+  cmd->add_option("--engine", infer.engine, "Engine for model.onnx: auto (XNNPACK, else OpenCV DNN), xnnpack or opencv-dnn")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "xnnpack", "opencv-dnn"}));
   cmd->add_option("--image", infer.image, "PNG or JPEG image (converted to grey)")->required();
   cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");
   cmd->add_option("--depth", infer.depth_png, "Depth PNG to sample sparse points from (and to score against)");

@@ -16,6 +16,8 @@ namespace bbc {
 
 struct InferOptions {
   std::string model, image, out;
+  // The runtime's engine for ONNX models: auto, xnnpack or opencv-dnn (Predictor::Open).
+  std::string engine = "auto";
   // Sparse points: a text file of "u v depth" lines ('#' comments) …
   std::string sparse_txt;
   // … or sampled from a depth PNG with the sparse protocol (depth = value / depth_scale).

@@ -18,6 +18,8 @@ struct SlamCommandOptions {
   // A dataset kind of data/dataset.h that holds a sequence.
   std::string format = "tum";
   std::string model;
+  // The runtime's engine for ONNX models: auto, xnnpack or opencv-dnn (Predictor::Open).
+  std::string engine = "auto";
   // rgbd, gt-pose or mono (sets slam.frontend.mode).
   std::string mode;
   // YAML with fx, fy, cx, cy, width, height (formats without intrinsics).

@@ -2,6 +2,8 @@
 // the eager forward; metadata round trip; bad model files and inputs give clear errors.
 
 #include <gtest/gtest.h>
+
+#include <map>
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -106,9 +108,18 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
   BBCNet net = MakeNet(config.net, 3);
   const std::string dir = FreshDir("export_" + c.label, false);
   ExportModel(net, OptionsToYaml(config), "both", dir);
-  for (const std::string file : {"model.onnx", "model.pt"}) {
-    auto predictor = Predictor::Open(dir + "/" + file);
+  // model.onnx through each engine of the runtime (XNNPACK, OpenCV DNN), model.pt.
+  std::vector<std::pair<std::string, std::string>> runs = {{"model.onnx", "opencv-dnn"}, {"model.pt", "auto"}};
+#ifdef BBC_HAVE_XNNPACK
+  runs.push_back({"model.onnx", "xnnpack"});
+#endif
+  std::map<std::string, std::vector<BasisDepth>> outputs;
+  for (const auto& [file, engine] : runs) {
+    auto predictor = Predictor::Open(dir + "/" + file, engine);
     EXPECT_EQ(predictor->info().backend, file == "model.onnx" ? "onnx" : "torchscript");
+    if (engine != "auto") {
+      EXPECT_EQ(predictor->info().engine, engine);
+    }
     for (const cv::Size& size : c.sizes) {
       const cv::Mat gray = TestImage(size.height, size.width), sparse = TestSparse(size.height, size.width);
       BBCNetOutput want;
@@ -121,10 +132,27 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
       ASSERT_EQ(got.size(), size);
       ASSERT_EQ(got.has_confidence(), config.net.confidence_head);
       const double error = RelativeError(got, want);
-      std::cout << c.label << " " << file << " " << size << " relative error " << error << "\n";
+      std::cout << c.label << " " << file << " (" << predictor->info().engine << ") " << size << " relative error " << error << "\n";
       EXPECT_LT(error, 1e-4) << c.label << " " << file << " at " << size;
+      outputs[engine].push_back(got);
     }
   }
+#ifdef BBC_HAVE_XNNPACK
+  // The XNNPACK engine equals OpenCV DNN's output within 1e-4 relative (issue 25).
+  for (size_t k = 0; k < outputs["xnnpack"].size(); ++k) {
+    const BasisDepth &x = outputs["xnnpack"][k], &o = outputs["opencv-dnn"][k];
+    double diff = 0, ref = 0;
+    for (int i = 0; i < x.num_bases(); ++i) {
+      diff = std::max(diff, cv::norm(x.bases[i], o.bases[i], cv::NORM_INF));
+      ref = std::max(ref, cv::norm(o.bases[i], cv::NORM_INF));
+    }
+    if (o.has_confidence()) {
+      diff = std::max(diff, cv::norm(x.confidence, o.confidence, cv::NORM_INF));
+      ref = std::max(ref, cv::norm(o.confidence, cv::NORM_INF));
+    }
+    EXPECT_LT(diff / std::max(ref, 1e-12), 1e-4) << c.label << " size " << k << ": XNNPACK against OpenCV DNN";
+  }
+#endif
 }
 
 INSTANTIATE_TEST_SUITE_P(Networks, ExportEquality,
