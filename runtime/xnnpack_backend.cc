@@ -53,6 +53,10 @@ struct Value {
   bool constant = false;
 };
 
+// The pool's workers sleep after every operator instead of spinning: the network shares the
+// cores with the SLAM tracker (BENCHMARKS.md, "SLAM pipeline").
+constexpr uint32_t kFlags = XNN_FLAG_YIELD_WORKERS;
+
 enum class Kind { kConv, kRelu, kAdd, kMul, kConcat, kResize, kSoftplus };
 
 struct Step {
@@ -132,7 +136,7 @@ class XnnpackPredictor : public Predictor {
         }
         xnn_operator_t op = nullptr;
         Ok(xnn_create_convolution2d_nhwc_f32(pad, pad, pad, pad, kernel, kernel, stride, stride, 1, 1, 1, in, out, in, out, ohwi.data(),
-                                             bias.data(), relu ? 0.f : -INFINITY, INFINITY, 0, &op),
+                                             bias.data(), relu ? 0.f : -INFINITY, INFINITY, kFlags, &op),
            where);
         s.kind = Kind::kConv;
         s.op.reset(op);
@@ -152,8 +156,8 @@ class XnnpackPredictor : public Predictor {
           renamed[g.node(k + 1).output(0)] = s.output;
           ++k;
         }
-        if (type == "Add") Ok(xnn_create_add_nd_f32(relu ? 0.f : -INFINITY, INFINITY, 0, &op), where);
-        else Ok(xnn_create_multiply_nd_f32(-INFINITY, INFINITY, 0, &op), where);
+        if (type == "Add") Ok(xnn_create_add_nd_f32(relu ? 0.f : -INFINITY, INFINITY, kFlags, &op), where);
+        else Ok(xnn_create_multiply_nd_f32(-INFINITY, INFINITY, kFlags, &op), where);
         s.kind = type == "Add" ? Kind::kAdd : Kind::kMul;
         s.op.reset(op);
       } else if (type == "Concat") {
@@ -292,7 +296,7 @@ class XnnpackPredictor : public Predictor {
           auto& op = resize_[a.c];
           if (!op) {
             xnn_operator_t created = nullptr;
-            Ok(xnn_create_resize_bilinear2d_nhwc_f32(a.c, a.c, a.c, 0, &created), "resize");
+            Ok(xnn_create_resize_bilinear2d_nhwc_f32(a.c, a.c, a.c, kFlags, &created), "resize");
             op.reset(created);
           }
           Ok(xnn_setup_resize_bilinear2d_nhwc_f32(op.get(), 1, a.h, a.w, r.h, r.w, a.data.data(), r.data.data(), pool), "resize setup");

@@ -21,9 +21,9 @@
 
 #include "common/check.h"
 #include "data/dataset.h"
-#include "data/synth_dataset.h"
 #include "slam/pose_manifold.h"
 #include "synth/gt_bases.h"
+#include "tests/mapping/synthetic_sequence.h"
 #include "tests/test_support.h"
 
 namespace bbc {
@@ -37,19 +37,9 @@ const cv::Size kNetSize(160, 120);
 // One synthetic TUM sequence (320×240, 30 frames), written once for the suite.
 const Dataset& Sequence() {
   static const std::unique_ptr<Dataset> sequence = [] {
-    const std::string root = (fs::temp_directory_path() / "bbc_dense_mapper_test").string();
-    fs::remove_all(root);
-    synth::SynthOptions o;
-    o.scenes = 1;
-    o.frames = 30;
-    o.format_scale = 0.5;
-    o.val_every = 0;
-    synth::WriteSynthFormat("tum", o, root + "/tum", true);
     DatasetOptions d;
     d.kind = "tum";
-    for (const auto& e : fs::directory_iterator(root + "/tum")) {
-      if (e.is_directory()) d.path = e.path().string();
-    }
+    d.path = testing_support::WriteSyntheticTumSequence("bbc_dense_mapper_test", 30);
     return OpenDataset(d);
   }();
   return *sequence;

@@ -22,6 +22,7 @@
 #include "common/pose.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
+#include "tests/mapping/synthetic_sequence.h"
 #include "tests/test_support.h"
 
 namespace bbc {
@@ -43,17 +44,7 @@ std::string TempDir(const std::string& name) {
 // One synthetic TUM sequence (320×240, 45 frames; the network side runs at 160×120), written
 // once for the whole suite.
 const std::string& SequenceDir() {
-  static const std::string dir = [] {
-    const std::string root = TempDir("sequence");
-    synth::SynthOptions o;
-    o.scenes = 1;
-    o.frames = 45;
-    o.format_scale = 0.5;
-    o.val_every = 0;
-    synth::WriteSynthFormat("tum", o, root + "/tum", true);
-    for (const auto& e : fs::directory_iterator(root + "/tum")) return e.path().string();
-    return std::string();
-  }();
+  static const std::string dir = testing_support::WriteSyntheticTumSequence("bbc_pipeline_test_sequence", 45);
   return dir;
 }
 

@@ -207,6 +207,13 @@ TEST(InferenceWorker, BoundedQueueDuplicateIdsAndShutdown) {
 
 // The sparse point text of `bbc infer --sparse` (runtime/sparse_text.h; fuzzed by
 // fuzz_sparse_text, docs/reliability.md).
+// The engine is checked before the file is read (the file here does not exist).
+TEST(Predictor, UnknownEngineIsOneError) {
+  EXPECT_TRUE(ThrowsErrorWith([] { Predictor::Open("/nonexistent/model.onnx", "cuda"); },
+                              "engine = \"cuda\": must be auto, opencv-dnn or xnnpack"));
+  EXPECT_TRUE(ThrowsErrorWith([] { Predictor::Open("/nonexistent/model.onnx", "xnnpack"); }, "/nonexistent/model.onnx"));
+}
+
 TEST(SparseText, ReadsPointsAndNamesTheBadLine) {
   const auto points = ParseSparseText("# u v depth\n10 20 1.5\n\n  30.5 40.25 2.75 # note\r\n", "p.txt");
   ASSERT_EQ(points.size(), 2u);
