@@ -332,10 +332,18 @@ void DenseMapper::Finalize(Record& r) {
   f.w_final = r.w_final;
   f.T_final = r.T_final;
   f.confident = b.ConfidenceMask(options_.optimizer.min_confidence);
-  f.depth = cv::max(b.Depth(r.w_final), 0);
+  const cv::Mat depth = cv::max(b.Depth(r.w_final), 0);
+  f.depth = depth.clone();
   f.depth.setTo(0, f.confident == 0);
   Timer t;
-  fusion_->Integrate(r.image, f.depth, net_camera_, r.T_final);
+  if (options_.fusion.weighting == "confidence" && b.has_confidence()) {
+    // Every pixel, weighted by its confidence (FusionOptions::weighting).
+    cv::Mat weight = cv::min(b.confidence, 1.0);
+    weight.setTo(0, weight < options_.fusion.min_weight);
+    fusion_->Integrate(r.image, depth, net_camera_, r.T_final, weight);
+  } else {
+    fusion_->Integrate(r.image, f.depth, net_camera_, r.T_final);
+  }
   clock_->Add("fusion", t.ElapsedSeconds());
   if (callbacks_.on_final) callbacks_.on_final(f);
   r.bases.reset();

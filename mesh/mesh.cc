@@ -137,6 +137,8 @@ void FusionOptions::Visit(OptionsVisitor& v) {
   v.Field("truncation", truncation);
   v.Field("max_depth", max_depth);
   v.Field("block_voxels", block_voxels);
+  v.Field("weighting", weighting);
+  v.Field("min_weight", min_weight);
 }
 
 std::string FusionOptions::Validate() const {
@@ -147,6 +149,8 @@ std::string FusionOptions::Validate() const {
       .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
       .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
                block_voxels, "must be 4, 8, 16 or 32")
+      .OneOf("weighting", weighting, {"threshold", "confidence"})
+      .Require(min_weight > 0 && min_weight <= 1, "min_weight", min_weight, "must be in (0, 1]")
       .message();
 }
 

@@ -44,6 +44,12 @@ struct FusionOptions {
   // Voxels per side of the volume's blocks. A block is allocated whole where the truncation
   // band of a fused depth passes, at 7 bytes a voxel.
   int block_voxels = 8;
+  // How a keyframe's final depth is fused (mapping/dense_mapper.h; docs/design.md, "Fusion"):
+  // "threshold" — only confident pixels (C ≥ slam.optimizer.min_confidence), weight 1;
+  // "confidence" — every pixel with a positive depth, weighted by min(C, 1), those below
+  // min_weight left out (the whole view contributes, the unsure parts less).
+  std::string weighting = "threshold";
+  double min_weight = 0.05;
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.fusion.<key> = value: must be …".
   std::string Validate() const;

@@ -35,11 +35,16 @@ using testing_support::ThrowsErrorWith;
 const cv::Size kNetSize(160, 120);
 
 // One synthetic TUM sequence (320×240, 30 frames), written once for the suite.
+const std::string& SequenceFolder() {
+  static const std::string folder = testing_support::WriteSyntheticTumSequence("bbc_dense_mapper_test", 30);
+  return folder;
+}
+
 const Dataset& Sequence() {
   static const std::unique_ptr<Dataset> sequence = [] {
     DatasetOptions d;
     d.kind = "tum";
-    d.path = testing_support::WriteSyntheticTumSequence("bbc_dense_mapper_test", 30);
+    d.path = SequenceFolder();
     return OpenDataset(d);
   }();
   return *sequence;
@@ -255,6 +260,34 @@ TEST(DenseMapper, FactorsInTheHostsProblemMoveTheWeightsAsOurLba) {
                                                                << ", the host's " << b.transpose();
   }
   EXPECT_GT(moved, 1e-3) << "LBA should move the weights away from the single-frame fit";
+}
+
+// slam.fusion.weighting: with the left 60 % of every keyframe below the confidence threshold,
+// the thresholded fusion leaves that part of the room out; weighting by the confidence fuses
+// it (less surely): the ground truth's completion and recall improve, the accuracy of what
+// is added is lower (issue 26).
+TEST(DenseMapper, ConfidenceWeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
+  const Host host = MakeHost(8, 3);
+  const auto network = [](int64_t id, const cv::Mat&, const cv::Mat&) {
+    BasisDepth b = Bases(id);
+    b.confidence.colRange(0, kNetSize.width * 3 / 5).setTo(0.3f);
+    return b;
+  };
+  const auto run = [&](const std::string& weighting) {
+    DenseMapperOptions o = Options();
+    o.optimizer.min_confidence = 0.5;
+    o.fusion.weighting = weighting;
+    DenseMapper mapper(o, Sequence().Get(0).camera, kNetSize, network);
+    for (const HostKeyframe& kf : host.keyframes) mapper.AddKeyframe(kf);
+    mapper.Finish(/*global_ba=*/false);
+    return CompareMeshes(mapper.ExtractMesh(), ReadMesh(SequenceFolder() + "/mesh.ply"), 0.05, 50000);
+  };
+  const MeshMetrics threshold = run("threshold"), weighted = run("confidence");
+  EXPECT_LT(weighted.completion, 0.8 * threshold.completion) << weighted.completion << " vs " << threshold.completion;
+  EXPECT_GT(weighted.recall, 1.4 * threshold.recall) << weighted.recall << " vs " << threshold.recall;
+  // The added surfaces are less accurate (the fit uses confident points only, so the
+  // unconfident part is extrapolated): the trade the weighting makes, bounded here.
+  EXPECT_LT(weighted.accuracy, 0.2) << weighted.accuracy << " vs " << threshold.accuracy;
 }
 
 TEST(DenseMapper, BadInputIsOneClearErrorAndChangesNothing) {

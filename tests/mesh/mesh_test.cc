@@ -377,7 +377,8 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   FusionOptions options;
   KeyRecorder recorder;
   options.Visit(recorder);
-  EXPECT_EQ(recorder.keys, (std::set<std::string>{"voxel_size", "truncation", "max_depth", "block_voxels"}));
+  EXPECT_EQ(recorder.keys,
+            (std::set<std::string>{"voxel_size", "truncation", "max_depth", "block_voxels", "weighting", "min_weight"}));
   EXPECT_EQ(options.Validate(), "");
 
   options.voxel_size = 0.0;
@@ -392,6 +393,12 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   options = FusionOptions{};
   options.block_voxels = 12;
   EXPECT_EQ(options.Validate(), "slam.fusion.block_voxels = 12: must be 4, 8, 16 or 32");
+  options = FusionOptions{};
+  options.weighting = "soft";
+  EXPECT_NE(options.Validate().find("slam.fusion.weighting"), std::string::npos) << options.Validate();
+  options = FusionOptions{};
+  options.min_weight = 0;
+  EXPECT_EQ(options.Validate(), "slam.fusion.min_weight = 0: must be in (0, 1]");
 }
 
 // ---------------------------------------------------------------------------------- render
