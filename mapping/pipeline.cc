@@ -484,8 +484,19 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
                           {"ground_truth", run_.ground_truth_mesh}};
     mesh_rows.push_back({"TSDF of the final depths", Fixed(m.accuracy, 4), Fixed(m.completion, 4), Fixed(m.precision, 3),
                          Fixed(m.recall, 3), Fixed(m.fscore, 3)});
-    table += "\n" + MarkdownTable(mesh_rows);
-    report->mesh_picture = RenderMesh(est, overview, OverviewPose(est, overview, {0, 0, 1}));
+    table += "\n" + MarkdownTable(mesh_rows) + "The mesh covers " + Fixed(100 * m.recall, 1) +
+             " % of the ground-truth surface the keyframes saw (recall at " + Fixed(options_.mesh_threshold * 100, 0) +
+             " cm; slam.fusion.weighting = " + options_.fusion.weighting + ").\n";
+    // The estimate and the ground truth side by side, from two opposite corners framed on the
+    // ground truth (the same viewpoints for both).
+    std::vector<cv::Mat> tiles;
+    for (const double azimuth : {45.0, 225.0}) {
+      const Pose view = OverviewPose(gt_mesh, overview, {0, 0, 1}, azimuth);
+      const std::string corner = " (view from " + Fixed(azimuth, 0) + " deg)";
+      tiles.push_back(LabelledTile(RenderMesh(est, overview, view, /*cull_back_faces=*/true), "TSDF mesh" + corner));
+      tiles.push_back(LabelledTile(RenderMesh(gt_mesh, overview, view, /*cull_back_faces=*/true), "ground truth" + corner));
+    }
+    report->mesh_picture = MakeMontage(tiles, 2);
   } else if (!mesh.empty()) {
     report->mesh_picture = RenderMesh(mesh, overview, OverviewPose(mesh, overview, {0, 0, 1}));
   }

@@ -166,7 +166,8 @@ void WriteReport(const std::string& dir, const ReportData& data) {
   }
   if (!data.mesh_picture.empty()) {
     WriteImage(dir + "/report_mesh.png", data.mesh_picture);
-    html += "<h2>Mesh (TSDF fusion of the final depths)</h2>\n<img src=\"report_mesh.png\" alt=\"mesh\">\n";
+    html += "<h2>Mesh (TSDF fusion of the final depths; with a ground truth: beside it, from two corners)</h2>\n"
+            "<img src=\"report_mesh.png\" alt=\"mesh\">\n";
   }
   if (!data.timings.empty()) {
     WriteImage(dir + "/report_timing.png", TimingChart(data.timings));

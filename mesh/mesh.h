@@ -108,12 +108,15 @@ MeshMetrics CompareMeshes(const Mesh& estimate, const Mesh& ground_truth, double
 // A shaded picture of the mesh seen by `camera` at T_cam_world: z-buffered triangles,
 // Lambert shading of the face normal from a light at the camera (two-sided, ambient 0.25),
 // times the vertex colour (grey 0.8 without colours), on a white background. CV_8UC3 (BGR).
-// Triangles with a vertex nearer than 5 cm (or behind the camera) are not drawn.
-cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_cam_world);
+// Triangles with a vertex nearer than 5 cm (or behind the camera) are not drawn; with
+// `cull_back_faces`, neither are those whose winding's normal faces away from the camera (a
+// room's walls seen from outside: the near walls and the ceiling go, the inside shows).
+cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_cam_world, bool cull_back_faces = false);
 // A three-quarter view from above that frames the whole mesh (z up or y down, whichever
 // the mesh's extent suggests, is not guessed: `up` is the world's up direction). Looks at the
 // bounding box's centre from 35° above the horizon, with world up pointing up in the image,
-// far enough for the bounding sphere to fit. Throws bbc::Error for a mesh without vertices.
-Pose OverviewPose(const Mesh& mesh, const PinholeCamera& camera, const Eigen::Vector3d& up);
+// far enough for the bounding sphere to fit; `azimuth_deg` turns the view about `up` (45: the
+// default corner; 225: the opposite one). Throws bbc::Error for a mesh without vertices.
+Pose OverviewPose(const Mesh& mesh, const PinholeCamera& camera, const Eigen::Vector3d& up, double azimuth_deg = 45.0);
 
 }  // namespace bbc

@@ -15,7 +15,7 @@ constexpr double kGrey = 0.8;
 
 }  // namespace
 
-cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_cam_world) {
+cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_cam_world, bool cull_back_faces) {
   const int width = camera.width(), height = camera.height();
   if (width <= 0 || height <= 0) BBC_THROW() << "RenderMesh: camera has no pixels";
   const bool colored = !mesh.colors.empty();
@@ -46,6 +46,7 @@ cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_
     const double normal_norm = normal.norm();
     if (!(normal_norm > 0.0)) continue;
     const Eigen::Vector3d unit_normal = normal / normal_norm;
+    if (cull_back_faces && unit_normal.dot(p0) > 0) continue;  // facing away from the camera
 
     const Eigen::Vector2d& a = uv[t[0]];
     const Eigen::Vector2d& b = uv[t[1]];
@@ -99,7 +100,7 @@ cv::Mat RenderMesh(const Mesh& mesh, const PinholeCamera& camera, const Pose& T_
   return image;
 }
 
-Pose OverviewPose(const Mesh& mesh, const PinholeCamera& camera, const Eigen::Vector3d& up) {
+Pose OverviewPose(const Mesh& mesh, const PinholeCamera& camera, const Eigen::Vector3d& up, double azimuth_deg) {
   if (mesh.vertices.empty()) BBC_THROW() << "OverviewPose: the mesh has no vertex";
   if (!(up.norm() > 0.0)) BBC_THROW() << "OverviewPose: the up direction is zero";
   const Eigen::Vector3d world_up = up.normalized();
@@ -117,8 +118,9 @@ Pose OverviewPose(const Mesh& mesh, const PinholeCamera& camera, const Eigen::Ve
   Eigen::Vector3d e1 = Eigen::Vector3d::Unit(least);
   e1 = (e1 - e1.dot(world_up) * world_up).normalized();
   const Eigen::Vector3d e2 = world_up.cross(e1);
-  // Three-quarter view: 45° azimuth between the axes, 35° above the horizon.
-  const double azimuth = M_PI / 4.0, elevation = 35.0 * M_PI / 180.0;
+  // Three-quarter view: `azimuth_deg` from the first axis (45°: between the axes), 35° above
+  // the horizon.
+  const double azimuth = azimuth_deg * M_PI / 180.0, elevation = 35.0 * M_PI / 180.0;
   const Eigen::Vector3d to_camera =
       std::cos(elevation) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2) +
       std::sin(elevation) * world_up;
