@@ -444,6 +444,19 @@ TEST(RenderMeshTest, TiltedQuadIsDarker) {
   EXPECT_GT(lit_value, dim_value + 50);
 }
 
+// cull_back_faces drops a triangle whose winding faces away from the camera: the same quad
+// is drawn one way round and not the other (turned by 180° about y).
+TEST(RenderMeshTest, BackFacesAreCulledOnRequest) {
+  const Mesh quad = Quad({0, 0, 0}, 1.0, {1, 0, 0});
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Mesh one = TransformMesh(quad, Eigen::Matrix3d::Identity(), {0, 0, 2}), other = TransformMesh(quad, turn, {0, 0, 2});
+  EXPECT_FALSE(IsWhite(RenderMesh(one, kCamera, Pose()).at<cv::Vec3b>(30, 40)));
+  EXPECT_FALSE(IsWhite(RenderMesh(other, kCamera, Pose()).at<cv::Vec3b>(30, 40)));
+  const bool one_culled = IsWhite(RenderMesh(one, kCamera, Pose(), true).at<cv::Vec3b>(30, 40));
+  const bool other_culled = IsWhite(RenderMesh(other, kCamera, Pose(), true).at<cv::Vec3b>(30, 40));
+  EXPECT_NE(one_culled, other_culled) << "exactly one side faces the camera";
+}
+
 TEST(RenderMeshTest, NearerQuadOccludesFartherInEitherOrder) {
   const Mesh red = Quad({0, 0, 2}, 0.5, {1, 0, 0});
   const Mesh blue = Quad({0, 0, 3}, 2.0, {0, 0, 1});
