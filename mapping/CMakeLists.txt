@@ -1,5 +1,6 @@
-# The SLAM pipeline of `bbc slam` (docs/design.md, "SLAM integration"): front end → network
-# (runtime) → depth-weight optimizer → fusion → outputs and report. No LibTorch.
+# BBC-Net's dense mapping as a plug-in (DenseMapper, docs/design.md "The plug-in") and the
+# SLAM pipeline of `bbc slam` driving it (docs/design.md, "SLAM integration"): front end →
+# network (runtime) → depth-weight optimizer → fusion → outputs and report. No LibTorch.
 bbc_add_library(NAME bbc_mapping
   SRCS dense_mapper.cc pipeline.cc report.cc slam_setup.cc
   HDRS dense_mapper.h pipeline.h report.h slam_setup.h
