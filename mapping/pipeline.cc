@@ -427,16 +427,24 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
                                    {"alignment", with_scale ? "Sim(3)" : "SE(3)"}};
     trajectory_rows.push_back({"every frame (front end)", std::to_string(frames_ape.poses), Fixed(frames_ape.rmse, 4),
                                Fixed(frames_ape.max, 4), Fixed(frames_ape.path_length, 3)});
-    std::vector<Pose> kf_est, kf_gt;
+    // The same keyframes as the front end left them (after its local BA in mono), and final:
+    // what the dense back end's optimization did to the trajectory (issue 26).
+    std::vector<Pose> kf_est, kf_front, kf_gt;
     for (const auto& [id, T_final] : finals_) {
       const KeyframeTruth& truth = truth_.at(id);
       if (!truth.T_gt) continue;
       kf_est.push_back(T_final);
+      kf_front.push_back(odometry_.KeyframePose(id));
       kf_gt.push_back(*truth.T_gt);
     }
     if (kf_est.size() >= 3) {
+      const ApeResult front_ape = ComputeApe(kf_front, kf_gt, with_scale);
       const ApeResult kf_ape = ComputeApe(kf_est, kf_gt, with_scale);
+      (*metrics)["ape"]["keyframes_front_end"] = {{"rmse", front_ape.rmse}, {"max", front_ape.max}, {"poses", front_ape.poses}};
       (*metrics)["ape"]["keyframes_final"] = {{"rmse", kf_ape.rmse}, {"max", kf_ape.max}, {"poses", kf_ape.poses}};
+      if (front_ape.rmse > 0) (*metrics)["ape"]["final_vs_front_end"] = kf_ape.rmse / front_ape.rmse;
+      trajectory_rows.push_back({"keyframes, front end", std::to_string(front_ape.poses), Fixed(front_ape.rmse, 4),
+                                 Fixed(front_ape.max, 4), Fixed(front_ape.path_length, 3)});
       trajectory_rows.push_back({"keyframes, final (after GBA)", std::to_string(kf_ape.poses), Fixed(kf_ape.rmse, 4),
                                  Fixed(kf_ape.max, 4), Fixed(kf_ape.path_length, 3)});
       alignment = PoseAlignment(kf_est, kf_gt, with_scale);

@@ -134,6 +134,9 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   EXPECT_LT(StageRmse(m, "after GBA"), 1.05 * fit) << s.table;
   EXPECT_LT(fit, 0.5 * StageRmse(m, "linear fill")) << s.table;
   EXPECT_LT(m.at("ape").at("keyframes_final").at("rmse").get<double>(), 0.03) << s.table;
+  // GBA's effect on the keyframes' trajectory, reported (issue 26 wants it ≤ 1).
+  EXPECT_GT(m.at("ape").at("final_vs_front_end").get<double>(), 0.0);
+  EXPECT_NE(s.table.find("keyframes, front end"), std::string::npos);
   EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.35) << s.table;
   EXPECT_LT(m.at("mesh").at("accuracy").get<double>(), 0.1) << s.table;
   // The table prints the baselines next to the network.
@@ -186,6 +189,9 @@ TEST(SlamPipeline, GtPoseModeOptimizationBeatsTheFitOfNoisyPoints) {
   EXPECT_EQ(StageRmse(m, "after GBA"), StageRmse(m, "after LBA"));
   EXPECT_NE(m.at("gba").get<std::string>().find("skipped"), std::string::npos);
   EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.25) << s.table;
+  // Nothing moves the ground-truth poses: the keyframes end as the front end gave them.
+  EXPECT_LT(m.at("ape").at("keyframes_front_end").at("rmse").get<double>(), 1e-6);
+  EXPECT_LT(m.at("ape").at("keyframes_final").at("rmse").get<double>(), 1e-6);
 }
 
 // Monocular: the map's scale is free; the trajectory is compared after Sim(3), the depths
