@@ -37,6 +37,8 @@ class Pose {
   Eigen::Vector3d operator*(const Eigen::Vector3d& point) const;
 
   bool IsApprox(const Pose& other, double tolerance = 1e-9) const;
+  // Every number of the rotation and translation finite.
+  bool IsFinite() const { return rotation_.coeffs().allFinite() && translation_.allFinite(); }
 
  private:
   Eigen::Quaterniond rotation_ = Eigen::Quaterniond::Identity();

@@ -6,12 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
 #include "common/logging.h"
 #include "common/timer.h"
+#include "data/frame.h"
 
 namespace bbc {
 
@@ -38,26 +38,11 @@ std::string DenseMapperOptions::Validate(const std::string& prefix) const {
       .message();
 }
 
-// Seconds per stage, added from the worker thread too.
-class DenseMapper::Clock {
- public:
-  void Add(const std::string& stage, double seconds) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!seconds_.count(stage)) order_.push_back(stage);
-    seconds_[stage] += seconds;
-  }
-  std::vector<std::pair<std::string, double>> Totals() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::pair<std::string, double>> out;
-    for (const std::string& s : order_) out.emplace_back(s, seconds_.at(s));
-    return out;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<std::string> order_;
-  std::map<std::string, double> seconds_;
-};
+cv::Mat ConfidentDepth(const cv::Mat& depth, const cv::Mat& confident) {
+  cv::Mat out = cv::max(depth, 0);
+  out.setTo(0, confident == 0);
+  return out;
+}
 
 struct DenseMapper::Record {
   int64_t id = 0;
@@ -73,7 +58,7 @@ struct DenseMapper::Record {
 
 DenseMapper::DenseMapper(const DenseMapperOptions& options, const PinholeCamera& camera, cv::Size network_size,
                          InferenceWorker::PredictFunction predict, Callbacks callbacks)
-    : options_(options), camera_(camera), callbacks_(std::move(callbacks)), clock_(std::make_unique<Clock>()) {
+    : options_(options), camera_(camera), callbacks_(std::move(callbacks)), clock_(std::make_unique<StageTimes>()) {
   const std::string invalid = options.Validate("slam");
   if (!invalid.empty()) throw Error(invalid);
   if (!predict) BBC_THROW() << "DenseMapper: no network";
@@ -81,7 +66,7 @@ DenseMapper::DenseMapper(const DenseMapperOptions& options, const PinholeCamera&
   if (image_size_.area() <= 0) BBC_THROW() << "DenseMapper: the camera has no size";
   net_size_ = network_size.empty() ? image_size_ : network_size;
   net_camera_ = camera.Resized(net_size_.width, net_size_.height);
-  Clock* clock = clock_.get();
+  StageTimes* clock = clock_.get();
   worker_ = std::make_unique<InferenceWorker>(
       [clock, predict = std::move(predict)](int64_t id, const cv::Mat& gray, const cv::Mat& sparse) {
         Timer t;
@@ -116,14 +101,20 @@ KeyframeState DenseMapper::State(int64_t id) const {
   return r ? r->state : KeyframeState::kUnknown;
 }
 
-void DenseMapper::Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position) {
-  auto it = point_index_.find(point_id);
+// Host point `id` at `position`, appended (the optimizer's next index) when new.
+DenseMapper::Point& DenseMapper::PointAt(int64_t id, const Eigen::Vector3d& position) {
+  auto it = point_index_.find(id);
   if (it == point_index_.end()) {
-    it = point_index_.emplace(point_id, static_cast<int>(points_.size())).first;
-    points_.push_back({point_id, position, {}});
+    it = point_index_.emplace(id, static_cast<int>(points_.size())).first;
+    points_.push_back({id, position, {}});
   }
   Point& p = points_[static_cast<size_t>(it->second)];
   p.position = position;
+  return p;
+}
+
+void DenseMapper::Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position) {
+  Point& p = PointAt(point_id, position);
   const auto seen = std::find_if(p.observations.begin(), p.observations.end(),
                                  [&](const auto& o) { return o.first == keyframe_id; });
   if (seen == p.observations.end()) p.observations.emplace_back(keyframe_id, pixel);
@@ -144,9 +135,7 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
     BBC_THROW() << what << ": the image is " << keyframe.image.cols << "x" << keyframe.image.rows << ", the camera "
                 << image_size_.width << "x" << image_size_.height;
   }
-  if (!keyframe.T_cam_world.translation().allFinite() || !keyframe.T_cam_world.rotation().coeffs().allFinite()) {
-    BBC_THROW() << what << ": the pose is not finite";
-  }
+  if (!keyframe.T_cam_world.IsFinite()) BBC_THROW() << what << ": the pose is not finite";
   if (keyframe.observations.empty()) BBC_THROW() << what << ": no map points observed (the fit needs their depths)";
   for (const HostObservation& o : keyframe.observations) {
     if (!o.pixel.allFinite() || !o.position.allFinite()) {
@@ -157,14 +146,9 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
   auto r = std::make_unique<Record>();
   r->id = keyframe.id;
   r->T_cam_world = keyframe.T_cam_world;
-  cv::Mat gray, bgr;
-  if (keyframe.image.channels() == 3) {
-    bgr = keyframe.image;
-    cv::cvtColor(keyframe.image, gray, cv::COLOR_BGR2GRAY);
-  } else {
-    gray = keyframe.image;
-    cv::cvtColor(keyframe.image, bgr, cv::COLOR_GRAY2BGR);
-  }
+  const cv::Mat gray = ToGray(keyframe.image);
+  cv::Mat bgr = keyframe.image;
+  if (bgr.channels() == 1) cv::cvtColor(keyframe.image, bgr, cv::COLOR_GRAY2BGR);
   cv::resize(bgr, r->image, net_size_, 0, 0, cv::INTER_AREA);
   cv::resize(gray, r->gray, net_size_, 0, 0, cv::INTER_AREA);
   // The sparse input: the depths of the map points this keyframe observes.
@@ -184,10 +168,7 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
   by_id_[r->id] = r.get();
   records_.push_back(std::move(r));
   if (static_cast<int>(record.points.size()) < options_.min_sparse_points) {
-    record.state = KeyframeState::kSkipped;
-    record.image.release();
-    record.gray.release();
-    record.sparse.release();
+    Release(record, KeyframeState::kSkipped);
     ++stats_.skipped;
     return false;
   }
@@ -206,9 +187,7 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
 void DenseMapper::SetPose(int64_t id, const Pose& T_cam_world) {
   Record* r = Find(id);
   if (!r) BBC_THROW() << "SetPose: no keyframe " << id;
-  if (!T_cam_world.translation().allFinite() || !T_cam_world.rotation().coeffs().allFinite()) {
-    BBC_THROW() << "SetPose: keyframe " << id << ": the pose is not finite";
-  }
+  if (!T_cam_world.IsFinite()) BBC_THROW() << "SetPose: keyframe " << id << ": the pose is not finite";
   if (r->state == KeyframeState::kFinal) BBC_THROW() << "SetPose: keyframe " << id << " is final (fused) already";
   r->T_cam_world = T_cam_world;
   if (r->state == KeyframeState::kInWindow) optimizer_->SetPose(id, T_cam_world);
@@ -219,13 +198,7 @@ void DenseMapper::SetMapPoints(const std::vector<HostMapPoint>& points) {
     if (!p.position.allFinite()) BBC_THROW() << "SetMapPoints: map point " << p.id << " is not finite";
   }
   for (const HostMapPoint& p : points) {
-    auto it = point_index_.find(p.id);
-    if (it == point_index_.end()) {
-      it = point_index_.emplace(p.id, static_cast<int>(points_.size())).first;
-      points_.push_back({p.id, p.position, {}});
-    }
-    Point& q = points_[static_cast<size_t>(it->second)];
-    q.position = p.position;
+    Point& q = PointAt(p.id, p.position);
     if (!p.observations.empty()) q.observations = p.observations;
   }
 }
@@ -256,11 +229,7 @@ void DenseMapper::Fit(Record& r) {
   }
   if (callbacks_.before_fit) callbacks_.before_fit(r.id);
   const auto skip = [&] {
-    r.state = KeyframeState::kSkipped;
-    r.bases.reset();
-    r.image.release();
-    r.gray.release();
-    r.sparse.release();
+    Release(r, KeyframeState::kSkipped);
     ++stats_.skipped;
   };
   WeightFitOptions fit;
@@ -317,6 +286,16 @@ void DenseMapper::FinalizeLeft() {
   }
 }
 
+// A keyframe done with (skipped or final): only its id, state and poses stay.
+void DenseMapper::Release(Record& r, KeyframeState state) {
+  r.state = state;
+  r.bases.reset();
+  r.image.release();
+  r.gray.release();
+  r.sparse.release();
+  r.points.clear();
+}
+
 // The final depth: masked, fused at the final pose, handed to on_final; bases and images freed.
 void DenseMapper::Finalize(Record& r) {
   const BasisDepth& b = *r.bases;
@@ -333,8 +312,7 @@ void DenseMapper::Finalize(Record& r) {
   f.T_final = r.T_final;
   f.confident = b.ConfidenceMask(options_.optimizer.min_confidence);
   const cv::Mat depth = cv::max(b.Depth(r.w_final), 0);
-  f.depth = depth.clone();
-  f.depth.setTo(0, f.confident == 0);
+  f.depth = ConfidentDepth(depth, f.confident);
   Timer t;
   if (options_.fusion.weighting == "confidence" && b.has_confidence()) {
     // Every pixel, weighted by its confidence (FusionOptions::weighting).
@@ -346,12 +324,7 @@ void DenseMapper::Finalize(Record& r) {
   }
   clock_->Add("fusion", t.ElapsedSeconds());
   if (callbacks_.on_final) callbacks_.on_final(f);
-  r.bases.reset();
-  r.image.release();
-  r.gray.release();
-  r.sparse.release();
-  r.points.clear();
-  r.state = KeyframeState::kFinal;
+  Release(r, KeyframeState::kFinal);
   ++stats_.finalized;
 }
 
@@ -389,23 +362,23 @@ SolveSummary DenseMapper::GlobalBundleAdjust(bool with_points) {
   return s;
 }
 
-int DenseMapper::AddFactorsToProblem(ceres::Problem* problem, const PoseBlockOf& pose, const PointBlockOf& point) {
-  optimizer_->SetMapPoints(OptimizerPoints());
+// The host's blocks as the optimizer asks for them: points by its index, not the host's id.
+DepthWeightOptimizer::HostBlocks DenseMapper::HostBlocksOf(const PoseBlockOf& pose, const PointBlockOf& point) const {
   DepthWeightOptimizer::HostBlocks blocks;
   blocks.pose = pose;
   if (point) {
     blocks.point = [this, point](int index) { return point(points_.at(static_cast<size_t>(index)).id); };
   }
-  return optimizer_->AddFactorsToProblem(problem, blocks);
+  return blocks;
+}
+
+int DenseMapper::AddFactorsToProblem(ceres::Problem* problem, const PoseBlockOf& pose, const PointBlockOf& point) {
+  optimizer_->SetMapPoints(OptimizerPoints());
+  return optimizer_->AddFactorsToProblem(problem, HostBlocksOf(pose, point));
 }
 
 void DenseMapper::ReadHostBlocks(const PoseBlockOf& pose, const PointBlockOf& point) {
-  DepthWeightOptimizer::HostBlocks blocks;
-  blocks.pose = pose;
-  if (point) {
-    blocks.point = [this, point](int index) { return point(points_.at(static_cast<size_t>(index)).id); };
-  }
-  optimizer_->ReadHostBlocks(blocks);
+  optimizer_->ReadHostBlocks(HostBlocksOf(pose, point));
   for (const int64_t id : optimizer_->window_ids()) Find(id)->T_cam_world = optimizer_->keyframe(id).T_cam_world;
   if (point) {
     for (Point& p : points_) {
@@ -445,9 +418,7 @@ std::optional<std::pair<cv::Mat, cv::Mat>> DenseMapper::Depth(int64_t id) const 
   if (!r || r->state != KeyframeState::kInWindow) return std::nullopt;
   const Keyframe& k = optimizer_->keyframe(id);
   const cv::Mat confident = r->bases->ConfidenceMask(options_.optimizer.min_confidence);
-  cv::Mat depth = cv::max(r->bases->Depth(k.weights), 0);
-  depth.setTo(0, confident == 0);
-  return std::make_pair(depth, r->bases->confidence);
+  return std::make_pair(ConfidentDepth(r->bases->Depth(k.weights), confident), r->bases->confidence);
 }
 
 Mesh DenseMapper::ExtractMesh() const { return fusion_->ExtractMesh(); }

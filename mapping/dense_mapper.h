@@ -19,8 +19,6 @@
 // Everything is in that size's pixels inside; the host speaks in its camera's pixels.
 // No LibTorch: the network comes in as a function (runtime/predictor.h makes one).
 
-#include <ceres/problem.h>
-
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -35,11 +33,16 @@
 #include "common/camera.h"
 #include "common/options.h"
 #include "common/pose.h"
+#include "common/timer.h"
 #include "mesh/mesh.h"
 #include "runtime/basis_depth.h"
 #include "runtime/inference_worker.h"
 #include "slam/optimizer.h"
 #include "slam/pixel_selection.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace bbc {
 
@@ -107,6 +110,10 @@ struct FinalKeyframe {
   // written: 0 where not confident or not positive.
   cv::Mat confident, depth;
 };
+
+// `depth` where `confident` (CV_8U) is set and the depth positive, else 0: the depth a keyframe
+// is written and fused with (the paper's confidence masking; docs/design.md, "Fusion").
+cv::Mat ConfidentDepth(const cv::Mat& depth, const cv::Mat& confident);
 
 // Where a keyframe is (KeyframeState) and how the mapper did so far (Stats).
 enum class KeyframeState { kUnknown, kWaitingForNetwork, kSkipped, kInWindow, kFinal };
@@ -191,8 +198,11 @@ class DenseMapper {
 
  private:
   struct Record;
-  class Clock;
+  struct Point;
   Eigen::Vector2d ToNetwork(const Eigen::Vector2d& uv) const;
+  Point& PointAt(int64_t id, const Eigen::Vector3d& position);
+  DepthWeightOptimizer::HostBlocks HostBlocksOf(const PoseBlockOf& pose, const PointBlockOf& point) const;
+  void Release(Record& r, KeyframeState state);
   void Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position);
   std::vector<MapPoint> OptimizerPoints() const;
   void Fit(Record& r);
@@ -204,7 +214,7 @@ class DenseMapper {
   PinholeCamera camera_, net_camera_;
   cv::Size image_size_, net_size_;
   Callbacks callbacks_;
-  std::unique_ptr<Clock> clock_;
+  std::unique_ptr<StageTimes> clock_;
   std::unique_ptr<InferenceWorker> worker_;
   std::unique_ptr<DepthWeightOptimizer> optimizer_;
   std::unique_ptr<TsdfFusion> fusion_;

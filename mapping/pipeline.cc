@@ -177,8 +177,7 @@ class SlamSession {
   Odometry odometry_;
   std::unique_ptr<DenseMapper> mapper_;
   // Seconds of our own stages (the mapper times its own).
-  std::vector<std::pair<std::string, double>> clock_;
-  void Time(const std::string& stage, double seconds);
+  StageTimes clock_;
 
   std::map<int64_t, KeyframeTruth> truth_;
   std::vector<StampedPose> trajectory_;
@@ -224,16 +223,6 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
   callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
   mapper_ = std::make_unique<DenseMapper>(options, camera_, run.network_size, run.predict, std::move(callbacks));
   strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
-}
-
-void SlamSession::Time(const std::string& stage, double seconds) {
-  for (auto& [name, total] : clock_) {
-    if (name == stage) {
-      total += seconds;
-      return;
-    }
-  }
-  clock_.emplace_back(stage, seconds);
 }
 
 std::vector<HostMapPoint> SlamSession::HostPoints() const {
@@ -285,7 +274,7 @@ void SlamSession::TrackFrame(size_t i, Frame frame) {
   const cv::Mat gray = ToGray(frame.image);
   Timer t;
   const FrameResult r = odometry_.Process(gray, frame.depth, frame.T_cam_world, frame.timestamp);
-  Time("tracking", t.ElapsedSeconds());
+  clock_.Add("tracking", t.ElapsedSeconds());
   if (!r.initialized) {
     ++skipped_frames_;
     return;
@@ -311,16 +300,11 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
   depth[Stage::kNetworkFit] = b.Depth(kf.w_fit);
   depth[Stage::kAfterLba] = b.Depth(kf.w_lba);
   depth[Stage::kAfterGba] = b.Depth(kf.w_final);
-  const auto masked = [&](const cv::Mat& d) {
-    cv::Mat out = cv::max(d, 0);
-    out.setTo(0, mask == 0);
-    return out;
-  };
   char name[32];
   std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(kf.id));
   WriteDepthPng(dir_ + "/depth/sparse/" + name, kf.sparse, 1000.0);
-  WriteDepthPng(dir_ + "/depth/fit/" + name, masked(depth[Stage::kNetworkFit]), 1000.0);
-  WriteDepthPng(dir_ + "/depth/lba/" + name, masked(depth[Stage::kAfterLba]), 1000.0);
+  WriteDepthPng(dir_ + "/depth/fit/" + name, ConfidentDepth(depth[Stage::kNetworkFit], mask), 1000.0);
+  WriteDepthPng(dir_ + "/depth/lba/" + name, ConfidentDepth(depth[Stage::kAfterLba], mask), 1000.0);
   WriteDepthPng(dir_ + "/depth/gba/" + name, kf.depth, 1000.0);
   if (b.has_confidence()) WriteImage(dir_ + "/confidence/" + name, ColorizeConfidence(b.confidence));
   const KeyframeTruth& truth = truth_.at(kf.id);
@@ -517,7 +501,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   const Timer mesh_timer;
   Mesh mesh = mapper_->ExtractMesh();
   if (!mesh.empty()) WriteMesh(dir_ + "/mesh.ply", mesh);
-  Time("mesh extraction", mesh_timer.ElapsedSeconds());
+  clock_.Add("mesh extraction", mesh_timer.ElapsedSeconds());
 
   WriteTumTrajectory(dir_ + "/trajectory.txt", trajectory_,
                      "bbc slam: every tracked frame, timestamp tx ty tz qx qy qz qw (camera to world)");
@@ -563,9 +547,10 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
 
   const double seconds = total.ElapsedSeconds();
   // Our stages first (tracking), then the mapper's, then ours after the sequence.
-  std::vector<std::pair<std::string, double>> timings = {clock_.front()};
+  const std::vector<std::pair<std::string, double>> ours = clock_.Totals();
+  std::vector<std::pair<std::string, double>> timings = {ours.front()};
   for (const auto& t : mapper_->Timings()) timings.push_back(t);
-  for (size_t k = 1; k < clock_.size(); ++k) timings.push_back(clock_[k]);
+  for (size_t k = 1; k < ours.size(); ++k) timings.push_back(ours[k]);
   std::vector<std::vector<std::string>> timing_rows = {{"stage", "total (s)", "per keyframe (ms)"}};
   for (const auto& [stage, s] : timings) {
     metrics["timing_s"][stage] = s;

@@ -176,6 +176,18 @@ void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr 
   });
 }
 
+// The prior r = √info (ŵ − w) on each solved keyframe's weight block, ŵ its value now.
+template <class StatePtr>
+void CollectWeightPriors(const std::vector<StatePtr>& solved, const OptimizerOptions& options, std::vector<Factor>* out) {
+  const double sqrt_info = std::sqrt(options.prior_information);
+  for (const StatePtr& s : solved) {
+    Factor f;
+    f.cost = std::make_unique<PriorWeightFactor>(s->keyframe.weights, sqrt_info);
+    f.blocks = {s->keyframe.weights.data()};
+    out->push_back(std::move(f));
+  }
+}
+
 // LBA's sparse depth factors, poses and points constant: one FixedPointsDepthWeightFactor per
 // solved keyframe with a row per observation that SparseDepthWeightFactor would use (in
 // front, inside, confident). `loss` as for CollectRelativeFactors.

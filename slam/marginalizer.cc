@@ -27,6 +27,7 @@
 namespace bbc {
 
 using optimizer_internal::CollectPointFactors;
+using optimizer_internal::CollectWeightPriors;
 using optimizer_internal::DepthOptions;
 using optimizer_internal::EvaluateFactor;
 using optimizer_internal::Factor;
@@ -45,12 +46,7 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   // linearized straight into H below).
   std::vector<Factor> factors;
   CollectPointFactors<State*>(window, leaving, points_, /*reprojection=*/true, options_, &factors);
-  {
-    Factor f;
-    f.cost = std::make_unique<PriorWeightFactor>(leaving->keyframe.weights, std::sqrt(options_.prior_information));
-    f.blocks = std::vector<double*>{leaving->keyframe.weights.data()};
-    factors.push_back(std::move(f));
-  }
+  CollectWeightPriors<State*>({leaving}, options_, &factors);
   if (prior_) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
 
   // The map points that are variables here, as they are in GBA: those of the old prior, and

@@ -31,6 +31,7 @@ namespace bbc {
 using optimizer_internal::CollectFixedPointFactors;
 using optimizer_internal::CollectPointFactors;
 using optimizer_internal::CollectRelativeFactors;
+using optimizer_internal::CollectWeightPriors;
 using optimizer_internal::DenseSolveResult;
 using optimizer_internal::Factor;
 using optimizer_internal::FeasibilityGuard;
@@ -277,7 +278,7 @@ class RobustRows : public ceres::CostFunction {
 
 void DepthWeightOptimizer::SetPose(int64_t id, const Pose& T_cam_world) {
   State& s = Find(id);
-  BBC_CHECK(T_cam_world.translation().allFinite() && T_cam_world.rotation().coeffs().allFinite())
+  BBC_CHECK(T_cam_world.IsFinite())
       << "SetPose: keyframe " << id << ": non-finite pose";
   s.keyframe.T_cam_world = T_cam_world;
   PoseToBlock(T_cam_world, s.pose);
@@ -310,13 +311,7 @@ int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const Hos
   std::vector<Factor> factors;
   CollectRelativeFactors<State*>(solved, nullptr, /*fixed_poses=*/false, options_, loss, &factors);
   CollectPointFactors<State*>(solved, nullptr, points_, /*reprojection=*/false, options_, &factors);
-  const double sqrt_info = std::sqrt(options_.prior_information);
-  for (State* s : solved) {
-    Factor f;
-    f.cost = std::make_unique<PriorWeightFactor>(s->keyframe.weights, sqrt_info);
-    f.blocks = {s->keyframe.weights.data()};
-    factors.push_back(std::move(f));
-  }
+  CollectWeightPriors<State*>(solved, options_, &factors);
   if (prior_) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
   // Our blocks → the host's where it has them; ours are added constant.
   std::map<const double*, double*> to_host;
@@ -331,7 +326,6 @@ int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const Hos
     if (block) to_host[points_[k].position.data()] = block;
     else own_points.insert(points_[k].position.data());
   }
-  // Blocks of keyframes that left the window (in the marginal prior only as points) are ours.
   int added = 0;
   for (Factor& f : factors) {
     std::vector<double*> blocks = f.blocks;
@@ -412,15 +406,9 @@ SolveSummary DepthWeightOptimizer::Solve(Mode mode) {
   if (dense) {
     // The same problem as Ceres's below: the factors, a prior on every weight block and the
     // marginal prior, poses and points constant.
-    const double sqrt_info = std::sqrt(options_.prior_information);
+    CollectWeightPriors<State*>(solved, options_, &factors);
     std::vector<std::pair<double*, int>> variables;
-    for (State* s : solved) {
-      Factor f;
-      f.cost = std::make_unique<PriorWeightFactor>(s->keyframe.weights, sqrt_info);
-      f.blocks = {s->keyframe.weights.data()};
-      factors.push_back(std::move(f));
-      variables.emplace_back(s->keyframe.weights.data(), static_cast<int>(s->keyframe.weights.size()));
-    }
+    for (State* s : solved) variables.emplace_back(s->keyframe.weights.data(), static_cast<int>(s->keyframe.weights.size()));
     if (with_prior) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
     const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options_));
     const DenseSolveResult result =

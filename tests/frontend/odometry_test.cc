@@ -281,7 +281,7 @@ TEST_F(OdometryTest, RecoversFromACutToAnotherRoom) {
   int lost_frames = 0;
   for (int i = 0; i < kCut; ++i) EXPECT_FALSE(results[i].lost) << "frame " << i;
   for (const FrameResult& r : results) {
-    EXPECT_TRUE(r.T_cam_world.translation().allFinite() && r.T_cam_world.rotation().coeffs().allFinite());
+    EXPECT_TRUE(r.T_cam_world.IsFinite());
     lost_frames += r.lost;
     if (r.lost) {
       EXPECT_TRUE(r.keyframe);

@@ -561,7 +561,7 @@ TEST(DepthWeightOptimizer, MarginalPriorCoversTheWindow) {
 
 bool AllFinite(const DepthWeightOptimizer& optimizer) {
   for (const Keyframe& kf : optimizer.keyframes()) {
-    if (!kf.weights.allFinite() || !kf.T_cam_world.translation().allFinite() || !kf.T_cam_world.rotation().coeffs().allFinite())
+    if (!kf.weights.allFinite() || !kf.T_cam_world.IsFinite())
       return false;
   }
   for (const MapPoint& p : optimizer.map_points()) {
