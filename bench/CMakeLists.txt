@@ -11,7 +11,3 @@ if(BBC_RUNTIME_TORCHSCRIPT)
   target_link_libraries(bbc_bench PRIVATE bbc_runtime_torchscript)
   target_compile_definitions(bbc_bench PRIVATE BBC_RUNTIME_TORCHSCRIPT)
 endif()
-# The XNNPACK rows of `bbc bench runtime` (runtime/CMakeLists.txt).
-if(BBC_HAVE_XNNPACK)
-  target_compile_definitions(bbc_bench PRIVATE BBC_HAVE_XNNPACK)
-endif()

@@ -123,7 +123,7 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
     const std::string dir = options.scratch + "/" + std::filesystem::path(path).stem().string();
     ExportModel(net, OptionsToYaml(config), "both", dir);
     // For the peer, which pads its inputs to the stride as Predictor::Predict does.
-    WriteFileAtomic(dir + "/stride", std::to_string(Predictor::Open(dir + "/model.onnx")->info().stride));
+    WriteFileAtomic(dir + "/stride", std::to_string(config.net.Stride()));
     for (const auto& [height, width] : options.sizes) {
       cv::Mat gray(height, width, CV_8UC1), sparse(height, width, CV_32FC1, cv::Scalar(0));
       cv::randu(gray, 0, 255);
@@ -141,9 +141,7 @@ Json RunRuntimeBenchmark(const RuntimeBenchmarkOptions& options) {
       // The machine is shared: the reference is measured again next to every row.
       const double local_reference = ReferenceConvolution(options.repeats)["gflops_per_s"].get<double>();
       std::vector<std::string> backends = {"eager", "torchscript", "opencv_dnn"};
-#ifdef BBC_HAVE_XNNPACK
-      backends.push_back("xnnpack");
-#endif
+      if (Predictor::HasEngine("xnnpack")) backends.push_back("xnnpack");
       for (const std::string& backend : backends) {
         ResetPeakRss();
         const double rss_before = PeakRssMiB();

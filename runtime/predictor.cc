@@ -181,6 +181,13 @@ std::atomic<Predictor::TorchScriptOpener> torchscript_opener{nullptr};
 
 void Predictor::SetTorchScriptOpener(TorchScriptOpener opener) { torchscript_opener = opener; }
 
+bool Predictor::HasEngine(const std::string& engine) {
+#ifdef BBC_HAVE_XNNPACK
+  if (engine == "xnnpack") return true;
+#endif
+  return engine == "opencv-dnn" || engine == "auto";
+}
+
 std::unique_ptr<Predictor> Predictor::Open(const std::string& path, const std::string& engine) {
   if (engine != "auto" && engine != "opencv-dnn" && engine != "xnnpack") {
     throw Error("engine = \"" + engine + "\": must be auto, opencv-dnn or xnnpack");

@@ -41,6 +41,8 @@ class Predictor {
   // `engine` for ONNX: "auto" (XNNPACK when this build has it and the graph is one it runs,
   // else OpenCV DNN), "xnnpack" or "opencv-dnn" (docs/design.md, "Export and runtime").
   static std::unique_ptr<Predictor> Open(const std::string& path, const std::string& engine = "auto");
+  // Whether this build has `engine` ("xnnpack", "opencv-dnn"); "auto" always works.
+  static bool HasEngine(const std::string& engine);
   // What Open() calls for a TorchScript file (nullptr: none, an error naming the file).
   using TorchScriptOpener = std::unique_ptr<Predictor> (*)(const std::string& path);
   static void SetTorchScriptOpener(TorchScriptOpener opener);

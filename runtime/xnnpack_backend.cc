@@ -87,6 +87,17 @@ class XnnpackPredictor : public Predictor {
     for (const auto& o : g.output()) ++readers[o.name()];
     std::map<std::string, std::string> renamed;  // a fused Relu's output → the Conv's
     const auto name = [&](const std::string& n) { return renamed.count(n) ? renamed.at(n) : n; };
+    // Whether node k + 1 is a Relu that alone reads node k's output: it is then node k's output
+    // clamp, its output renamed to node k's and the node skipped (k advanced).
+    const auto fuse_relu = [&](int& k, const std::string& output) {
+      if (!(k + 1 < g.node_size() && g.node(k + 1).op_type() == "Relu" && g.node(k + 1).input(0) == output &&
+            readers[output] == 1)) {
+        return false;
+      }
+      renamed[g.node(k + 1).output(0)] = output;
+      ++k;
+      return true;
+    };
     for (int k = 0; k < g.node_size(); ++k) {
       const onnx::NodeProto& n = g.node(k);
       const std::string where = info_.path + ": node " + std::to_string(k) + " (" + n.op_type() + ")";
@@ -127,13 +138,7 @@ class XnnpackPredictor : public Predictor {
             for (int y = 0; y < kernel; ++y)
               for (int x = 0; x < kernel; ++x)
                 ohwi[((static_cast<size_t>(o) * kernel + y) * kernel + x) * in + i] = oihw[((static_cast<size_t>(o) * in + i) * kernel + y) * kernel + x];
-        // A Relu that alone reads this Conv is its clamp.
-        bool relu = false;
-        if (k + 1 < g.node_size() && g.node(k + 1).op_type() == "Relu" && g.node(k + 1).input(0) == s.output && readers[s.output] == 1) {
-          relu = true;
-          renamed[g.node(k + 1).output(0)] = s.output;
-          ++k;
-        }
+        const bool relu = fuse_relu(k, s.output);
         xnn_operator_t op = nullptr;
         Ok(xnn_create_convolution2d_nhwc_f32(pad, pad, pad, pad, kernel, kernel, stride, stride, 1, 1, 1, in, out, in, out, ohwi.data(),
                                              bias.data(), relu ? 0.f : -INFINITY, INFINITY, kFlags, &op),
@@ -148,14 +153,7 @@ class XnnpackPredictor : public Predictor {
         s.kind = Kind::kRelu;
       } else if (type == "Add" || type == "Mul") {
         xnn_operator_t op = nullptr;
-        // A Relu that alone reads this Add is its clamp (the residual blocks).
-        bool relu = false;
-        if (type == "Add" && k + 1 < g.node_size() && g.node(k + 1).op_type() == "Relu" && g.node(k + 1).input(0) == s.output &&
-            readers[s.output] == 1) {
-          relu = true;
-          renamed[g.node(k + 1).output(0)] = s.output;
-          ++k;
-        }
+        const bool relu = type == "Add" && fuse_relu(k, s.output);  // the residual blocks' Relu
         if (type == "Add") Ok(xnn_create_add_nd_f32(relu ? 0.f : -INFINITY, INFINITY, kFlags, &op), where);
         else Ok(xnn_create_multiply_nd_f32(-INFINITY, INFINITY, kFlags, &op), where);
         s.kind = type == "Add" ? Kind::kAdd : Kind::kMul;

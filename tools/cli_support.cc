@@ -38,6 +38,12 @@ void AddOverrideOption(CLI::App* cmd, const std::string& name, std::vector<std::
   cmd->add_option(name, target, help)->type_name("KEY=VALUE")->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 }
 
+void AddEngineOption(CLI::App* cmd, std::string& target) {
+  cmd->add_option("--engine", target, "Engine for model.onnx: auto (XNNPACK, else OpenCV DNN), xnnpack or opencv-dnn")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "xnnpack", "opencv-dnn"}));
+}
+
 CommandLine::CommandLine(const std::string& name, const std::string& description) : name_(name), app_(description, name) {
   ConfigureAllocator();
   app_.set_version_flag("--version", name + " " + BBC_VERSION_STRING);

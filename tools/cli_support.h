@@ -22,6 +22,9 @@ CLI::Validator UnitInterval();
 // A repeatable "KEY=VALUE" config override option (--set, --train-set).
 void AddOverrideOption(CLI::App* cmd, const std::string& name, std::vector<std::string>& target, const std::string& help);
 
+// --engine: the runtime's engine for ONNX models (Predictor::Open): auto, xnnpack or opencv-dnn.
+void AddEngineOption(CLI::App* cmd, std::string& target);
+
 // An executable's command line: --threads, --quiet, --log-level and --version, subcommands
 // registered on app() whose callbacks set run(); Run() parses, names an unknown command,
 // sets the thread counts (OpenCV, and `set_threads` when given) and runs. Errors are one line

@@ -94,9 +94,7 @@ void AddInferCommand(CLI::App& app, std::function<void()>& run) {
   InferOptions& infer = o->infer;
   CLI::App* cmd = app.add_subcommand("infer", "Run an exported model on one image (runtime, no LibTorch)");
   cmd->add_option("--model", infer.model, "model.onnx or model.pt")->required();
-  cmd->add_option("--engine", infer.engine, "Engine for model.onnx: auto (XNNPACK, else OpenCV DNN), xnnpack or opencv-dnn")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "xnnpack", "opencv-dnn"}));
+  AddEngineOption(cmd, infer.engine);
   cmd->add_option("--image", infer.image, "PNG or JPEG image (converted to grey)")->required();
   cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");
   cmd->add_option("--depth", infer.depth_png, "Depth PNG to sample sparse points from (and to score against)");

@@ -94,9 +94,7 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--format", options->format, "tum, euroc, scannet-sens, scannet-frames or native")
       ->capture_default_str();
   cmd->add_option("--model", options->model, "Exported model (model.onnx or model.pt)")->required();
-  cmd->add_option("--engine", options->engine, "Engine for model.onnx: auto (XNNPACK, else OpenCV DNN), xnnpack or opencv-dnn")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "xnnpack", "opencv-dnn"}));
+  AddEngineOption(cmd, options->engine);
   cmd->add_option("--mode", options->mode, "mono, rgbd or gt-pose; default: the config's");
   cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height [, depth_scale (tum: PNG units per metre)]");
   cmd->add_option("--config", options->config, "SLAM config (section slam)")->capture_default_str();

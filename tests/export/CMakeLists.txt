@@ -5,7 +5,3 @@ if(BBC_RUNTIME_TORCHSCRIPT)
   target_link_libraries(export_export_test PRIVATE bbc_runtime_torchscript)
   target_compile_definitions(export_export_test PRIVATE BBC_RUNTIME_TORCHSCRIPT)
 endif()
-# The XNNPACK rows need the runtime's XNNPACK engine (runtime/CMakeLists.txt).
-if(BBC_HAVE_XNNPACK)
-  target_compile_definitions(export_export_test PRIVATE BBC_HAVE_XNNPACK)
-endif()

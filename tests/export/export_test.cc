@@ -110,9 +110,7 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
   ExportModel(net, OptionsToYaml(config), "both", dir);
   // model.onnx through each engine of the runtime (XNNPACK, OpenCV DNN), model.pt.
   std::vector<std::pair<std::string, std::string>> runs = {{"model.onnx", "opencv-dnn"}, {"model.pt", "auto"}};
-#ifdef BBC_HAVE_XNNPACK
-  runs.push_back({"model.onnx", "xnnpack"});
-#endif
+  if (Predictor::HasEngine("xnnpack")) runs.push_back({"model.onnx", "xnnpack"});
   std::map<std::string, std::vector<BasisDepth>> outputs;
   for (const auto& [file, engine] : runs) {
     auto predictor = Predictor::Open(dir + "/" + file, engine);
@@ -137,7 +135,6 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
       outputs[engine].push_back(got);
     }
   }
-#ifdef BBC_HAVE_XNNPACK
   // The XNNPACK engine equals OpenCV DNN's output within 1e-4 relative (issue 25).
   for (size_t k = 0; k < outputs["xnnpack"].size(); ++k) {
     const BasisDepth &x = outputs["xnnpack"][k], &o = outputs["opencv-dnn"][k];
@@ -152,7 +149,6 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
     }
     EXPECT_LT(diff / std::max(ref, 1e-12), 1e-4) << c.label << " size " << k << ": XNNPACK against OpenCV DNN";
   }
-#endif
 }
 
 INSTANTIATE_TEST_SUITE_P(Networks, ExportEquality,
