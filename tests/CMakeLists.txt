@@ -40,7 +40,8 @@ set_tests_properties(package/runtime_consumer_test PROPERTIES TIMEOUT 600)
 
 # The example host SLAM (examples/host_slam/): built against the installed package, it plays
 # a synthetic TUM sequence with its own poses and map points through bbc::DenseMapper, adds the
-# weight factors to its own Ceres problem and writes depths and mesh; it loads no LibTorch.
+# weight factors to its own Ceres problem and writes depths and mesh; it loads no LibTorch,
+# and a second run into the same folder refuses and keeps what the first wrote.
 set(host_work ${CMAKE_CURRENT_BINARY_DIR}/example_host_work)
 add_test(NAME package/example_host_test
   COMMAND ${CMAKE_COMMAND}
@@ -51,5 +52,6 @@ add_test(NAME package/example_host_test
     "-DPREPARE_2=$<TARGET_FILE:bbc>;--quiet;synth;--format;tum;--config;${PROJECT_SOURCE_DIR}/configs/demo.yaml;--set;synth.domain.enabled=false;--set;synth.scenes=1;--set;synth.frames=40;--set;synth.val_every=0;--out;${host_work}/seq"
     "-DRUN=host_slam;${host_work}/seq/rgbd_dataset_freiburg3_synth_0000;${host_work}/model/model.onnx;${host_work}/out"
     "-DFORBIDDEN_LIBRARIES=libtorch|libc10|libcaffe2"
+    -DRERUN_KEEPS=${host_work}/out/mesh.ply
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(package/example_host_test PROPERTIES TIMEOUT 600)

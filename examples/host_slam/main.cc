@@ -56,6 +56,12 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string out = argv[3];
+    // Written into a new folder only: nothing of the user's is replaced.
+    std::error_code ec;
+    if (std::filesystem::exists(out, ec) && !std::filesystem::is_empty(out, ec)) {
+      std::fprintf(stderr, "host_slam: %s exists and is not empty; give a new output folder\n", out.c_str());
+      return 2;
+    }
     std::filesystem::create_directories(out + "/depth");
     bbc::DatasetOptions data;
     data.kind = "tum";
