@@ -227,7 +227,7 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
       for (const auto& [window, samples] : std::vector<std::pair<int, int>>{{8, 500}, {8, 1000}, {8, 2000}, {12, 500}, {12, 2000}}) {
         lba.push_back(MeasureLba(scene, solver, window, samples, repeats));
       }
-      lba.push_back(MeasureLba(scene, solver, 8, 1000, repeats, 2));
+      for (const int neighbours : {2, 3, 4}) lba.push_back(MeasureLba(scene, solver, 8, 1000, repeats, neighbours));
     }
   }
   Json gba = Json::array();

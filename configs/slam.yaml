@@ -32,7 +32,7 @@ slam:
     window: 8               # keyframes in the LBA window
     relative_sigma: 0.3     # relative depth residual sigma, m (0.05 outweighs the map points: docs/design.md)
     sparse_sigma: 0.05      # sparse depth residual sigma, m
-    reprojection_sigma_px: 1.0  # GBA reprojection sigma, px
+    reprojection_sigma_px: 0.25 # GBA reprojection sigma, px (1.0: GBA's poses follow the network's depth errors; docs/design.md)
     prior_information: 1.0  # prior on every solved weight block
     robust_loss: huber      # huber, cauchy or none
     huber_delta: 2.0        # robust loss scale, in sigmas
@@ -41,7 +41,7 @@ slam:
     max_cell_depth_ratio: 1.05  # depth-edge test of a relative factor's bilinear cell
     min_overlap: 0.2        # least overlap of a keyframe pair for relative factors
     overlap_probes: 64      # samples that estimate the overlap
-    max_neighbours: 0       # relative factors to this many best neighbours (0 = all)
+    max_neighbours: 2       # relative factors to this many best neighbours (0 = all; 2 halves LBA's cost, same results: docs/design.md)
     scale_anchor_sigma: 0.0 # GBA scale anchor (0 = off)
     scale_anchor_keyframes: 2
     point_prior_sigma: 0.05 # GBA prior on each map point's front-end position, m

@@ -47,9 +47,22 @@ class Problem;
 namespace bbc {
 
 struct DenseMapperOptions {
-  // Relative factors with σ = 0.3 m: with the optimizer's 0.05 m they outweigh the map points
-  // and the weights drift (docs/design.md, "SLAM integration").
-  DenseMapperOptions() { optimizer.relative_sigma = 0.3; }
+  // The SLAM side's choices over the optimizer's defaults (docs/design.md, "SLAM
+  // integration", where each is measured):
+  // - relative factors with σ = 0.3 m: with the optimizer's 0.05 m they outweigh the map
+  //   points and the weights drift;
+  // - reprojection σ = 0.25 px in GBA: the KLT tracks' error on the 320×240 sequences; with
+  //   1 px the thousands of relative rows outweigh the few hundred reprojections and GBA's
+  //   poses follow the network's depth errors (keyframe APE after GBA up to 1.2× the front
+  //   end's in rgbd);
+  // - relative factors to the 2 most overlapping keyframes only: LBA with marginalization
+  //   costs about half of all pairs' with the same depth and trajectory on the measured
+  //   sequences.
+  DenseMapperOptions() {
+    optimizer.relative_sigma = 0.3;
+    optimizer.reprojection_sigma_px = 0.25;
+    optimizer.max_neighbours = 2;
+  }
   // optimizer.min_confidence also masks every output depth and gates the single-frame fit
   // (the paper's confidence masking; one key for all of them).
   OptimizerOptions optimizer;

@@ -525,6 +525,34 @@ MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, in
     prior.r0 = llt.matrixL().solve(b_star);
     if (prior.J0.allFinite() && prior.r0.allFinite()) return prior;
   }
+  // Semidefinite H* (directions no factor constrains, e.g. a pose seen by two neighbours
+  // only): LDLᵀ with diagonal pivoting, i.e. pivoted Cholesky, rank-revealing for a
+  // positive semidefinite matrix: H* = Pᵀ L D Lᵀ P, J₀ = D^½ Lᵀ P over the pivots with
+  // D > min_eigenvalue, r₀ = D^-½ L⁻¹ P b*. A fraction of the eigen-decomposition's cost;
+  // that stays for the rare H* whose pivots come out clearly negative (indefinite).
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(H_star);
+  if (ldlt.info() == Eigen::Success) {
+    const Eigen::VectorXd d = ldlt.vectorD();
+    const double largest = d.maxCoeff();
+    if (largest > options.min_eigenvalue && d.minCoeff() > -1e-9 * largest) {
+      Eigen::MatrixXd P = Eigen::MatrixXd::Identity(r, r);
+      P = ldlt.transpositionsP() * P;
+      const Eigen::MatrixXd LtP = ldlt.matrixU() * P;
+      Eigen::VectorXd y = P * b_star;
+      ldlt.matrixL().solveInPlace(y);
+      int rank = 0;
+      for (int i = 0; i < r; ++i) rank += d[i] > options.min_eigenvalue;
+      prior.J0.resize(rank, r);
+      prior.r0.resize(rank);
+      for (int i = 0, k = 0; i < r; ++i) {
+        if (!(d[i] > options.min_eigenvalue)) continue;
+        const double sqrt_d = std::sqrt(d[i]);
+        prior.J0.row(k) = sqrt_d * LtP.row(i);
+        prior.r0[k++] = y[i] / sqrt_d;
+      }
+      if (prior.J0.allFinite() && prior.r0.allFinite()) return prior;
+    }
+  }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_star);
   const Eigen::VectorXd& s = eig.eigenvalues();
   int rank = 0;

@@ -242,7 +242,8 @@ struct MarginalizeOptions {
   // Eigenvalues of H_mm and H* at or below this count as zero (pseudo-inverse, rank of J₀).
   double min_eigenvalue = 1e-8;
   // H* is factored by Cholesky when that succeeds with a reciprocal condition number above
-  // this, else by eigen-decomposition (rank-revealing).
+  // this, else by pivoted LDLᵀ (rank-revealing for a semidefinite H*), else by
+  // eigen-decomposition.
   double min_cholesky_rcond = 1e-10;
 };
 
@@ -250,8 +251,10 @@ struct MarginalizeOptions {
 // the leaving blocks, linearized at x₀ and ordered marginalized first (`marginalized_size`
 // rows), the Schur complement H* = H_rr − H_rm H_mm⁺ H_mr, b* = b_r − H_rm H_mm⁺ b_m (H_mm⁺ by
 // eigen-decomposition with small or negative eigenvalues dropped), factored as J₀ = Lᵀ,
-// r₀ = L⁻¹ b* (Cholesky H* = L Lᵀ) when H* is well-conditioned, else J₀ = S^½ Vᵀ,
-// r₀ = S^-½ Vᵀ b* over the eigenvalues S of H* above the threshold; either way
+// r₀ = L⁻¹ b* (Cholesky H* = L Lᵀ) when H* is well-conditioned, else J₀ = D^½ Lᵀ P,
+// r₀ = D^-½ L⁻¹ P b* over the pivots D of the pivoted LDLᵀ H* = Pᵀ L D Lᵀ P above the
+// threshold (semidefinite H*), else (indefinite by rounding) J₀ = S^½ Vᵀ, r₀ = S^-½ Vᵀ b*
+// over the eigenvalues S of H* above the threshold; each way
 // J₀ᵀJ₀ = H* and J₀ᵀr₀ = b*. `kept` gives the kept blocks (their tangent sizes must sum to
 // the remaining rows). Throws bbc::Error on inconsistent sizes.
 MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int marginalized_size,

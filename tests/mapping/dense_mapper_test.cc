@@ -180,6 +180,47 @@ TEST(DenseMapper, EveryKeyframeGetsItsDepthAndTheWindowImprovesOnTheFit) {
   EXPECT_FALSE(mapper.ExtractMesh().empty());
 }
 
+// GBA with the mapper's defaults must take back most of a pose error injected into the
+// host's keyframe poses: the map points' reprojections (exact pixels of the true poses) hold
+// the poses against the relative factors of bases that are 8 % off (issue 26, item 1).
+TEST(DenseMapper, GbaReducesAnInjectedPoseError) {
+  const Host host = MakeHost(8, 3);
+  std::map<int64_t, Pose> finals;
+  DenseMapper::Callbacks callbacks;
+  callbacks.on_final = [&](const FinalKeyframe& kf) { finals[kf.id] = kf.T_final; };
+  DenseMapper mapper(Options(), Sequence().Get(0).camera, kNetSize, Network(), callbacks);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  const auto unit = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized(); };
+  std::map<int64_t, double> injected;  // camera-centre error handed to the mapper, m
+  for (HostKeyframe kf : host.keyframes) {
+    if (kf.id % 2 == 0 && kf.id > 0) {  // every other keyframe but the first: 3 cm, 0.5°
+      const Pose delta(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, unit())), 0.03 * unit());
+      const Pose truth = kf.T_cam_world;
+      kf.T_cam_world = delta * truth;
+      injected[kf.id] = (kf.T_cam_world.Inverse().translation() - truth.Inverse().translation()).norm();
+    }
+    ASSERT_TRUE(mapper.AddKeyframe(kf)) << kf.id;
+    mapper.Process();
+  }
+  ASSERT_FALSE(injected.empty());
+  const SolveSummary gba = mapper.Finish(/*global_ba=*/true);
+  ASSERT_TRUE(gba.ok) << gba.message;
+  double before = 0, after = 0, others = 0;
+  for (const HostKeyframe& kf : host.keyframes) {
+    const double error = (finals.at(kf.id).Inverse().translation() - kf.T_cam_world.Inverse().translation()).norm();
+    if (injected.count(kf.id)) {
+      before += injected.at(kf.id) / injected.size();
+      after += error / injected.size();
+    } else {
+      others = std::max(others, error);
+    }
+  }
+  std::printf("GBA: injected camera-centre error %.4f m -> %.4f m; largest error of the other keyframes %.4f m\n", before, after, others);
+  EXPECT_LT(after, 0.5 * before);
+  EXPECT_LT(others, 0.5 * before);
+}
+
 TEST(DenseMapper, PosesTheHostUpdatesChangeTheFusedMesh) {
   const Host host = MakeHost(6, 3);
   const auto run = [&](bool move) {

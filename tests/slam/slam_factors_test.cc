@@ -824,6 +824,8 @@ TEST(Marginalize, RankDeficiencyIsClamped) {
   const Eigen::MatrixXd H_mm_inv = H.topLeftCorner(5, 5).inverse();
   const Eigen::MatrixXd H_star = H.bottomRightCorner(7, 7) - H.bottomLeftCorner(7, 5) * H_mm_inv * H.topRightCorner(5, 7);
   EXPECT_LE((prior.J0.transpose() * prior.J0 - H_star).cwiseAbs().maxCoeff(), 1e-9);
+  const Eigen::VectorXd b_star = b.tail(7) - H.bottomLeftCorner(7, 5) * H_mm_inv * b.head(5);
+  EXPECT_LE((prior.J0.transpose() * prior.r0 - b_star).cwiseAbs().maxCoeff(), 1e-9);
   // A marginalized variable nothing observes: H_mm is singular, the pseudo-inverse drops it.
   RandomSystem(rng, 30, 12, &H, &b);
   H.row(0).setZero();
