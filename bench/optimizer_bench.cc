@@ -245,6 +245,17 @@ Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options) {
   result["threads"] = 1;
   result["image"] = std::to_string(kWidth) + "x" + std::to_string(kHeight);
   result["num_bases"] = 4;
+  // Each dense LBA row against Ceres on the same problem (same window, samples, neighbours),
+  // solve plus marginalization.
+  for (Json& row : lba) {
+    if (row["solver"] != "dense") continue;
+    for (const Json& other : lba) {
+      if (other["solver"] == "ceres" && other["window"] == row["window"] && other["samples_per_keyframe"] == row["samples_per_keyframe"] &&
+          other["max_neighbours"] == row["max_neighbours"]) {
+        row["vs_ceres"] = row["total_ms_per_keyframe"].get<double>() / other["total_ms_per_keyframe"].get<double>();
+      }
+    }
+  }
   result["lba"] = lba;
   result["gba"] = gba;
   // Every time also in multiples of the reference workload timed in this run.

@@ -314,9 +314,19 @@ void DenseMapper::Finalize(Record& r) {
   const cv::Mat depth = cv::max(b.Depth(r.w_final), 0);
   f.depth = ConfidentDepth(depth, f.confident);
   Timer t;
-  if (options_.fusion.weighting == "confidence" && b.has_confidence()) {
-    // Every pixel, weighted by its confidence (FusionOptions::weighting).
+  if (options_.fusion.weighting != "threshold" && b.has_confidence()) {
+    // Every pixel, weighted by its confidence (FusionOptions::weighting) and, for "support",
+    // by its distance to the fit's points.
     cv::Mat weight = cv::min(b.confidence, 1.0);
+    if (options_.fusion.weighting == "support") {
+      cv::Mat distance, falloff;
+      // The fit's points: the map points at confident pixels (FitWeightsToPoints' gate).
+      const cv::Mat fitted = (r.sparse > 0) & f.confident;
+      cv::distanceTransform(~fitted, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+      const double s = options_.fusion.support_px;
+      cv::exp(distance.mul(distance) * (-0.5 / (s * s)), falloff);
+      weight = weight.mul(falloff);
+    }
     weight.setTo(0, weight < options_.fusion.min_weight);
     fusion_->Integrate(r.image, depth, net_camera_, r.T_final, weight);
   } else {

@@ -408,7 +408,7 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
     const ApeResult frames_ape = ComputeApe(estimate_with_gt_, gt_poses_, with_scale);
     (*metrics)["ape"]["frames"] = {{"rmse", frames_ape.rmse}, {"mean", frames_ape.mean}, {"max", frames_ape.max},
                                    {"poses", frames_ape.poses}, {"path_length", frames_ape.path_length},
-                                   {"alignment", with_scale ? "Sim(3)" : "SE(3)"}};
+                                   {"alignment", with_scale ? "Sim(3)" : "SE(3)"}, {"scale", frames_ape.alignment.scale}};
     trajectory_rows.push_back({"every frame (front end)", std::to_string(frames_ape.poses), Fixed(frames_ape.rmse, 4),
                                Fixed(frames_ape.max, 4), Fixed(frames_ape.path_length, 3)});
     // The same keyframes as the front end left them (after its local BA in mono), and final:
@@ -544,6 +544,14 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   ReportData report;
   std::string table = DepthTable(&metrics, &report.table_rows);
   table += TrajectoryAndMeshTables(&metrics, &report, std::move(mesh));
+  if (metrics.contains("map_scale") && metrics.contains("ape") && metrics["ape"].contains("frames")) {
+    // The map's depth scale against its translations' (the trajectory's alignment scale, 1
+    // in SE(3)): 1 when the monocular map is self-consistent (issue 26, item 3).
+    const double trajectory_scale = metrics["ape"]["frames"]["scale"].get<double>();
+    if (trajectory_scale > 0) {
+      metrics["map_scale"]["depth_vs_trajectory"] = metrics["map_scale"]["median"].get<double>() / trajectory_scale;
+    }
+  }
 
   const double seconds = total.ElapsedSeconds();
   // Our stages first (tracking), then the mapper's, then ours after the sequence.

@@ -139,6 +139,7 @@ void FusionOptions::Visit(OptionsVisitor& v) {
   v.Field("block_voxels", block_voxels);
   v.Field("weighting", weighting);
   v.Field("min_weight", min_weight);
+  v.Field("support_px", support_px);
 }
 
 std::string FusionOptions::Validate() const {
@@ -149,7 +150,8 @@ std::string FusionOptions::Validate() const {
       .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
       .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
                block_voxels, "must be 4, 8, 16 or 32")
-      .OneOf("weighting", weighting, {"threshold", "confidence"})
+      .OneOf("weighting", weighting, {"threshold", "confidence", "support"})
+      .Positive("support_px", support_px)
       .Require(min_weight > 0 && min_weight <= 1, "min_weight", min_weight, "must be in (0, 1]")
       .message();
 }

@@ -307,7 +307,7 @@ TEST(DenseMapper, FactorsInTheHostsProblemMoveTheWeightsAsOurLba) {
 // the thresholded fusion leaves that part of the room out; weighting by the confidence fuses
 // it (less surely): the ground truth's completion and recall improve, the accuracy of what
 // is added is lower (issue 26).
-TEST(DenseMapper, ConfidenceWeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
+TEST(DenseMapper, WeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
   const Host host = MakeHost(8, 3);
   const auto network = [](int64_t id, const cv::Mat&, const cv::Mat&) {
     BasisDepth b = Bases(id);
@@ -318,6 +318,7 @@ TEST(DenseMapper, ConfidenceWeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
     DenseMapperOptions o = Options();
     o.optimizer.min_confidence = 0.5;
     o.fusion.weighting = weighting;
+    o.fusion.support_px = 16;  // the map points are 20 network pixels apart here
     DenseMapper mapper(o, Sequence().Get(0).camera, kNetSize, network);
     for (const HostKeyframe& kf : host.keyframes) mapper.AddKeyframe(kf);
     mapper.Finish(/*global_ba=*/false);
@@ -329,6 +330,16 @@ TEST(DenseMapper, ConfidenceWeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
   // The added surfaces are less accurate (the fit uses confident points only, so the
   // unconfident part is extrapolated): the trade the weighting makes, bounded here.
   EXPECT_LT(weighted.accuracy, 0.2) << weighted.accuracy << " vs " << threshold.accuracy;
+  // "support" also discounts what the fit extrapolates far from its points (here the
+  // unconfident 60 %, whose points the fit does not use): some more of the room than the
+  // threshold, far more accurately than the confidence alone.
+  const MeshMetrics support = run("support");
+  std::printf("fusion: threshold completion %.3f accuracy %.3f recall %.3f; confidence %.3f %.3f %.3f; support %.3f %.3f %.3f\n",
+              threshold.completion, threshold.accuracy, threshold.recall, weighted.completion, weighted.accuracy, weighted.recall,
+              support.completion, support.accuracy, support.recall);
+  EXPECT_LT(support.completion, threshold.completion);
+  EXPECT_GT(support.recall, 1.1 * threshold.recall);
+  EXPECT_LT(support.accuracy, 0.5 * weighted.accuracy);
 }
 
 TEST(DenseMapper, BadInputIsOneClearErrorAndChangesNothing) {

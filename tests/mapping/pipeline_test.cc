@@ -211,9 +211,8 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_LT(StageRmse(m, "network fit"), 0.8 * StageRmse(m, "linear fill")) << s.table;
   EXPECT_LT(StageRmse(m, "after GBA"), 0.8 * StageRmse(m, "linear fill")) << s.table;
   // The mesh is written and measured, but no F-score is asserted: the monocular map's depths
-  // are ~10 % larger than its translations would make them (measured here: the map points'
-  // depth scale 1.09 against the trajectory's Sim(3) scale 0.99), so the keyframes' depths
-  // do not meet in the TSDF (F-score 0.02 here; rgbd 0.6). docs/design.md says so.
+  // and its translations disagree (metrics.json map_scale.depth_vs_trajectory, below), so
+  // the keyframes' depths do not meet in the TSDF (F-score 0.02 here; rgbd 0.6).
   EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply"));
   EXPECT_TRUE(m.at("mesh").contains("fscore"));
   // The map's scale per keyframe (ground truth / map-point depth) and its spread are reported
@@ -223,8 +222,15 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_GT(scale.at("median").get<double>(), 0.0);
   EXPECT_GE(scale.at("spread").get<double>(), 0.0);
   EXPECT_GE(scale.at("range").get<double>(), scale.at("spread").get<double>());
-  std::printf("mono map scale: median %.3f, spread %.3f, range %.3f\n", scale.at("median").get<double>(),
-              scale.at("spread").get<double>(), scale.at("range").get<double>());
+  std::printf("mono map scale: median %.3f, spread %.3f, range %.3f, depth vs trajectory %.3f\n", scale.at("median").get<double>(),
+              scale.at("spread").get<double>(), scale.at("range").get<double>(), scale.at("depth_vs_trajectory").get<double>());
+  // Per keyframe the map's scale is consistent (issue 26's bound: 3 %; 0.3 % here); its
+  // depths against its translations are not (measured here 1.26: the map points' scale 1.09
+  // against the frames' Sim(3) scale 0.86), so that ratio is only checked to be reported
+  // and sane.
+  EXPECT_LE(scale.at("spread").get<double>(), 0.03);
+  EXPECT_GT(scale.at("depth_vs_trajectory").get<double>(), 0.5);
+  EXPECT_LT(scale.at("depth_vs_trajectory").get<double>(), 2.0);
   // The trajectory file has the tracked frames: those from the initialization on.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
             sequence->size() - m.at("frames_before_tracking").get<size_t>());

@@ -378,7 +378,7 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   KeyRecorder recorder;
   options.Visit(recorder);
   EXPECT_EQ(recorder.keys,
-            (std::set<std::string>{"voxel_size", "truncation", "max_depth", "block_voxels", "weighting", "min_weight"}));
+            (std::set<std::string>{"voxel_size", "truncation", "max_depth", "block_voxels", "weighting", "min_weight", "support_px"}));
   EXPECT_EQ(options.Validate(), "");
 
   options.voxel_size = 0.0;
@@ -399,6 +399,9 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   options = FusionOptions{};
   options.min_weight = 0;
   EXPECT_EQ(options.Validate(), "slam.fusion.min_weight = 0: must be in (0, 1]");
+  options = FusionOptions{};
+  options.support_px = -2;
+  EXPECT_EQ(options.Validate(), "slam.fusion.support_px = -2: must be > 0");
 }
 
 // ---------------------------------------------------------------------------------- render
