@@ -426,7 +426,8 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
       const ApeResult kf_ape = ComputeApe(kf_est, kf_gt, with_scale);
       (*metrics)["ape"]["keyframes_front_end"] = {{"rmse", front_ape.rmse}, {"max", front_ape.max}, {"poses", front_ape.poses}};
       (*metrics)["ape"]["keyframes_final"] = {{"rmse", kf_ape.rmse}, {"max", kf_ape.max}, {"poses", kf_ape.poses}};
-      if (front_ape.rmse > 0) (*metrics)["ape"]["final_vs_front_end"] = kf_ape.rmse / front_ape.rmse;
+      // Not in gt-pose, whose front-end poses are the ground truth (a ratio of round-off).
+      if (front_ape.rmse > 1e-6) (*metrics)["ape"]["final_vs_front_end"] = kf_ape.rmse / front_ape.rmse;
       trajectory_rows.push_back({"keyframes, front end", std::to_string(front_ape.poses), Fixed(front_ape.rmse, 4),
                                  Fixed(front_ape.max, 4), Fixed(front_ape.path_length, 3)});
       trajectory_rows.push_back({"keyframes, final (after GBA)", std::to_string(kf_ape.poses), Fixed(kf_ape.rmse, 4),
