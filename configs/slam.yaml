@@ -66,7 +66,7 @@ slam:
     truncation: 0.08        # m
     max_depth: 6.0          # depths beyond are not fused, m
     block_voxels: 8         # voxels per block side (4, 8, 16 or 32)
-    weighting: support      # threshold: confident pixels only; confidence: every pixel weighted by min(C, 1); support: confidence x exp(-d^2 / 2 support_px^2), d the distance to the nearest map point
+    weighting: support      # threshold: confident pixels only; confidence: every pixel weighted by min(C, 1); support: confident pixels weight 1, the others min(C, 1) x exp(-d^2 / 2 support_px^2), d the distance to the nearest map point the fit used
     min_weight: 0.05        # with confidence or support weighting, pixels below this weight are not fused
     support_px: 8.0         # support weighting's fall-off, network pixels
   min_sparse_points: 16     # keyframes with fewer map-point depths get no dense depth

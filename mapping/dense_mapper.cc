@@ -315,8 +315,9 @@ void DenseMapper::Finalize(Record& r) {
   f.depth = ConfidentDepth(depth, f.confident);
   Timer t;
   if (options_.fusion.weighting != "threshold" && b.has_confidence()) {
-    // Every pixel, weighted by its confidence (FusionOptions::weighting) and, for "support",
-    // by its distance to the fit's points.
+    // Every pixel, weighted by its confidence (FusionOptions::weighting) or, for "support",
+    // the confident ones with weight 1 and the others by confidence and distance to the fit's
+    // points.
     cv::Mat weight = cv::min(b.confidence, 1.0);
     if (options_.fusion.weighting == "support") {
       cv::Mat distance, falloff;
@@ -326,10 +327,13 @@ void DenseMapper::Finalize(Record& r) {
       const double s = options_.fusion.support_px;
       cv::exp(distance.mul(distance) * (-0.5 / (s * s)), falloff);
       weight = weight.mul(falloff);
+      weight.setTo(1.0, f.confident);  // the confident pixels as "threshold" fuses them
     }
     weight.setTo(0, weight < options_.fusion.min_weight);
+    f.fused = (weight > 0) & (depth > 0);
     fusion_->Integrate(r.image, depth, net_camera_, r.T_final, weight);
   } else {
+    f.fused = f.depth > 0;
     fusion_->Integrate(r.image, f.depth, net_camera_, r.T_final);
   }
   clock_->Add("fusion", t.ElapsedSeconds());

@@ -119,9 +119,12 @@ struct FinalKeyframe {
   // The single-frame fit, the last LBA estimate, the final one (after GBA when it ran).
   Eigen::VectorXd w_fit, w_lba, w_final;
   Pose T_final;
-  // Confident pixels (C ≥ optimizer.min_confidence), and the final depth as it is fused and
-  // written: 0 where not confident or not positive.
+  // Confident pixels (C ≥ optimizer.min_confidence), and the final depth as it is written:
+  // 0 where not confident or not positive.
   cv::Mat confident, depth;
+  // The pixels whose final depth went into the TSDF with a positive weight (CV_8U): the
+  // confident ones with "threshold" fusion, more with "confidence" or "support".
+  cv::Mat fused;
 };
 
 // `depth` where `confident` (CV_8U) is set and the depth positive, else 0: the depth a keyframe

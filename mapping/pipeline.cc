@@ -188,7 +188,7 @@ class SlamSession {
   std::vector<std::pair<int64_t, Pose>> finals_;
   std::map<Stage, std::vector<DepthMetrics>> all_, confident_;
   std::map<Stage, std::vector<float>> errors_;
-  std::vector<double> confident_shares_;
+  std::vector<double> confident_shares_, point_shares_, fused_shares_;
   // The map's depth scale per keyframe: the median of ground truth / map-point depth (1 in
   // rgbd; in mono the monocular map's scale, whose spread over the keyframes is its
   // inconsistency: issue 26).
@@ -321,7 +321,13 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
       for (auto& [stage, d] : depth) d = d * MedianScale(d, gt);
     }
     const int valid = cv::countNonZero(gt > 1e-4f);
-    if (valid > 0) confident_shares_.push_back(cv::countNonZero((gt > 1e-4f) & mask) / double(valid));
+    if (valid > 0) {
+      confident_shares_.push_back(cv::countNonZero((gt > 1e-4f) & mask) / double(valid));
+      // How much of each view each stage covers (issue 26): the map points, the confident
+      // pixels (above) and the pixels fused into the TSDF.
+      point_shares_.push_back(cv::countNonZero((gt > 1e-4f) & (kf.sparse > 0)) / double(valid));
+      fused_shares_.push_back(kf.fused.empty() ? 0.0 : cv::countNonZero((gt > 1e-4f) & kf.fused) / double(valid));
+    }
     all_[Stage::kSparse].push_back(ComputeDepthMetrics(sparse, gt, sparse > 0));
     confident_[Stage::kSparse].push_back(all_[Stage::kSparse].back());
     CollectErrors(sparse, gt, sparse > 0, &errors_[Stage::kSparse]);
@@ -475,9 +481,13 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
                           {"ground_truth", run_.ground_truth_mesh}};
     mesh_rows.push_back({"TSDF of the final depths", Fixed(m.accuracy, 4), Fixed(m.completion, 4), Fixed(m.precision, 3),
                          Fixed(m.recall, 3), Fixed(m.fscore, 3)});
-    table += "\n" + MarkdownTable(mesh_rows) + "The mesh covers " + Fixed(100 * m.recall, 1) +
-             " % of the ground-truth surface the keyframes saw (recall at " + Fixed(options_.mesh_threshold * 100, 0) +
-             " cm; slam.fusion.weighting = " + options_.fusion.weighting + ").\n";
+    const Json& coverage = (*metrics)["coverage"];
+    table += "\n" + MarkdownTable(mesh_rows) + "Of the keyframes' pixels with ground truth, the map points cover " +
+             Fixed(100 * coverage["map_points"].get<double>(), 1) + " %, the confident pixels " +
+             Fixed(100 * coverage["confident"].get<double>(), 1) + " %, the fused ones " +
+             Fixed(100 * coverage["fused"].get<double>(), 1) + " % (slam.fusion.weighting = " + options_.fusion.weighting +
+             "); the mesh covers " + Fixed(100 * m.recall, 1) + " % of the ground-truth surface the keyframes saw (recall at " +
+             Fixed(options_.mesh_threshold * 100, 0) + " cm).\n";
     // The estimate and the ground truth side by side, from two opposite corners framed on the
     // ground truth (the same viewpoints for both).
     std::vector<cv::Mat> tiles;
@@ -525,9 +535,14 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   metrics["map_points"] = static_cast<int64_t>(odometry_.points().size());
   metrics["marginalized"] = mapper_->optimizer().num_marginalized();
   metrics["confidence_threshold"] = min_conf;
-  double confident_share = 0;
-  for (double c : confident_shares_) confident_share += c / confident_shares_.size();
+  const auto mean = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return v.empty() ? 0.0 : sum / v.size();
+  };
+  const double confident_share = mean(confident_shares_);
   metrics["confident_share"] = confident_share;
+  metrics["coverage"] = {{"map_points", mean(point_shares_)}, {"confident", confident_share}, {"fused", mean(fused_shares_)}};
   if (!map_scales_.empty()) {
     std::vector<double> sorted = map_scales_;
     std::sort(sorted.begin(), sorted.end());

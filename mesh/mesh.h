@@ -48,9 +48,10 @@ struct FusionOptions {
   // "threshold" — only confident pixels (C ≥ slam.optimizer.min_confidence), weight 1;
   // "confidence" — every pixel with a positive depth, weighted by min(C, 1), those below
   // min_weight left out (the whole view contributes, the unsure parts less);
-  // "support" — as "confidence", times exp(−d² / 2 support_px²) with d the distance in
-  // network pixels to the nearest map point the keyframe's fit used: the fit of paper
-  // Eq. (4)–(6) pins the depth near its points and extrapolates away from them.
+  // "support" — the confident pixels with weight 1 (as "threshold"), every other pixel with
+  // min(C, 1) · exp(−d² / 2 support_px²), d the distance in network pixels to the nearest
+  // map point the keyframe's fit used: the fit of paper Eq. (4)–(6) pins the depth near its
+  // points and extrapolates away from them.
   // "support" by default: on the measured sequences the same mean F-score as "threshold"
   // with a smaller completion distance on every one (docs/design.md, "Fusion").
   std::string weighting = "support";

@@ -139,6 +139,13 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   EXPECT_NE(s.table.find("keyframes, front end"), std::string::npos);
   EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.35) << s.table;
   EXPECT_LT(m.at("mesh").at("accuracy").get<double>(), 0.1) << s.table;
+  // How much of each view each stage covers: the map points a little, the fused pixels most.
+  const Json& coverage = m.at("coverage");
+  EXPECT_GT(coverage.at("map_points").get<double>(), 0.0);
+  EXPECT_LT(coverage.at("map_points").get<double>(), 0.1);
+  EXPECT_GT(coverage.at("fused").get<double>(), 10 * coverage.at("map_points").get<double>()) << s.table;
+  EXPECT_LE(coverage.at("fused").get<double>(), 1.0);
+  EXPECT_NE(s.table.find("the fused ones"), std::string::npos);
   // The table prints the baselines next to the network.
   EXPECT_NE(s.table.find("linear fill"), std::string::npos);
   EXPECT_NE(s.table.find("nearest fill"), std::string::npos);
