@@ -19,7 +19,7 @@ DepthMetrics ComputeDepthMetrics(const cv::Mat& pred, const cv::Mat& gt, const c
     const float* p = pred.ptr<float>(y);
     const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
     for (int x = 0; x < gt.cols; ++x) {
-      if (!(g[x] > 1e-4f) || (m != nullptr && m[x] == 0)) continue;
+      if (!(g[x] > kMinValidDepth) || (m != nullptr && m[x] == 0)) continue;
       const double t = g[x], d = std::max(static_cast<double>(p[x]), 1e-6);
       const double e = d - t;
       se += e * e;

@@ -11,6 +11,10 @@
 
 namespace bbc {
 
+// Ground truth at or below this depth (metres) is "no depth": every metric, loss and
+// coverage share counts the pixels above it only.
+inline constexpr float kMinValidDepth = 1e-4f;
+
 struct DepthMetrics {
   double rmse = 0;    // m
   double mae = 0;     // m

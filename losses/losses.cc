@@ -1,13 +1,14 @@
 #include "losses/losses.h"
 
 #include "common/check.h"
+#include "common/depth_metrics.h"
 #include "net/bbcnet.h"
 #include "net/tensor_check.h"
 
 namespace bbc {
 namespace {
 
-constexpr double kValidDepth = 1e-4;
+constexpr double kValidDepth = kMinValidDepth;
 
 // Reduces per-pixel values `v` (B, 1, H, W) over the valid mask by options.reduction.
 torch::Tensor Reduce(const torch::Tensor& v, const torch::Tensor& valid, const LossOptions& options,

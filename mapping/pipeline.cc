@@ -66,7 +66,7 @@ double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
   for (int y = 0; y < depth.rows; ++y) {
     for (int x = 0; x < depth.cols; ++x) {
       const float d = depth.at<float>(y, x), g = ground_truth.at<float>(y, x);
-      if (g > 1e-4f && d > 0) ratios.push_back(g / d);
+      if (g > kMinValidDepth && d > 0) ratios.push_back(g / d);
     }
   }
   if (ratios.empty()) return 1.0;
@@ -79,7 +79,7 @@ void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, 
   for (int y = 0; y < gt.rows; y += 2) {
     for (int x = 0; x < gt.cols; x += 2) {
       const float g = gt.at<float>(y, x), p = pred.at<float>(y, x);
-      if (!(g > 1e-4f) || (!mask.empty() && mask.at<uint8_t>(y, x) == 0)) continue;
+      if (!(g > kMinValidDepth) || (!mask.empty() && mask.at<uint8_t>(y, x) == 0)) continue;
       out->push_back(std::abs(p - g));
     }
   }
@@ -320,13 +320,14 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
     if (mono_) {
       for (auto& [stage, d] : depth) d = d * MedianScale(d, gt);
     }
-    const int valid = cv::countNonZero(gt > 1e-4f);
+    const cv::Mat has_gt = gt > kMinValidDepth;
+    const int valid = cv::countNonZero(has_gt);
     if (valid > 0) {
-      confident_shares_.push_back(cv::countNonZero((gt > 1e-4f) & mask) / double(valid));
+      confident_shares_.push_back(cv::countNonZero(has_gt & mask) / double(valid));
       // How much of each view each stage covers (issue 26): the map points, the confident
       // pixels (above) and the pixels fused into the TSDF.
-      point_shares_.push_back(cv::countNonZero((gt > 1e-4f) & (kf.sparse > 0)) / double(valid));
-      fused_shares_.push_back(kf.fused.empty() ? 0.0 : cv::countNonZero((gt > 1e-4f) & kf.fused) / double(valid));
+      point_shares_.push_back(cv::countNonZero(has_gt & (kf.sparse > 0)) / double(valid));
+      fused_shares_.push_back(kf.fused.empty() ? 0.0 : cv::countNonZero(has_gt & kf.fused) / double(valid));
     }
     all_[Stage::kSparse].push_back(ComputeDepthMetrics(sparse, gt, sparse > 0));
     confident_[Stage::kSparse].push_back(all_[Stage::kSparse].back());

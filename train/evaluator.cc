@@ -103,7 +103,7 @@ void AddCalibration(const cv::Mat& pred, const cv::Mat& linear, const cv::Mat& g
   std::vector<std::pair<float, int>> order;  // (confidence, pixel)
   const float* g = gt.ptr<float>();
   for (int k = 0; k < static_cast<int>(gt.total()); ++k) {
-    if (g[k] > 1e-4f) order.emplace_back(confidence.ptr<float>()[k], k);
+    if (g[k] > kMinValidDepth) order.emplace_back(confidence.ptr<float>()[k], k);
   }
   if (order.empty()) return;
   std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
