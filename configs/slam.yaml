@@ -71,6 +71,7 @@ slam:
     support_px: 8.0         # support weighting's fall-off, network pixels
   min_sparse_points: 16     # keyframes with fewer map-point depths get no dense depth
   global_ba: true           # GBA (poses, weights, map points) at the end (not in gt-pose)
+  mono_point_prior_sigma: 0.01  # mono: GBA's map-point prior sigma (map units) instead of optimizer.point_prior_sigma (docs/design.md)
   inference_queue: 4        # keyframes that may wait for the network (a full queue blocks the tracker)
   local_ba: true            # our LBA after each keyframe's fit (a host SLAM may put the factors in its own BA instead)
   max_frames: 0             # frames read (0 = all)

@@ -28,6 +28,7 @@ void SlamOptions::Visit(OptionsVisitor& v) {
   v.Section("frontend", frontend);
   DenseMapperOptions::Visit(v);
   v.Field("global_ba", global_ba);
+  v.Field("mono_point_prior_sigma", mono_point_prior_sigma);
   v.Field("max_frames", max_frames);
   v.Field("report_keyframes", report_keyframes);
   v.Field("mesh_threshold", mesh_threshold);
@@ -38,6 +39,7 @@ std::string SlamOptions::Validate() const {
   return Validator("slam")
       .Merge(frontend.Validate())
       .Merge(DenseMapperOptions::Validate("slam"))
+      .AtLeast("mono_point_prior_sigma", mono_point_prior_sigma, 0.0)
       .Require(max_frames == 0 || max_frames >= 2, "max_frames", max_frames, "must be 0 (every frame) or >= 2")
       .AtLeast("report_keyframes", report_keyframes, 0)
       .Require(mesh_threshold > 0 && mesh_threshold < 10, "mesh_threshold", mesh_threshold, "must be in (0, 10)")
@@ -221,7 +223,9 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
     mapper_->SetPose(id, odometry_.KeyframePose(id));
   };
   callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
-  mapper_ = std::make_unique<DenseMapper>(options, camera_, run.network_size, run.predict, std::move(callbacks));
+  DenseMapperOptions mapper_options = options;
+  if (mono_) mapper_options.optimizer.point_prior_sigma = options.mono_point_prior_sigma;
+  mapper_ = std::make_unique<DenseMapper>(mapper_options, camera_, run.network_size, run.predict, std::move(callbacks));
   strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
 }
 
