@@ -8,8 +8,6 @@
 namespace bbc {
 namespace {
 
-constexpr double kValidDepth = kMinValidDepth;
-
 // Reduces per-pixel values `v` (B, 1, H, W) over the valid mask by options.reduction.
 torch::Tensor Reduce(const torch::Tensor& v, const torch::Tensor& valid, const LossOptions& options,
                      bool squared) {
@@ -26,7 +24,7 @@ torch::Tensor Reduce(const torch::Tensor& v, const torch::Tensor& valid, const L
 torch::Tensor DepthLoss(const torch::Tensor& pred, const torch::Tensor& gt, const LossOptions& options) {
   CheckShape(pred, {-1, 1, -1, -1}, "DepthLoss pred");
   CheckShape(gt, {pred.size(0), 1, pred.size(2), pred.size(3)}, "DepthLoss gt");
-  const torch::Tensor valid = (gt > kValidDepth).to(pred.dtype());
+  const torch::Tensor valid = (gt > kMinValidDepth).to(pred.dtype());
   const torch::Tensor e = gt - pred;
   const bool l2 = options.depth_norm == "l2";
   return Reduce(l2 ? e * e : e.abs(), valid, options, l2);
@@ -35,7 +33,7 @@ torch::Tensor DepthLoss(const torch::Tensor& pred, const torch::Tensor& gt, cons
 torch::Tensor ConfidenceLoss(const torch::Tensor& pred, const torch::Tensor& gt,
                              const torch::Tensor& confidence, const LossOptions& options) {
   CheckShape(confidence, {pred.size(0), 1, pred.size(2), pred.size(3)}, "ConfidenceLoss confidence");
-  const torch::Tensor valid = (gt > kValidDepth).to(pred.dtype());
+  const torch::Tensor valid = (gt > kMinValidDepth).to(pred.dtype());
   torch::Tensor e = (gt - pred).abs();
   if (options.confidence_detach_error) e = e.detach();
   // w0 in metres: absolute, or relative to the pixel's depth, or to the batch's median error (a

@@ -552,9 +552,9 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
     std::vector<double> sorted = map_scales_;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
-    double mean = 0, variance = 0;
-    for (double v : map_scales_) mean += v / map_scales_.size();
-    for (double v : map_scales_) variance += (v - mean) * (v - mean) / map_scales_.size();
+    const double average = mean(map_scales_);
+    double variance = 0;
+    for (double v : map_scales_) variance += (v - average) * (v - average) / map_scales_.size();
     metrics["map_scale"] = {{"per_keyframe", map_scales_},
                             {"median", median},
                             {"spread", std::sqrt(variance) / median},  // standard deviation / median

@@ -199,6 +199,23 @@ void CheckOptions(const DepthFactorOptions& options, const char* what) {
   BBC_CHECK(message.empty()) << what << ": " << message;
 }
 
+// The square-root factor of H* from a decomposition H* = Σᵢ sᵢ aᵢ aᵢᵀ (aᵢ the rows of
+// `rows`) with b* = Σᵢ yᵢ aᵢ: J₀ gets √sᵢ aᵢ and r₀ gets yᵢ / √sᵢ for every sᵢ above
+// `min_value`, in order (Marginalize's pivoted-LDLᵀ and eigen-decomposition paths).
+void KeepPositiveTerms(const Eigen::VectorXd& s, const Eigen::MatrixXd& rows, const Eigen::VectorXd& y, double min_value,
+                       MarginalPrior* prior) {
+  int rank = 0;
+  for (Eigen::Index i = 0; i < s.size(); ++i) rank += s[i] > min_value;
+  prior->J0.resize(rank, rows.cols());
+  prior->r0.resize(rank);
+  for (Eigen::Index i = 0, k = 0; i < s.size(); ++i) {
+    if (!(s[i] > min_value)) continue;
+    const double sqrt_s = std::sqrt(s[i]);
+    prior->J0.row(k) = sqrt_s * rows.row(i);
+    prior->r0[k++] = y[i] / sqrt_s;
+  }
+}
+
 }  // namespace
 
 std::string DepthFactorOptions::Validate() const {
@@ -540,31 +557,15 @@ MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, in
       const Eigen::MatrixXd LtP = ldlt.matrixU() * P;
       Eigen::VectorXd y = P * b_star;
       ldlt.matrixL().solveInPlace(y);
-      int rank = 0;
-      for (int i = 0; i < r; ++i) rank += d[i] > options.min_eigenvalue;
-      prior.J0.resize(rank, r);
-      prior.r0.resize(rank);
-      for (int i = 0, k = 0; i < r; ++i) {
-        if (!(d[i] > options.min_eigenvalue)) continue;
-        const double sqrt_d = std::sqrt(d[i]);
-        prior.J0.row(k) = sqrt_d * LtP.row(i);
-        prior.r0[k++] = y[i] / sqrt_d;
-      }
+      KeepPositiveTerms(d, LtP, y, options.min_eigenvalue, &prior);
       if (prior.J0.allFinite() && prior.r0.allFinite()) return prior;
     }
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_star);
-  const Eigen::VectorXd& s = eig.eigenvalues();
-  int rank = 0;
-  for (int i = 0; i < r; ++i) rank += s[i] > options.min_eigenvalue;
-  prior.J0.resize(rank, r);
-  prior.r0.resize(rank);
-  // Eigenvalues are ascending: the kept ones are the last `rank`.
-  for (int k = 0, i = r - rank; i < r; ++i, ++k) {
-    const double sqrt_s = std::sqrt(s[i]);
-    prior.J0.row(k) = sqrt_s * eig.eigenvectors().col(i).transpose();
-    prior.r0[k] = eig.eigenvectors().col(i).dot(b_star) / sqrt_s;
-  }
+  const Eigen::MatrixXd& V = eig.eigenvectors();
+  Eigen::VectorXd y(r);
+  for (int i = 0; i < r; ++i) y[i] = V.col(i).dot(b_star);
+  KeepPositiveTerms(eig.eigenvalues(), V.transpose(), y, options.min_eigenvalue, &prior);
   return prior;
 }
 

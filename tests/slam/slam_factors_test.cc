@@ -836,6 +836,13 @@ TEST(Marginalize, RankDeficiencyIsClamped) {
   const Eigen::MatrixXd H_mm_inv1 = H.block(1, 1, 4, 4).inverse();
   const Eigen::MatrixXd H_star1 = H.bottomRightCorner(7, 7) - H.block(5, 1, 7, 4) * H_mm_inv1 * H.block(1, 5, 4, 7);
   EXPECT_TRUE((prior.J0.transpose() * prior.J0).isApprox(H_star1, 1e-9));
+  // An indefinite H* (as rounding can leave one): Cholesky and LDLᵀ refuse it, the
+  // eigen-decomposition keeps the positive direction only.
+  Eigen::MatrixXd indefinite = Eigen::Vector3d(2.0, 3.0, -1.0).asDiagonal();
+  prior = Marginalize(indefinite, Eigen::Vector3d(1.0, 6.0, 0.0), 1, {Euclidean(Eigen::VectorXd::Zero(2))});
+  ASSERT_EQ(prior.J0.rows(), 1);
+  EXPECT_TRUE((prior.J0.transpose() * prior.J0).isApprox(Eigen::Vector2d(3.0, 0.0).asDiagonal().toDenseMatrix(), 1e-12));
+  EXPECT_TRUE((prior.J0.transpose() * prior.r0).isApprox(Eigen::Vector2d(6.0, 0.0), 1e-12));
   // Everything marginalized but nothing observed on the kept part: rank 0, no factor.
   EXPECT_EQ(Marginalize(Eigen::MatrixXd::Zero(4, 4), Eigen::VectorXd::Zero(4), 2, {Euclidean(Eigen::VectorXd::Zero(2))}).J0.rows(), 0);
   EXPECT_TRUE(ThrowsErrorWith(
