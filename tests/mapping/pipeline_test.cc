@@ -175,10 +175,11 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
 }
 
 // The shared sequence in front-end mode `mode`, written to <TempDir(name)>/out.
-SlamSummary RunMode(const std::string& mode, const std::string& name) {
+SlamSummary RunMode(const std::string& mode, const std::string& name, double mono_point_prior_sigma = SlamOptions().mono_point_prior_sigma) {
   const auto sequence = OpenSequence(SequenceDir());
   SlamOptions options;
   options.frontend.mode = mode;
+  options.mono_point_prior_sigma = mono_point_prior_sigma;
   options.mesh_samples = 20000;
   return RunSlam(MakeRun(*sequence, TempDir(name) + "/out"), options);
 }
@@ -238,6 +239,14 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_LE(scale.at("spread").get<double>(), 0.03);
   EXPECT_GT(scale.at("depth_vs_trajectory").get<double>(), 0.5);
   EXPECT_LT(scale.at("depth_vs_trajectory").get<double>(), 2.0);
+  // slam.mono_point_prior_sigma is the prior GBA uses in mono: a looser one gives another
+  // final trajectory; a negative one is refused by name.
+  const SlamSummary loose = RunMode("mono", "mono_loose_prior", 0.5);
+  EXPECT_NE(loose.metrics.at("ape").at("keyframes_final").at("rmse").get<double>(),
+            m.at("ape").at("keyframes_final").at("rmse").get<double>());
+  SlamOptions bad;
+  bad.mono_point_prior_sigma = -1;
+  EXPECT_NE(bad.Validate().find("slam.mono_point_prior_sigma = -1"), std::string::npos) << bad.Validate();
   // The trajectory file has the tracked frames: those from the initialization on.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
             sequence->size() - m.at("frames_before_tracking").get<size_t>());
