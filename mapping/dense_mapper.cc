@@ -232,7 +232,7 @@ void DenseMapper::Fit(Record& r) {
     Release(r, KeyframeState::kSkipped);
     ++stats_.skipped;
   };
-  WeightFitOptions fit;
+  WeightFitOptions fit(options_.fit);
   fit.min_confidence = options_.optimizer.min_confidence;
   WeightFit w;
   try {

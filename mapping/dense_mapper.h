@@ -76,6 +76,9 @@ struct DenseMapperOptions {
   // Our LBA over the window after each keyframe's fit (false: the host puts the factors into
   // its own bundle adjustment with AddFactorsToProblem).
   bool local_ba = true;
+  // The single-frame fit's rule (common/fit_rule.h). Not a config key: set it from the model
+  // (Predictor's ModelInfo::fit), so that each keyframe is fitted as the model was trained.
+  FitRule fit;
   // The keys above at the level they are visited at (`bbc slam` puts them under slam.).
   void Visit(OptionsVisitor& v);
   // "" when valid, else "<prefix>.<key> = value: must be …".

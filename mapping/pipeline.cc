@@ -225,6 +225,7 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
   callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
   DenseMapperOptions mapper_options = options;
   if (mono_) mapper_options.optimizer.point_prior_sigma = options.mono_point_prior_sigma;
+  mapper_options.fit = run.fit;
   mapper_ = std::make_unique<DenseMapper>(mapper_options, camera_, run.network_size, run.predict, std::move(callbacks));
   strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
 }

@@ -77,6 +77,8 @@ struct SlamRun {
   bool overwrite = false;
   // Shown in the report (e.g. the model's path).
   std::string model_name;
+  // The model's fit rule (ModelInfo::fit): the keyframes' single-frame fit follows it.
+  FitRule fit;
 };
 
 struct SlamSummary {

@@ -42,6 +42,7 @@ SlamRun NetworkRun(const std::string& model, cv::Size image_size, const std::str
   };
   run.network_size = size;
   run.model_name = model + " (" + predictor->info().engine + ")";
+  run.fit = predictor->info().fit;
   return run;
 }
 

@@ -28,7 +28,7 @@ FitResult FitWeights(const torch::Tensor& bases_at_points, const FitPoints& poin
   const torch::Tensor mask = points.mask.to(torch::kDouble).unsqueeze(2);        // (B, K, 1)
   const torch::Tensor A = bases_at_points.to(torch::kDouble) * mask;             // (B, K, N)
   const torch::Tensor s = points.depths.to(torch::kDouble).unsqueeze(2) * mask;  // (B, K, 1)
-  if (options.underdetermined == "error") {
+  if (options.RefusesUnderdetermined()) {
     const torch::Tensor counts = points.mask.sum(1).to(torch::kLong);
     for (int64_t i = 0; i < b; ++i) {
       const int64_t count = counts[i].item<int64_t>();
@@ -47,7 +47,7 @@ FitResult FitWeights(const torch::Tensor& bases_at_points, const FitPoints& poin
     const torch::Tensor rhs = torch::matmul(A_w.transpose(1, 2), s_w);  // (B, N, 1)
     const torch::Tensor trace = gram.diagonal(0, 1, 2).sum(1);         // (B)
     const auto solve = [&](double ridge) {
-      const torch::Tensor lambda = ridge * trace / static_cast<double>(n) + 1e-12;
+      const torch::Tensor lambda = ridge * trace / static_cast<double>(n) + FitRule::kLambdaFloor;
       const torch::Tensor system = gram + lambda.view({b, 1, 1}) * eye;
       auto [L, info] = torch::linalg_cholesky_ex(system);
       torch::Tensor singular;
@@ -55,30 +55,30 @@ FitResult FitWeights(const torch::Tensor& bases_at_points, const FitPoints& poin
         // Condition number from the eigenvalues (no gradient needed to decide).
         torch::NoGradGuard no_grad;
         const torch::Tensor evals = torch::linalg_eigvalsh(system.detach());
-        singular = info.ne(0) | (evals.select(1, 0) <= 1e-10 * evals.select(1, n - 1));
+        singular = info.ne(0) | (evals.select(1, 0) <= FitRule::kSingularRatio * evals.select(1, n - 1));
       }
       return std::make_pair(torch::cholesky_solve(rhs, L), singular);
     };
     auto [w, failed] = solve(options.ridge);
     const int64_t fallbacks = failed.sum().item<int64_t>();
     if (fallbacks > 0) {
-      const torch::Tensor retry = solve(std::max(options.ridge, 1e-6)).first;
+      const torch::Tensor retry = solve(options.FallbackRidge()).first;
       w = torch::where(failed.view({b, 1, 1}), retry, w);
     }
     return std::make_pair(w, fallbacks);
   };
   auto [w, fallbacks] = solve_rows(A, s);
   result.fallbacks = fallbacks;
-  // Iteratively reweighted least squares with Huber weights min(1, δ_k / |r_k|), δ_k =
-  // huber_relative · s_k; the weights are constants for the gradient (docs/design.md,
-  // "Robust fit"; the paper's Eq. (4) is the plain problem, robust_iterations = 0).
+  // Iteratively reweighted least squares with the rule's Huber weights (common/fit_rule.h);
+  // the weights are constants for the gradient (docs/design.md, "Robust fit"; the paper's
+  // Eq. (4) is the plain problem, robust_iterations = 0).
   for (int it = 0; it < options.robust_iterations; ++it) {
     torch::Tensor sqrt_w;
     {
       torch::NoGradGuard no_grad;
       const torch::Tensor r = (s - torch::matmul(A, w)).abs().detach();
-      const torch::Tensor delta = options.huber_relative * s.detach() + 1e-9;
-      sqrt_w = (delta / r.clamp_min(1e-12)).clamp_max(1.0).sqrt();
+      const torch::Tensor delta = options.huber_relative * s.detach() + FitRule::kDeltaFloor;
+      sqrt_w = (delta / r.clamp_min(FitRule::kResidualFloor)).clamp_max(1.0).sqrt();
     }
     std::tie(w, fallbacks) = solve_rows(A * sqrt_w, s * sqrt_w);
     result.fallbacks += fallbacks;

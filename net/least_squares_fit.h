@@ -32,11 +32,13 @@ struct FitResult {
 // Bases at the points: (B, N, H, W) × (B, K) → (B, K, N).
 torch::Tensor GatherBases(const torch::Tensor& bases, const torch::Tensor& indices);
 
-// Solves for the weights. `bases_at_points` (B, K, N) any float type. With
-// options.underdetermined == "error", a sample with fewer valid points than bases throws
+// Solves for the weights by the rule of common/fit_rule.h (the runtime's FitWeights in
+// runtime/basis_depth.h gives the same weights). `bases_at_points` (B, K, N) any float type.
+// With options.underdetermined == "error", a sample with fewer valid points than bases throws
 // bbc::Error naming it. Fallback: when Cholesky fails or the system is numerically singular
-// (condition number of BᵀB + λI above 1e10; e.g. ridge = 0 with K < N), that sample is solved again with ridge 1e-6 — close to the minimum-norm
-// solution, and unlike a pseudo-inverse its gradient stays finite for repeated eigenvalues.
+// (e.g. ridge = 0 with K < N), that sample is solved again with the fallback ridge — close to
+// the minimum-norm solution, and unlike a pseudo-inverse its gradient stays finite for
+// repeated eigenvalues.
 FitResult FitWeights(const torch::Tensor& bases_at_points, const FitPoints& points,
                      const FitOptions& options);
 

@@ -48,20 +48,4 @@ std::string NetOptions::Validate() const {
 
 int NetOptions::Stride() const { return 1 << encoder_blocks.size(); }
 
-void FitOptions::Visit(OptionsVisitor& v) {
-  v.Field("ridge", ridge);
-  v.Field("underdetermined", underdetermined);
-  v.Field("robust_iterations", robust_iterations);
-  v.Field("huber_relative", huber_relative);
-}
-
-std::string FitOptions::Validate() const {
-  return Validator("fit")
-      .InRange("ridge", ridge, 0.0, 1.0)
-      .OneOf("underdetermined", underdetermined, {"ridge", "error"})
-      .InRange("robust_iterations", robust_iterations, 0, 20)
-      .InRange("huber_relative", huber_relative, 1e-4, 10.0)
-      .message();
-}
-
 }  // namespace bbc

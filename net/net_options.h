@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/fit_rule.h"
 #include "common/options.h"
 
 namespace bbc {
@@ -58,21 +59,7 @@ struct NetOptions {
   int DepthChannels() const { return 1 + (mask_channel ? 1 : 0) + (input_fill != "none" ? 1 : 0); }
 };
 
-struct FitOptions {
-  // Ridge term λ = ridge · trace(BᵀB) / N (relative, so it does not depend on the bases'
-  // scale), plus an absolute floor of 1e-12. 0 = plain least squares. λ is part of the
-  // differentiated function.
-  double ridge = 1e-6;
-  // Fewer fit points than bases (K < N): "ridge" solves the ridge problem, "error" throws.
-  std::string underdetermined = "ridge";
-  // Robust fit (not in the paper, whose Eq. (4) is plain least squares = 0): this many
-  // iteratively reweighted solves with Huber weights min(1, δ_k / |r_k|), δ_k =
-  // huber_relative × the point's depth, so that outlying sparse depths pull less.
-  int robust_iterations = 0;
-  double huber_relative = 0.05;
-
-  void Visit(OptionsVisitor& v);
-  std::string Validate() const;
-};
+// The config section `fit`: the fit rule both sides share (common/fit_rule.h).
+using FitOptions = FitRule;
 
 }  // namespace bbc

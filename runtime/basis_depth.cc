@@ -1,7 +1,7 @@
 #include "runtime/basis_depth.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -131,8 +131,8 @@ cv::Mat BasisDepth::ConfidenceMask(double threshold) const {
 WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& points, const WeightFitOptions& options) {
   const int n = bd.num_bases();
   BBC_CHECK(n > 0) << "FitWeights: the prediction has no bases";
-  BBC_CHECK(options.ridge >= 0 && options.huber_delta >= 0 && options.huber_iterations >= 1)
-      << "FitWeights: ridge and huber_delta must be >= 0, huber_iterations >= 1";
+  const std::string invalid = options.Validate();
+  BBC_CHECK(invalid.empty()) << "FitWeights: " << invalid;
   std::vector<Eigen::VectorXd> rows;
   std::vector<double> depths;
   WeightFit fit;
@@ -151,24 +151,34 @@ WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& 
   if (!(fit.used > 0))
     BBC_THROW() << "FitWeights: no usable sparse depth point (" << points.size() << " given, " << fit.dropped
                 << " outside the image, invalid or below the confidence threshold)";
+  if (options.RefusesUnderdetermined() && fit.used < n)
+    BBC_THROW() << "FitWeights: K = " << fit.used << " usable points < N = " << n << " bases (fit.underdetermined = error)";
+  // One unweighted solve, then robust_iterations with the previous residuals' Huber weights.
   std::vector<double> w(rows.size(), 1.0);
-  const int iterations = options.huber_delta > 0 ? options.huber_iterations : 1;
-  for (int it = 0; it < iterations; ++it) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (int it = 0; it <= options.robust_iterations; ++it) {
+    if (it > 0) {
+      for (size_t k = 0; k < rows.size(); ++k) {
+        w[k] = FitRule::HuberWeight(rows[k].dot(fit.weights) - depths[k], options.HuberDelta(depths[k]));
+      }
+    }
+    Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
     for (size_t k = 0; k < rows.size(); ++k) {
-      A.selfadjointView<Eigen::Lower>().rankUpdate(rows[k], w[k]);
+      gram.selfadjointView<Eigen::Lower>().rankUpdate(rows[k], w[k]);
       rhs += w[k] * depths[k] * rows[k];
     }
-    A = A.selfadjointView<Eigen::Lower>();
-    const double lambda = options.ridge * A.trace() / n + 1e-12;
-    A.diagonal().array() += lambda;
-    fit.weights = A.ldlt().solve(rhs);
-    if (!fit.weights.allFinite()) fit.weights = A.completeOrthogonalDecomposition().solve(rhs);
-    for (size_t k = 0; k < rows.size(); ++k) {
-      const double r = std::abs(rows[k].dot(fit.weights) - depths[k]);
-      w[k] = (options.huber_delta > 0 && r > options.huber_delta) ? options.huber_delta / r : 1.0;
-    }
+    gram = gram.selfadjointView<Eigen::Lower>();
+    const auto solve = [&](double ridge, bool* singular) {
+      Eigen::MatrixXd system = gram;
+      system.diagonal().array() += FitRule::Lambda(ridge, gram.trace(), n);
+      const Eigen::VectorXd x = system.ldlt().solve(rhs);
+      const Eigen::VectorXd eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(system, Eigen::EigenvaluesOnly).eigenvalues();
+      *singular = !x.allFinite() || FitRule::Singular(eigenvalues[0], eigenvalues[n - 1]);
+      return x;
+    };
+    bool singular = false;
+    fit.weights = solve(options.ridge, &singular);
+    if (singular) fit.weights = solve(options.FallbackRidge(), &singular);
   }
   double sq = 0;
   for (size_t k = 0; k < rows.size(); ++k) sq += std::pow(rows[k].dot(fit.weights) - depths[k], 2);

@@ -10,6 +10,8 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "common/fit_rule.h"
+
 namespace bbc {
 
 // A sparse depth measurement at pixel (u, v) (pixel centres at integers), metres.
@@ -91,15 +93,14 @@ class InterleavedBases {
   std::vector<float> data_;
 };
 
-struct WeightFitOptions {
-  // Ridge λ = ridge · trace(BᵀB) / N + 1e-12, as in training (net's `fit.ridge`).
-  double ridge = 1e-6;
+// The fit's rule (ridge, Huber IRLS, fallback, K < N; common/fit_rule.h): the training
+// layer's, so that a model is fitted at run time as it was trained (take it from the model,
+// ModelInfo::fit); and the runtime's own gate on the points' confidence.
+struct WeightFitOptions : FitRule {
+  WeightFitOptions() = default;
+  WeightFitOptions(const FitRule& rule) : FitRule(rule) {}  // NOLINT: a rule is a complete set of options
   // Points whose confidence is below this are not used (0: all points).
   double min_confidence = 0.0;
-  // Huber threshold on the depth residual, metres (0: plain least squares); solved by
-  // iteratively reweighted least squares.
-  double huber_delta = 0.0;
-  int huber_iterations = 10;
 };
 
 struct WeightFit {
@@ -111,7 +112,8 @@ struct WeightFit {
   double rms = 0.0;
 };
 
-// Fits the basis weights to sparse depths. Throws bbc::Error when no point is usable.
+// Fits the basis weights to sparse depths by the rule of common/fit_rule.h. Throws bbc::Error
+// when no point is usable, or with underdetermined = "error" when fewer than N are.
 WeightFit FitWeights(const BasisDepth& basis_depth, const std::vector<SparseDepthPoint>& points,
                      const WeightFitOptions& options = {});
 

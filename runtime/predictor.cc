@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
+#include "common/config.h"
 #include "common/depth_fill.h"
 #include "common/file_util.h"
 #include "runtime/backends.h"
@@ -37,6 +38,13 @@ void FillModelInfo(ModelInfo* info) {
   info->input_fill = fill == info->metadata.end() ? "none" : fill->second;
   if (info->input_fill != "none" && info->input_fill != "nearest" && info->input_fill != "linear") {
     throw Error(info->path + ": unknown bbc.input_fill '" + info->input_fill + "'");
+  }
+  const auto config = info->metadata.find("bbc.config");
+  if (config != info->metadata.end()) {
+    LoadOptionsSubsetFromText(config->second, info->path + " (bbc.config)",
+                              VisitFn([&](OptionsVisitor& v) { v.Section("fit", info->fit); }));
+    const std::string invalid = info->fit.Validate();
+    if (!invalid.empty()) throw Error(info->path + " (bbc.config): " + invalid);
   }
 }
 

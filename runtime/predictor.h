@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "common/fit_rule.h"
 #include "runtime/basis_depth.h"
 
 namespace bbc {
@@ -26,6 +27,9 @@ struct ModelInfo {
   std::string input_fill = "none";
   // Everything the export wrote (bbc.* keys, the resolved config under bbc.config).
   std::map<std::string, std::string> metadata;
+  // How the model was fitted in training (the `fit` section of bbc.config; the defaults for
+  // an export without one): pass it to FitWeights so that the run-time fit is the same.
+  FitRule fit;
 };
 
 // The largest image side Predict() accepts.

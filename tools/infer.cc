@@ -44,7 +44,10 @@ void RunInfer(const InferOptions& o) {
   }
   if (points.empty()) BBC_THROW() << "bbc infer: no sparse points";
   const BasisDepth bd = predictor->Predict(gray, points);
-  const WeightFit fit = FitWeights(bd, points, o.fit);
+  WeightFitOptions fit_options(predictor->info().fit);
+  fit_options.min_confidence = o.min_confidence;
+  if (o.robust_iterations >= 0) fit_options.robust_iterations = o.robust_iterations;
+  const WeightFit fit = FitWeights(bd, points, fit_options);
   const cv::Mat depth = bd.Depth(fit.weights);
   cv::Mat depth_clipped;
   cv::max(depth, 0.0, depth_clipped);
@@ -103,12 +106,13 @@ void AddInferCommand(CLI::App& app, std::function<void()>& run) {
       ->capture_default_str()
       ->check(CLI::IsMember({"fast", "random"}));
   cmd->add_option("--seed", infer.seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--min-confidence", infer.fit.min_confidence, "Fit only points at least this confident")
+  cmd->add_option("--min-confidence", infer.min_confidence, "Fit only points at least this confident")
       ->capture_default_str()
       ->check(UnitInterval());
-  cmd->add_option("--huber", infer.fit.huber_delta, "Huber threshold of the fit, metres (0 = off)")
+  cmd->add_option("--robust-iterations", infer.robust_iterations,
+                  "Huber re-solves of the fit (δ = the model's fit.huber_relative × the depth); -1 = the model's fit.robust_iterations")
       ->capture_default_str()
-      ->check(NonNegative());
+      ->check(CLI::Range(-1, 20));
   cmd->add_option("--mask-threshold", infer.confidence_threshold, "Confidence below this is masked in depth_masked.png")
       ->capture_default_str()
       ->check(UnitInterval());

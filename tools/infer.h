@@ -25,7 +25,10 @@ struct InferOptions {
   double depth_scale = 1000.0;
   SparseOptions sparse;
   uint64_t seed = 0;
-  WeightFitOptions fit;
+  // The fit: the model's rule (ModelInfo::fit), points below this confidence left out, and
+  // this many Huber re-solves instead of the model's (-1: the model's).
+  double min_confidence = 0.0;
+  int robust_iterations = -1;
   // Pixels with confidence below this are masked in depth_masked.png.
   double confidence_threshold = 0.0;
   bool overwrite = false;

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <random>
 
 #include "common/check.h"
+#include "runtime/basis_depth.h"
+#include "tests/support/bases.h"
 #include "tests/gradient_check.h"
 #include "tests/test_support.h"
 
@@ -151,6 +154,72 @@ TEST(LeastSquaresFit, DegenerateInputsStayFinite) {
   // No points at all: zero weights, not NaN.
   const FitResult none = FitWeights(A.detach(), Points(s, torch::zeros({4, k}, torch::kDouble)), options);
   EXPECT_TRUE(torch::isfinite(none.weights).all().item<bool>());
+}
+
+// One rule (common/fit_rule.h): the training layer and the runtime's FitWeights fit the same
+// bases and points to the same weights — plain, robust, underdetermined (ridge and the
+// fallback of a singular system) — and refuse K < N alike with underdetermined = error.
+TEST(LeastSquaresFit, TheRuntimeFitGivesTheTrainingWeights) {
+  const int w = 40, h = 30;
+  const BasisDepth bd = testing_support::BumpBases(w, h, 0.3, 0.6);
+  const int n = bd.num_bases();
+  torch::Tensor bases = torch::empty({1, n, h, w}, torch::kFloat);
+  for (int i = 0; i < n; ++i) {
+    bases[0][i].copy_(torch::from_blob(const_cast<float*>(bd.bases[i].ptr<float>()), {h, w}, torch::kFloat));
+  }
+  Eigen::VectorXd truth(n);
+  truth << 2.0, 0.6, -0.4, 0.9;
+  const cv::Mat depth = bd.Depth(truth);
+  std::mt19937 rng(5);
+  const auto points_of = [&](int count, int outliers) {
+    std::vector<SparseDepthPoint> points;
+    for (int k = 0; k < count; ++k) {
+      const int x = static_cast<int>(rng() % w), y = static_cast<int>(rng() % h);
+      points.push_back({static_cast<float>(x), static_cast<float>(y), depth.at<float>(y, x) * (k < outliers ? 1.4f : 1.0f)});
+    }
+    return points;
+  };
+  const auto training_fit = [&](const std::vector<SparseDepthPoint>& points, const FitRule& rule) {
+    const int64_t k = static_cast<int64_t>(points.size());
+    torch::Tensor indices = torch::empty({1, k}, torch::kLong), depths = torch::empty({1, k}, torch::kFloat);
+    for (int64_t i = 0; i < k; ++i) {
+      indices[0][i] = static_cast<int64_t>(points[i].v) * w + static_cast<int64_t>(points[i].u);
+      depths[0][i] = points[i].depth;
+    }
+    const FitPoints fit_points{indices, depths, torch::ones({1, k}, torch::kFloat)};
+    const torch::Tensor weights = FitWeights(GatherBases(bases, indices), fit_points, rule).weights[0].contiguous();
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(weights.data_ptr<double>(), n));
+  };
+  struct Case {
+    const char* name;
+    int points, outliers;
+    double ridge;
+    int robust_iterations;
+    double tolerance;
+  };
+  for (const Case& c : {Case{"plain", 60, 0, 1e-6, 0, 1e-9}, Case{"ridge", 60, 0, 1e-2, 0, 1e-9},
+                        Case{"robust", 80, 12, 1e-6, 4, 1e-8}, Case{"K < N, ridge", 3, 0, 1e-6, 0, 1e-6},
+                        Case{"K < N, singular: fallback ridge", 3, 0, 0.0, 0, 1e-6}}) {
+    const std::vector<SparseDepthPoint> points = points_of(c.points, c.outliers);
+    WeightFitOptions rule;
+    rule.ridge = c.ridge;
+    rule.robust_iterations = c.robust_iterations;
+    const Eigen::VectorXd trained = training_fit(points, rule);
+    const Eigen::VectorXd runtime = FitWeights(bd, points, rule).weights;
+    EXPECT_LT((trained - runtime).norm(), c.tolerance * std::max(1.0, trained.norm()))
+        << c.name << ": training " << trained.transpose() << ", runtime " << runtime.transpose();
+    if (c.outliers > 0) {  // the robust rule matters here: the plain fit is far off
+      WeightFitOptions plain = rule;
+      plain.robust_iterations = 0;
+      EXPECT_GT((FitWeights(bd, points, plain).weights - runtime).norm(), 100 * c.tolerance) << c.name;
+      EXPECT_LT((runtime - truth).norm(), 0.5 * (FitWeights(bd, points, plain).weights - truth).norm()) << c.name;
+    }
+  }
+  WeightFitOptions refuse;
+  refuse.underdetermined = "error";
+  const std::vector<SparseDepthPoint> few = points_of(3, 0);
+  EXPECT_TRUE(ThrowsErrorWith([&] { training_fit(few, refuse); }, "fit.underdetermined = error"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(bd, few, refuse); }, "fit.underdetermined = error"));
 }
 
 }  // namespace

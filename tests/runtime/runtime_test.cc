@@ -70,7 +70,8 @@ TEST(BasisDepth, HuberResistsOutliers) {
   std::vector<SparseDepthPoint> points = PointsOf(bd.Depth(w), 100, 2);
   for (int i = 0; i < 10; ++i) points[i].depth *= 1.5f;  // 10 % gross outliers
   WeightFitOptions huber;
-  huber.huber_delta = 0.05;
+  huber.robust_iterations = 9;
+  huber.huber_relative = 0.02;
   const double plain = (FitWeights(bd, points, {}).weights - w).norm();
   const double robust = (FitWeights(bd, points, huber).weights - w).norm();
   EXPECT_LT(robust, 0.25 * plain) << "plain " << plain << " huber " << robust;

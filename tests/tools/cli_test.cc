@@ -662,8 +662,8 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
       {"--quiet data show --dataset tum --path " + seq + " --index -1 --out " + dir + "/o", "--index"},
       {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/far.txt --out " + dir + "/o",
        "all 1 sparse points lie outside the 320x240 image (the first at u = 100000, v = 5"},
-      {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/far.txt --huber -1 --out " + dir + "/o",
-       "--huber"},
+      {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/far.txt --robust-iterations 99 --out " + dir + "/o",
+       "--robust-iterations"},
       {"--quiet --threads 2 train --config " + source + "/configs/tiny.yaml --set data.kind=nyu-h5 --set data.path=" + dir +
            "/nyu --set train.workers=2 --out " + dir + "/o",
        "cannot open as HDF5"},
