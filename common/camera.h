@@ -25,6 +25,15 @@ class PinholeCamera {
 
   // Projects a point in camera coordinates (z > 0) to pixel coordinates.
   Eigen::Vector2d Project(const Eigen::Vector3d& point_in_cam) const;
+  // d π / d point_in_cam, the projection Jacobian of every factor (docs/design.md, "The SLAM
+  // maths"), at a point with z ≠ 0; inline for the factors' hot paths.
+  Eigen::Matrix<double, 2, 3> ProjectionJacobian(const Eigen::Vector3d& point_in_cam) const {
+    const double inv_z = 1.0 / point_in_cam.z();
+    Eigen::Matrix<double, 2, 3> J;
+    J << fx_ * inv_z, 0, -fx_ * point_in_cam.x() * inv_z * inv_z,  //
+        0, fy_ * inv_z, -fy_ * point_in_cam.y() * inv_z * inv_z;
+    return J;
+  }
   // The point at `depth` (metres along z) behind pixel `uv`.
   Eigen::Vector3d Unproject(const Eigen::Vector2d& uv, double depth) const;
   // The ray through `uv` with z = 1, so a hit at ray parameter t has depth t.

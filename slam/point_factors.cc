@@ -34,13 +34,9 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
     if (jacobians && jacobians[1]) std::fill(jacobians[1], jacobians[1] + 6, 0.0);
     return true;
   }
-  const double inv_z = 1.0 / point_in_cam.z();
   r = (camera_.Project(point_in_cam) - observed_) / sigma_px_;
   if (!jacobians) return true;
-  Eigen::Matrix<double, 2, 3> d_res_d_cam;
-  d_res_d_cam << camera_.fx() * inv_z, 0, -camera_.fx() * point_in_cam.x() * inv_z * inv_z,  //
-      0, camera_.fy() * inv_z, -camera_.fy() * point_in_cam.y() * inv_z * inv_z;
-  d_res_d_cam /= sigma_px_;
+  const Eigen::Matrix<double, 2, 3> d_res_d_cam = camera_.ProjectionJacobian(point_in_cam) / sigma_px_;
   if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>>{jacobians[0]} = d_res_d_cam * d_cam_d_pose;
   if (jacobians[1]) Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{jacobians[1]} = d_res_d_cam * d_cam_d_point;
   return true;
