@@ -1,9 +1,11 @@
-# The SLAM side's optimization (docs/design.md, "The SLAM maths"): Ceres factors with analytic Jacobians and the
-# marginalization. No LibTorch; Ceres is public (the factors derive from ceres::CostFunction).
+# The SLAM side's optimization (docs/design.md, "The SLAM maths"): Ceres factors with analytic Jacobians, one
+# header per family (slam/factors.h lists them), and the marginalization. No LibTorch; Ceres is public (the factors derive from ceres::CostFunction).
 find_package(Ceres 2.1 REQUIRED)
 # The headers in SRCS are internal to the library (built with it, not installed).
 bbc_add_library(NAME bbc_slam
-  SRCS factors.cc optimizer.cc point_factors.cc factor_collection.cc dense_lm_solver.cc marginalizer.cc
-       pose_manifold.cc pixel_selection.cc factor_collection.h dense_lm_solver.h optimizer_state.h
-  HDRS factors.h optimizer.h point_factors.h pose_manifold.h pixel_selection.h
+  SRCS depth_factor_options.cc sparse_depth_factors.cc relative_depth_factors.cc prior_weight_factor.cc robust_rows.cc
+       marginalization.cc optimizer.cc point_factors.cc factor_collection.cc dense_lm_solver.cc marginalizer.cc
+       pose_manifold.cc pixel_selection.cc depth_sampling.h factor_collection.h dense_lm_solver.h optimizer_state.h
+  HDRS factors.h depth_factor_options.h sparse_depth_factors.h relative_depth_factors.h prior_weight_factor.h robust_rows.h
+       marginalization.h optimizer.h point_factors.h pose_manifold.h pixel_selection.h
   DEPS bbc_runtime bbc_common Ceres::ceres)

@@ -2,7 +2,7 @@
 // MarginalizeOldest; docs/design.md, "SLAM side"): every factor touching the leaving
 // keyframe's pose and weights, the previous marginal prior and the priors of the map points
 // that leave with it, linearized at the current estimate into the dense tangent-space system
-// H = Σ JᵀJ, b = Σ Jᵀr, whose Schur complement (Marginalize() in slam/factors.cc) onto the
+// H = Σ JᵀJ, b = Σ Jᵀr, whose Schur complement (Marginalize() in slam/marginalization.h) onto the
 // remaining window blocks and the shared map points is the new marginal prior.
 
 #include <ceres/loss_function.h>

@@ -55,7 +55,7 @@
 // optimizer.cc; the point factors in point_factors.h; how keyframes and points become factors
 // in factor_collection.h (internal, like the rest of this list); the dense LBA solver in
 // dense_lm_solver.h; the marginalization of the leaving keyframe in marginalizer.cc (its Schur
-// complement, Marginalize(), in factors.h).
+// complement, Marginalize(), in slam/marginalization.h).
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -1,0 +1,76 @@
+#pragma once
+
+// The Schur-complement maths of marginalization, apart from the estimator (docs/design.md,
+// "The SLAM maths"): the dense tangent-space system of the factors touching the leaving blocks
+// → the marginal prior ½ |r₀ + J₀ (x ⊟ x₀)|² on the kept blocks, and its factor.
+// DepthWeightOptimizer::MarginalizeOldest (slam/marginalizer.cc) builds the system.
+
+#include <ceres/cost_function.h>
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "slam/pose_manifold.h"
+
+namespace bbc {
+
+// A kept parameter block of a marginal prior.
+struct PriorBlock {
+  enum class Kind { kEuclidean, kPose };
+  // kPose: a 7-number pose block (tangent 6, ⊟ = PoseMinus); kEuclidean: any size, ⊟ = −.
+  Kind kind = Kind::kEuclidean;
+  // The linearization point x₀ (ambient).
+  Eigen::VectorXd x0;
+
+  int ambient_size() const { return static_cast<int>(x0.size()); }
+  int tangent_size() const { return kind == Kind::kPose ? kPoseTangentSize : ambient_size(); }
+};
+
+// The linearized cost ½ |r₀ + J₀ (x ⊟ x₀)|² left on the kept blocks by marginalization.
+struct MarginalPrior {
+  // The kept blocks in the order of J₀'s columns (their tangent spaces, concatenated).
+  std::vector<PriorBlock> blocks;
+  // J₀ is rank × Σ tangent sizes, r₀ has rank rows.
+  Eigen::MatrixXd J0;
+  Eigen::VectorXd r0;
+
+  int tangent_size() const;
+};
+
+struct MarginalizeOptions {
+  // Eigenvalues of H_mm and H* at or below this count as zero (pseudo-inverse, rank of J₀).
+  double min_eigenvalue = 1e-8;
+  // H* is factored by Cholesky when that succeeds with a reciprocal condition number above
+  // this, else by pivoted LDLᵀ (rank-revealing for a semidefinite H*), else by
+  // eigen-decomposition.
+  double min_cholesky_rcond = 1e-10;
+};
+
+// docs/design.md, "The SLAM maths": from the dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr of the factors touching
+// the leaving blocks, linearized at x₀ and ordered marginalized first (`marginalized_size`
+// rows), the Schur complement H* = H_rr − H_rm H_mm⁺ H_mr, b* = b_r − H_rm H_mm⁺ b_m (H_mm⁺ by
+// eigen-decomposition with small or negative eigenvalues dropped), factored as J₀ = Lᵀ,
+// r₀ = L⁻¹ b* (Cholesky H* = L Lᵀ) when H* is well-conditioned, else J₀ = D^½ Lᵀ P,
+// r₀ = D^-½ L⁻¹ P b* over the pivots D of the pivoted LDLᵀ H* = Pᵀ L D Lᵀ P above the
+// threshold (semidefinite H*), else (indefinite by rounding) J₀ = S^½ Vᵀ, r₀ = S^-½ Vᵀ b*
+// over the eigenvalues S of H* above the threshold; each way
+// J₀ᵀJ₀ = H* and J₀ᵀr₀ = b*. `kept` gives the kept blocks (their tangent sizes must sum to
+// the remaining rows). Throws bbc::Error on inconsistent sizes.
+MarginalPrior Marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int marginalized_size,
+                          const std::vector<PriorBlock>& kept, const MarginalizeOptions& options = {});
+
+// Marginal prior factor: r = r₀ + J₀ (x ⊟ x₀), one parameter block per kept block (ambient
+// sizes). The Jacobians are J₀ composed with the exact derivative of ⊟, so that Ceres's
+// PlusJacobian gives J₀ in the tangent space at x₀. Throws bbc::Error when J₀ has no rows.
+class MarginalPriorFactor : public ceres::CostFunction {
+ public:
+  explicit MarginalPriorFactor(MarginalPrior prior);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  const MarginalPrior& prior() const { return prior_; }
+
+ private:
+  MarginalPrior prior_;
+};
+
+}  // namespace bbc
