@@ -17,6 +17,7 @@
 #include "common/logging.h"
 #include "common/process.h"
 #include "common/progress.h"
+#include "common/table.h"
 #include "common/timer.h"
 #include "common/trajectory_metrics.h"
 #include "data/dataset.h"
@@ -85,22 +86,6 @@ void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, 
       out->push_back(std::abs(p - g));
     }
   }
-}
-
-// A Markdown table of `rows` (the first row is the header).
-std::string MarkdownTable(const std::vector<std::vector<std::string>>& rows) {
-  std::string out;
-  for (size_t r = 0; r < rows.size(); ++r) {
-    out += "|";
-    for (const std::string& cell : rows[r]) out += " " + cell + " |";
-    out += "\n";
-    if (r == 0) {
-      out += "|";
-      for (size_t c = 0; c < rows[0].size(); ++c) out += "---|";
-      out += "\n";
-    }
-  }
-  return out;
 }
 
 std::string Fixed(double value, int digits) {
@@ -206,7 +191,7 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
       options_(options),
       sequence_(*run.sequence),
       frames_(std::min(run.sequence->size(), options.max_frames > 0 ? static_cast<size_t>(options.max_frames) : run.sequence->size())),
-      mono_(options.frontend.mode == "mono"),
+      mono_(options.frontend.Mode() == FrontendMode::kMono),
       first_(frames_ >= 2 ? run.sequence->Get(0) : Frame()),
       staging_(run.out, run.overwrite),
       dir_(staging_.path()),
@@ -268,12 +253,12 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
 
 void SlamSession::TrackFrame(size_t i, Frame frame) {
   const std::string source = "frame " + std::to_string(i) + " (" + frame.id + ")";
-  const std::string& mode = options_.frontend.mode;
+  const FrontendMode mode = options_.frontend.Mode();
   if (!(frame.camera == camera_)) BBC_THROW() << source << ": the camera changed within the sequence";
-  if (mode == "gt-pose" && !frame.T_cam_world) {
+  if (mode == FrontendMode::kGtPose && !frame.T_cam_world) {
     BBC_THROW() << source << ": no ground-truth pose (gt-pose mode needs one for every frame)";
   }
-  if (mode == "rgbd" && frame.depth.empty()) {
+  if (mode == FrontendMode::kRgbd && frame.depth.empty()) {
     BBC_THROW() << source << ": no depth image (rgbd mode needs one for every frame)";
   }
   const cv::Mat gray = ToGray(frame.image);
@@ -373,7 +358,7 @@ SlamSummary SlamSession::Run() {
                 << options_.min_sparse_points << " map-point depths)";
   }
   // gt-pose: the poses are the ground truth, and GBA would only move them (it solves poses).
-  const bool run_gba = options_.global_ba && options_.frontend.mode != "gt-pose";
+  const bool run_gba = options_.global_ba && options_.frontend.Mode() != FrontendMode::kGtPose;
   mapper_->SetMapPoints(HostPoints());
   const SolveSummary gba = mapper_->Finish(run_gba);
   if (run_gba && !gba.ok) LogWarning("GBA: " + gba.message + " (keeping the LBA estimate)");
@@ -384,7 +369,7 @@ std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::
   const double min_conf = options_.optimizer.min_confidence;
   std::vector<std::vector<std::string>>& rows = *rows_out;
   rows = {{"stage", "RMSE (m)", "MAE (m)", "δ1", "RMSE confident (m)", "δ1 confident", "× linear fill"}};
-  if (all_.empty()) return MarkdownTable({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}});
+  if (all_.empty()) return Table::FromRows({rows[0], {"(no ground-truth depth in this sequence)", "", "", "", "", "", ""}}).Markdown();
   double confident_share = 0;
   for (double c : confident_shares_) confident_share += c / confident_shares_.size();
   const double linear = AverageMetrics(all_.at(Stage::kLinearFill)).rmse;
@@ -398,7 +383,7 @@ std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::
     rows.push_back({StageName(stage), Fixed(a.rmse, 4), Fixed(a.mae, 4), Fixed(a.delta1, 3), sparse ? "–" : Fixed(c.rmse, 4),
                     sparse ? "–" : Fixed(c.delta1, 3), sparse ? "–" : Fixed(a.rmse / linear, 3)});
   }
-  std::string table = MarkdownTable(rows) + "\nConfident pixels: " + Fixed(100 * confident_share, 1) +
+  std::string table = Table::FromRows(rows).Markdown() + "\nConfident pixels: " + Fixed(100 * confident_share, 1) +
                       " % of the pixels with ground truth (C ≥ " + Fixed(min_conf, 2) + ").\n";
   if (mono_) {
     table += "Monocular: each stage's depth of a keyframe is scaled by its median ratio to the ground truth before it is "
@@ -452,7 +437,7 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
       report->estimated_path.push_back(frames_ape.alignment * estimate_with_gt_[i].Inverse().translation());
     }
   }
-  table += "\n" + MarkdownTable(trajectory_rows);
+  table += "\n" + Table::FromRows(trajectory_rows).Markdown();
   report->tables.push_back({"Trajectory", trajectory_rows});
 
   std::vector<std::vector<std::string>> mesh_rows = {{"mesh (F-score at " + Fixed(options_.mesh_threshold * 100, 0) + " cm)",
@@ -488,7 +473,7 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
     mesh_rows.push_back({"TSDF of the final depths", Fixed(m.accuracy, 4), Fixed(m.completion, 4), Fixed(m.precision, 3),
                          Fixed(m.recall, 3), Fixed(m.fscore, 3)});
     const Json& coverage = (*metrics)["coverage"];
-    table += "\n" + MarkdownTable(mesh_rows) + "Of the keyframes' pixels with ground truth, the map points cover " +
+    table += "\n" + Table::FromRows(mesh_rows).Markdown() + "Of the keyframes' pixels with ground truth, the map points cover " +
              Fixed(100 * coverage["map_points"].get<double>(), 1) + " %, the confident pixels " +
              Fixed(100 * coverage["confident"].get<double>(), 1) + " %, the fused ones " +
              Fixed(100 * coverage["fused"].get<double>(), 1) + " % (slam.fusion.weighting = " + options_.fusion.weighting +

@@ -13,6 +13,7 @@
 
 #include "common/benchmark.h"
 #include "common/check.h"
+#include "common/table.h"
 #include "common/config.h"
 #include "common/logging.h"
 #include "common/process.h"
@@ -431,14 +432,15 @@ void AddBenchSynthCommand(CLI::App& bench, std::function<void()>& run) {
              return synth::RunSynthBenchmark(options);
            },
            [](const Json& rows) {
-             std::printf("| world | size | threads | frames/s | ms/frame | speed-up | time × classic |\n"
-                         "|---|---|---|---|---|---|---|\n");
+             Table table({"world", "size", "threads", "frames/s", "ms/frame", "speed-up", "time × classic"});
              for (const Json& r : rows) {
-               std::printf("| %s | %d×%d | %d | %.1f | %.2f | %.2f | %.2f |\n", r["world"].get<std::string>().c_str(),
-                           r["width"].get<int>(), r["height"].get<int>(), r["threads"].get<int>(),
-                           r["frames_per_s"].get<double>(), r["ms_per_frame"].get<double>(),
-                           r["speedup_vs_1_thread"].get<double>(), r["time_vs_classic"].get<double>());
+               table.AddRow({r["world"].get<std::string>(), Table::Format("%d×%d", r["width"].get<int>(), r["height"].get<int>()),
+                             std::to_string(r["threads"].get<int>()), Table::Format("%.1f", r["frames_per_s"].get<double>()),
+                             Table::Format("%.2f", r["ms_per_frame"].get<double>()),
+                             Table::Format("%.2f", r["speedup_vs_1_thread"].get<double>()),
+                             Table::Format("%.2f", r["time_vs_classic"].get<double>())});
              }
+             std::printf("%s", table.Markdown().c_str());
            });
 }
 

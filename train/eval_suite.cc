@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "common/table.h"
 
 namespace bbc {
 namespace {
@@ -139,10 +140,8 @@ std::vector<EvalSetResult> EvaluateSets(const EvalModel& model, const ProjectCon
 
 std::string SuiteMarkdown(const std::vector<EvalSetResult>& results) {
   std::ostringstream s;
-  char line[512];
-  s << "## Summary: the network against the fills of the same points on data it never trained on\n\n"
-       "| set | frames | protocol | noise | network RMSE (m) | nearest fill | linear fill | network × linear fill | "
-       "δ1 network / linear |\n|---|---|---|---|---|---|---|---|---|\n";
+  Table summary({"set", "frames", "protocol", "noise", "network RMSE (m)", "nearest fill", "linear fill", "network × linear fill",
+                 "δ1 network / linear"});
   for (const EvalSetResult& r : results) {
     for (const EvalRow& row : r.rows) {
       if (row.method != "network") continue;
@@ -155,12 +154,13 @@ std::string SuiteMarkdown(const std::vector<EvalSetResult>& results) {
       for (const EvalRow& b : r.rows) {
         if (b.method == "linear fill" && b.protocol == row.protocol && b.noise == row.noise) linear_delta1 = b.all.delta1;
       }
-      std::snprintf(line, sizeof(line), "| %s | %d | %s | %s | %.4f | %.4f | %.4f | **%.3f** | %.3f / %.3f |\n",
-                    r.set.name.c_str(), row.images, row.protocol.c_str(), row.noise ? "with" : "without", row.all.rmse,
-                    nearest, linear, linear > 0 ? row.all.rmse / linear : 0.0, row.all.delta1, linear_delta1);
-      s << line;
+      summary.AddRow({r.set.name, std::to_string(row.images), row.protocol, row.noise ? "with" : "without",
+                      Table::Format("%.4f", row.all.rmse), Table::Format("%.4f", nearest), Table::Format("%.4f", linear),
+                      Table::Format("**%.3f**", linear > 0 ? row.all.rmse / linear : 0.0),
+                      Table::Format("%.3f / %.3f", row.all.delta1, linear_delta1)});
     }
   }
+  s << "## Summary: the network against the fills of the same points on data it never trained on\n\n" << summary.Markdown();
   for (const EvalSetResult& r : results) {
     s << "\n## " << r.set.name << ": " << r.set.what << " (" << r.frames << " frames";
     for (size_t k = 0; k < r.set.parts.size() && k < 4; ++k) {

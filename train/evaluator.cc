@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "common/table.h"
 #include "common/logging.h"
 #include "common/depth_fill.h"
 #include "common/image_io.h"
@@ -254,70 +255,58 @@ double LinearFillRmse(const std::vector<EvalRow>& rows, const EvalRow& r) {
 }  // namespace
 
 std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
-  std::ostringstream s;
-  char line[512];
-  s << "| protocol | noise | method | RMSE (m) | × linear fill | δ1 |\n|---|---|---|---|---|---|\n";
+  using F = Table;
+  Table paper({"protocol", "noise", "method", "RMSE (m)", "× linear fill", "δ1"});
   for (const EvalRow& r : rows) {
     const double linear = LinearFillRmse(rows, r);
-    std::snprintf(line, sizeof(line), "| %s | %s | %s | %.4f | %.3f | %.4f |\n", r.protocol.c_str(),
-                  r.noise ? "with" : "without", r.method.c_str(), r.all.rmse, linear > 0 ? r.all.rmse / linear : 0.0,
-                  r.all.delta1);
-    s << line;
+    paper.AddRow({r.protocol, r.noise ? "with" : "without", r.method, F::Format("%.4f", r.all.rmse),
+                  F::Format("%.3f", linear > 0 ? r.all.rmse / linear : 0.0), F::Format("%.4f", r.all.delta1)});
   }
-  s << "\n| protocol | noise | method | images | RMSE (m) | MAE (m) | iRMSE (1/km) | iMAE (1/km) | REL | δ1 | δ2 | δ3 | <10 % |"
-       " RMSE ≤ 4 px from a point (m) | RMSE elsewhere (m) | RMSE confident (m) | confident share | log cond |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  Table full({"protocol", "noise", "method", "images", "RMSE (m)", "MAE (m)", "iRMSE (1/km)", "iMAE (1/km)", "REL", "δ1", "δ2",
+              "δ3", "<10 %", "RMSE ≤ 4 px from a point (m)", "RMSE elsewhere (m)", "RMSE confident (m)", "confident share",
+              "log cond"});
   for (const EvalRow& r : rows) {
-    std::snprintf(line, sizeof(line),
-                  "| %s | %s | %s | %d | %.4f | %.4f | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |",
-                  r.protocol.c_str(), r.noise ? "with" : "without", r.method.c_str(), r.images, r.all.rmse, r.all.mae,
-                  r.all.irmse, r.all.imae, r.all.rel, r.all.delta1, r.all.delta2, r.all.delta3, r.all.within10,
-                  r.near_points.rmse, r.far_from_points.rmse);
-    s << line;
-    if (r.method == "network") {
-      std::snprintf(line, sizeof(line), " %.4f | %.3f | %.3f |\n", r.confident.rmse, r.confident_share, r.log_condition);
-      s << line;
-    } else {
-      s << " – | – | – |\n";
-    }
+    const bool network = r.method == "network";
+    full.AddRow({r.protocol, r.noise ? "with" : "without", r.method, std::to_string(r.images), F::Format("%.4f", r.all.rmse),
+                 F::Format("%.4f", r.all.mae), F::Format("%.2f", r.all.irmse), F::Format("%.2f", r.all.imae),
+                 F::Format("%.4f", r.all.rel), F::Format("%.4f", r.all.delta1), F::Format("%.4f", r.all.delta2),
+                 F::Format("%.4f", r.all.delta3), F::Format("%.4f", r.all.within10), F::Format("%.4f", r.near_points.rmse),
+                 F::Format("%.4f", r.far_from_points.rmse), network ? F::Format("%.4f", r.confident.rmse) : "–",
+                 network ? F::Format("%.3f", r.confident_share) : "–", network ? F::Format("%.3f", r.log_condition) : "–"});
   }
+  std::string out = paper.Markdown() + "\n" + full.Markdown();
   bool calibrated = false;
   for (const EvalRow& r : rows) calibrated |= !r.calibration_rmse.empty();
   if (calibrated) {
-    s << "\nConfidence calibration: RMSE (m) of each image's most confident share of the valid pixels, network / "
-         "linear fill on the same pixels\n\n| protocol | noise |";
-    for (double q : kCalibrationShares) {
-      std::snprintf(line, sizeof(line), " %.0f %% |", 100 * q);
-      s << line;
-    }
-    s << "\n|---|---|";
-    for (size_t q = 0; q < kCalibrationShares.size(); ++q) s << "---|";
-    s << "\n";
+    std::vector<std::string> header = {"protocol", "noise"};
+    for (double q : kCalibrationShares) header.push_back(F::Format("%.0f %%", 100 * q));
+    Table calibration(header);
     for (const EvalRow& r : rows) {
       if (r.calibration_rmse.empty()) continue;
-      s << "| " << r.protocol << " | " << (r.noise ? "with" : "without") << " |";
+      std::vector<std::string> cells = {r.protocol, r.noise ? "with" : "without"};
       for (size_t q = 0; q < r.calibration_rmse.size(); ++q) {
-        std::snprintf(line, sizeof(line), " %.4f / %.4f |", r.calibration_rmse[q], r.calibration_linear_rmse[q]);
-        s << line;
+        cells.push_back(F::Format("%.4f / %.4f", r.calibration_rmse[q], r.calibration_linear_rmse[q]));
       }
-      s << "\n";
+      calibration.AddRow(std::move(cells));
     }
+    out += "\nConfidence calibration: RMSE (m) of each image's most confident share of the valid pixels, network / "
+           "linear fill on the same pixels\n\n" + calibration.Markdown();
   }
-  return s.str();
+  return out;
 }
 
 std::string EvalCsv(const std::vector<EvalRow>& rows) {
-  std::ostringstream s;
-  s << "method,protocol,noise,images,rejected,rmse_m,mae_m,irmse_per_km,imae_per_km,rel,delta1,delta2,delta3,"
-       "within10,rmse_confident_m,confident_share,log_condition,rmse_near_points_m,rmse_far_from_points_m\n";
+  Table csv({"method", "protocol", "noise", "images", "rejected", "rmse_m", "mae_m", "irmse_per_km", "imae_per_km", "rel", "delta1",
+             "delta2", "delta3", "within10", "rmse_confident_m", "confident_share", "log_condition", "rmse_near_points_m",
+             "rmse_far_from_points_m"});
+  const auto g = [](double value) { return Table::Format("%g", value); };
   for (const EvalRow& r : rows) {
-    s << r.method << "," << r.protocol << "," << (r.noise ? "on" : "off") << "," << r.images << "," << r.rejected << ","
-      << r.all.rmse << "," << r.all.mae << "," << r.all.irmse << "," << r.all.imae << "," << r.all.rel
-      << "," << r.all.delta1 << "," << r.all.delta2 << "," << r.all.delta3 << "," << r.all.within10
-      << "," << r.confident.rmse << "," << r.confident_share << "," << r.log_condition << ","
-      << r.near_points.rmse << "," << r.far_from_points.rmse << "\n";
+    csv.AddRow({r.method, r.protocol, r.noise ? "on" : "off", std::to_string(r.images), std::to_string(r.rejected), g(r.all.rmse),
+                g(r.all.mae), g(r.all.irmse), g(r.all.imae), g(r.all.rel), g(r.all.delta1), g(r.all.delta2), g(r.all.delta3),
+                g(r.all.within10), g(r.confident.rmse), g(r.confident_share), g(r.log_condition), g(r.near_points.rmse),
+                g(r.far_from_points.rmse)});
   }
-  return s.str();
+  return csv.Csv();
 }
 
 cv::Mat PredictionPicture(const EvalPicture& p) {
