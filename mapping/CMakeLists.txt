@@ -2,8 +2,8 @@
 # SLAM pipeline of `bbc slam` driving it (docs/design.md, "SLAM integration"): front end →
 # network (runtime) → depth-weight optimizer → fusion → outputs and report. No LibTorch.
 bbc_add_library(NAME bbc_mapping
-  SRCS dense_mapper.cc pipeline.cc report.cc slam_setup.cc
-  HDRS dense_mapper.h pipeline.h report.h slam_setup.h
-  DEPS bbc_frontend bbc_mesh bbc_slam bbc_runtime bbc_common
+  SRCS ablation.cc dense_mapper.cc pipeline.cc report.cc slam_setup.cc
+  HDRS ablation.h dense_mapper.h pipeline.h report.h slam_setup.h
+  DEPS bbc_frontend bbc_mesh bbc_slam bbc_runtime bbc_synth bbc_common
   # The sequence readers (data/dataset.h): the pipeline takes any Dataset.
   PRIVATE_DEPS bbc_data opencv_imgproc opencv_imgcodecs)

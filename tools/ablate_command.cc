@@ -17,6 +17,7 @@
 #include "tools/net_tools.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
+#include "mapping/ablation.h"
 #include "mapping/pipeline.h"
 #include "mapping/slam_setup.h"
 #include "train/project_config.h"
@@ -98,88 +99,20 @@ void RunAblateCommand(const AblateCommandOptions& input) {
     o.model_b = trained[1];
     o.model_bc = trained[2];
   }
-  // The rows: which model, which stage, all or confident pixels, and which APE.
-  struct Row {
-    std::string name, run, stage;
-    bool confident;
-    std::string ape;
-  };
-  const std::vector<Row> rows = {
-      {"Sp (map points)", "qu", "Sp", false, "frames"},
-      {"Qu-R", "qu", "network fit", false, "frames"},
-      {"+B", "b", "network fit", false, "frames"},
-      {"+B,C", "full", "network fit", true, "frames"},
-      {"+full (LBA + GBA)", "full", "after GBA", true, "keyframes_final"},
-      {"+full,M (marginalization)", "full_m", "after GBA", true, "keyframes_final"},
-      {"linear fill (baseline)", "qu", "linear fill", false, "frames"},
-      {"linear fill, +B,C's confident pixels", "full", "linear fill", true, "frames"},
-  };
-  std::vector<std::vector<std::pair<double, double>>> cells(rows.size());
+  AblationInputs inputs;
+  inputs.model_qu = o.model_qu;
+  inputs.model_b = o.model_b;
+  inputs.model_bc = o.model_bc;
+  inputs.slam = base;
+  inputs.world = world.synth;
+  inputs.sequences = o.sequences;
+  inputs.seed = o.seed;
+  inputs.frames = o.frames;
   ProgressBar progress("ablate", 4 * o.sequences, "runs");
-  for (int k = 0; k < o.sequences; ++k) {
-    DatasetOptions data;
-    data.kind = "tum";
-    data.path = synth::WriteSynthSequence(world.synth, o.frames, o.seed + k, staging.path() + "/sequence_" + std::to_string(k));
-    const auto sequence = OpenDataset(data);
-    const cv::Size size = sequence->Get(0).image.size();
-    std::map<std::string, Json> metrics;
-    for (const std::string name : {"qu", "b", "full", "full_m"}) {
-      SlamOptions options = base;
-      options.global_ba = name == "full" || name == "full_m";
-      options.optimizer.marginalize = name == "full_m";
-      SlamRun run = NetworkRun(name == "qu" ? o.model_qu : name == "b" ? o.model_b : o.model_bc, size);
-      run.sequence = sequence.get();
-      run.ground_truth_mesh = data.path + "/mesh.ply";
-      run.out = staging.path() + "/runs/sequence_" + std::to_string(k) + "_" + name;
-      metrics[name] = RunSlam(run, options).metrics;
-      progress.Advance();
-    }
-    for (size_t r = 0; r < rows.size(); ++r) {
-      const Json& m = metrics.at(rows[r].run);
-      const double rmse = m.at("depth").at(rows[r].stage).at(rows[r].confident ? "confident" : "all").at("rmse_m");
-      // A run with fewer than 3 (key)frames has no APE: NaN, written as "nan".
-      const bool has_ape = m.contains("ape") && m.at("ape").contains(rows[r].ape);
-      cells[r].emplace_back(rmse, has_ape ? m.at("ape").at(rows[r].ape).at("rmse").get<double>()
-                                          : std::numeric_limits<double>::quiet_NaN());
-    }
-  }
-  std::string md = "| row |", rule = "|---|", csv = "row";
-  for (int k = 0; k < o.sequences; ++k) {
-    md += " seq " + std::to_string(k) + " depth RMSE (m) | seq " + std::to_string(k) + " APE (m) |";
-    rule += "---|---|";
-    csv += ",seq" + std::to_string(k) + "_depth_rmse_m,seq" + std::to_string(k) + "_ape_m";
-  }
-  md += " mean depth RMSE (m) | mean APE (m) |\n" + rule + "---|---|\n";
-  csv += ",mean_depth_rmse_m,mean_ape_m\n";
-  for (size_t r = 0; r < rows.size(); ++r) {
-    double depth = 0, ape = 0;
-    md += "| " + rows[r].name + " |";
-    csv += rows[r].name;
-    for (const auto& [d, a] : cells[r]) {
-      char cell[64];
-      std::snprintf(cell, sizeof(cell), " %.4f | %.4f |", d, a);
-      md += cell;
-      std::snprintf(cell, sizeof(cell), ",%.6f,%.6f", d, a);
-      csv += cell;
-      depth += d / o.sequences;
-      ape += a / o.sequences;
-    }
-    char cell[96];
-    std::snprintf(cell, sizeof(cell), " %.4f | %.4f |\n", depth, ape);
-    md += cell;
-    std::snprintf(cell, sizeof(cell), ",%.6f,%.6f\n", depth, ape);
-    csv += cell;
-  }
-  md += "\nDepth RMSE over the keyframes against the ground-truth depth: all pixels for Sp (at the map points), "
-        "Qu-R, +B and the first linear-fill row; confident pixels (confidence > slam.optimizer.min_confidence) from "
-        "+B,C on and in the last row (the fill on the pixels +B,C keeps). "
-        "APE: every frame of the front end, or the keyframes after GBA for the +full rows (" +
-        std::string(base.frontend.mode == "mono" ? "Sim(3) alignment; depths median-scaled per keyframe, the monocular "
-                                                   "map's scale being free"
-                                                 : "SE(3) alignment") +
-        "). Front end: " + base.frontend.mode + ".\n";
+  const AblationTables tables = RunAblation(inputs, staging.path(), [&] { progress.Advance(); });
+  const std::string& md = tables.markdown;
   WriteFileAtomic(staging.path() + "/ablation.md", md);
-  WriteFileAtomic(staging.path() + "/ablation.csv", csv);
+  WriteFileAtomic(staging.path() + "/ablation.csv", tables.csv);
   staging.Commit();
   progress.Finish();
   std::printf("%s\nablate: %s/ablation.md, ablation.csv\n", md.c_str(), o.out.c_str());

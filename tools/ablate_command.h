@@ -38,7 +38,7 @@ struct AblateCommandOptions {
   bool overwrite = false;
 };
 
-// `bbc ablate`: the paper's Tables 5–6 on synthetic sequences (rows Sp, Qu-R, +B, +B,C,
+// `bbc ablate`: the paper's Tables 7–8 on synthetic sequences (rows Sp, Qu-R, +B, +B,C,
 // +full, +full,M; depth RMSE and APE per sequence) into ablation.md and ablation.csv.
 void RunAblateCommand(const AblateCommandOptions& options);
 
