@@ -1,10 +1,13 @@
 #include "common/camera.h"
 
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
+#include <utility>
 
 #include "common/check.h"
+#include "common/config.h"
 
 namespace bbc {
 
@@ -79,6 +82,37 @@ PinholeCamera PinholeCamera::FromString(const std::string& text, const std::stri
 bool PinholeCamera::operator==(const PinholeCamera& o) const {
   return fx_ == o.fx_ && fy_ == o.fy_ && cx_ == o.cx_ && cy_ == o.cy_ && width_ == o.width_ &&
          height_ == o.height_;
+}
+
+CameraFile ReadCameraFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) BBC_THROW() << path << ": no such file";
+  struct Fields {
+    double fx = 0, fy = 0, cx = 0, cy = 0;
+    int width = 0, height = 0;
+    double depth_scale = 0;
+  } f;
+  LoadOptions(path, {}, VisitFn([&](OptionsVisitor& v) {
+                v.Field("fx", f.fx);
+                v.Field("fy", f.fy);
+                v.Field("cx", f.cx);
+                v.Field("cy", f.cy);
+                v.Field("width", f.width);
+                v.Field("height", f.height);
+                v.Field("depth_scale", f.depth_scale);
+              }));
+  for (const auto& [key, value] : {std::pair<const char*, double>{"fx", f.fx}, {"fy", f.fy}, {"cx", f.cx}, {"cy", f.cy},
+                                   {"width", f.width}, {"height", f.height}}) {
+    if (!(value > 0)) BBC_THROW() << path << ": " << key << " missing or not > 0";
+  }
+  if (f.depth_scale < 0) BBC_THROW() << path << ": depth_scale " << f.depth_scale << ": must be > 0 (or absent)";
+  CameraFile file;
+  try {
+    file.camera = PinholeCamera(f.fx, f.fy, f.cx, f.cy, f.width, f.height);
+  } catch (const Error& e) {
+    BBC_THROW() << path << ": " << e.what();
+  }
+  file.depth_scale = f.depth_scale;
+  return file;
 }
 
 }  // namespace bbc

@@ -59,4 +59,15 @@ class PinholeCamera {
   int width_ = 0, height_ = 0;
 };
 
+// A camera file (YAML, `bbc slam --camera`): the intrinsics of a sequence whose format has
+// none — keys fx, fy, cx, cy, width, height — and optionally depth_scale, the depth PNGs' units
+// per metre (absent: 0, the format's own).
+struct CameraFile {
+  PinholeCamera camera;
+  double depth_scale = 0;
+};
+// Reads and checks one; throws bbc::Error naming the file (and the key) when it is missing,
+// has an unknown key, or a value is missing, not > 0 (depth_scale: negative).
+CameraFile ReadCameraFile(const std::string& path);
+
 }  // namespace bbc

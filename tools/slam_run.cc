@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/camera.h"
 #include "common/check.h"
 #include "common/config.h"
 #include "common/file_util.h"
@@ -13,26 +14,6 @@
 #include "tools/cli_support.h"
 
 namespace bbc {
-namespace {
-
-// --camera FILE: the intrinsics of a sequence whose format has none, and optionally the
-// depth PNGs' units per metre (tum only; absent or 0 = the format's 5000).
-struct CameraFile {
-  double fx = 0, fy = 0, cx = 0, cy = 0;
-  int width = 0, height = 0;
-  double depth_scale = 0;
-  void Visit(OptionsVisitor& v) {
-    v.Field("fx", fx);
-    v.Field("fy", fy);
-    v.Field("cx", cx);
-    v.Field("cy", cy);
-    v.Field("width", width);
-    v.Field("height", height);
-    v.Field("depth_scale", depth_scale);
-  }
-};
-
-}  // namespace
 
 void RunSlamCommand(const SlamCommandOptions& o) {
   CheckOutputApartFromInputs("--out", o.out, {{"--sequence", o.sequence}, {"--model", o.model}, {"--config", o.config},
@@ -49,21 +30,14 @@ void RunSlamCommand(const SlamCommandOptions& o) {
   cv::Size camera_size;
   if (!o.camera.empty()) {
     if (!std::filesystem::exists(o.camera)) BBC_THROW() << "--camera " << o.camera << ": no such file";
-    CameraFile camera;
-    LoadOptions(o.camera, {}, VisitFn([&](OptionsVisitor& v) { camera.Visit(v); }));
-    for (const auto& [key, value] : {std::pair<const char*, double>{"fx", camera.fx}, {"fy", camera.fy},
-                                     {"cx", camera.cx}, {"cy", camera.cy}, {"width", camera.width},
-                                     {"height", camera.height}}) {
-      if (!(value > 0)) BBC_THROW() << o.camera << ": " << key << " missing or not > 0";
-    }
-    if (camera.depth_scale < 0) BBC_THROW() << o.camera << ": depth_scale " << camera.depth_scale << ": must be > 0 (or absent)";
+    const CameraFile camera = ReadCameraFile(o.camera);
     if (camera.depth_scale > 0 && o.format != "tum") {
       BBC_THROW() << o.camera << ": depth_scale is for --format tum (" << o.format << " carries its own)";
     }
     data.depth_scale = camera.depth_scale;
-    camera_size = cv::Size(camera.width, camera.height);
-    data.intrinsics = std::to_string(camera.fx) + " " + std::to_string(camera.fy) + " " + std::to_string(camera.cx) +
-                      " " + std::to_string(camera.cy);
+    camera_size = cv::Size(camera.camera.width(), camera.camera.height());
+    data.intrinsics = std::to_string(camera.camera.fx()) + " " + std::to_string(camera.camera.fy()) + " " +
+                      std::to_string(camera.camera.cx()) + " " + std::to_string(camera.camera.cy());
   }
   const std::string data_invalid = data.Validate();
   if (!data_invalid.empty()) BBC_THROW() << "--format " << o.format << ": " << data_invalid;

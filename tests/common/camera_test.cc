@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "common/check.h"
+#include "common/file_util.h"
 #include "tests/test_support.h"
 
 namespace bbc {
@@ -69,6 +70,25 @@ TEST(PinholeCamera, TextRoundTripAndErrors) {
   EXPECT_TRUE(ThrowsErrorWith([&] { PinholeCamera::FromString("-5 5 1 1 10 10", "x"); },
                               "x: expected intrinsics 'fx fy cx cy width height', got '-5 5 1 1 10 10'"));
   EXPECT_TRUE(ThrowsErrorWith([&] { PinholeCamera(0, 1, 0, 0, 10, 10); }, "camera: fx = 0 (must be finite and > 0)"));
+}
+
+TEST(CameraFile, ReadsTheIntrinsicsAndTheDepthScaleAndNamesWhatIsWrong) {
+  const std::string dir = testing_support::FreshDir("camera_file");
+  const auto write = [&](const std::string& name, const std::string& text) {
+    WriteFileAtomic(dir + "/" + name, text);
+    return dir + "/" + name;
+  };
+  const CameraFile ok = ReadCameraFile(write("ok.yaml", "fx: 500\nfy: 501\ncx: 319.5\ncy: 239.5\nwidth: 640\nheight: 480\ndepth_scale: 1000\n"));
+  EXPECT_EQ(ok.camera, PinholeCamera(500, 501, 319.5, 239.5, 640, 480));
+  EXPECT_EQ(ok.depth_scale, 1000.0);
+  EXPECT_EQ(ReadCameraFile(write("plain.yaml", "fx: 5\nfy: 5\ncx: 1\ncy: 1\nwidth: 3\nheight: 3\n")).depth_scale, 0.0);
+  const std::string no_cy = write("no_cy.yaml", "fx: 5\nfy: 5\ncx: 1\nwidth: 3\nheight: 3\n");
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(no_cy); }, no_cy + ": cy missing or not > 0"));
+  const std::string bad_scale = write("scale.yaml", "fx: 5\nfy: 5\ncx: 1\ncy: 1\nwidth: 3\nheight: 3\ndepth_scale: -1\n");
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(bad_scale); }, bad_scale + ": depth_scale -1: must be > 0 (or absent)"));
+  const std::string unknown = write("unknown.yaml", "fx: 5\nfy: 5\ncx: 1\ncy: 1\nwidth: 3\nheight: 3\nk1: 0.1\n");
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(unknown); }, "k1"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(dir + "/none.yaml"); }, dir + "/none.yaml: no such file"));
 }
 
 }  // namespace
