@@ -33,9 +33,27 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Field("local_ba_iterations", local_ba_iterations);
 }
 
+const char* FrontendModeName(FrontendMode mode) {
+  switch (mode) {
+    case FrontendMode::kRgbd: return "rgbd";
+    case FrontendMode::kGtPose: return "gt-pose";
+    case FrontendMode::kMono: return "mono";
+  }
+  return "?";
+}
+
+FrontendMode FrontendOptions::Mode() const {
+  for (const FrontendMode m : {FrontendMode::kRgbd, FrontendMode::kGtPose, FrontendMode::kMono}) {
+    if (mode == FrontendModeName(m)) return m;
+  }
+  BBC_THROW() << "slam.frontend.mode = " << mode << ": must be one of rgbd, gt-pose, mono";
+  return FrontendMode::kRgbd;  // not reached
+}
+
 std::string FrontendOptions::Validate() const {
   return Validator("slam.frontend")
-      .OneOf("mode", mode, {"rgbd", "gt-pose", "mono"})
+      .OneOf("mode", mode,
+             {FrontendModeName(FrontendMode::kRgbd), FrontendModeName(FrontendMode::kGtPose), FrontendModeName(FrontendMode::kMono)})
       .AtLeast("min_inliers", min_inliers, 6)
       .AtLeast("max_init_frames", max_init_frames, 1)
       .Positive("ransac_px", ransac_px)

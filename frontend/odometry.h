@@ -29,11 +29,11 @@
 // more keyframe observations) by Ceres (reprojection, Huber at ransac_px); the two oldest
 // keyframes of the window are held constant (the gauge and the scale), as are the poses of
 // older keyframes that observe the points. Not in rgbd: a reprojection-only BA gives up the
-// sensor's metric scale (measured on the test clip of tests/frontend/odometry_test.cc: APE
-// 12.4 mm without, 24.2 mm with, Sim(3) scale 1.03 → 1.09; docs/design.md). Observations that
-// stay farther than 2 × ransac_px from their point afterwards are removed (a point left with
-// one observation no longer tracks). KeyframePose() gives a keyframe's refined pose: the
-// FrameResult of a keyframe is its pose after its own local BA, later ones move it.
+// sensor's metric scale (measured on the test clip of tests/frontend/odometry_test.cc:
+// docs/design.md, "SLAM integration"). Observations that stay farther than 2 × ransac_px
+// from their point afterwards are removed (a point left with one observation no longer
+// tracks). KeyframePose() gives a keyframe's refined pose: the FrameResult of a keyframe is
+// its pose after its own local BA, later ones move it.
 //
 // Keyframes: the first frame, then a frame whose tracked map points fall below
 // keyframe_tracked_ratio of those of the last keyframe, or that moved keyframe_translation
@@ -65,8 +65,13 @@
 
 namespace bbc {
 
+// The front end's modes (see the file comment); FrontendModeName gives the name slam.frontend.mode
+// and metrics.json use: "rgbd", "gt-pose", "mono".
+enum class FrontendMode { kRgbd, kGtPose, kMono };
+const char* FrontendModeName(FrontendMode mode);
+
 struct FrontendOptions {
-  // "rgbd", "gt-pose" or "mono" (see the file comment).
+  // A FrontendModeName (see the file comment); Mode() is the enum.
   std::string mode = "rgbd";
   TrackerOptions tracker;
   // Fewer PnP inliers (rgbd) or tracks than this: lost. At least 6 (RANSAC's minimal
@@ -93,9 +98,10 @@ struct FrontendOptions {
   double min_parallax_deg = 3.0;
   // mono: the initialization's least median parallax (of the triangulated points, rotation
   // removed). With a small baseline the rotation and the translation are confused and the
-  // map's depths do not match its translations (bas-relief): measured on a synthetic
-  // sequence (tests/mapping/pipeline_test.cc), the ratio of the trajectory's Sim(3) scale
-  // to the map points' depth scale was 1.29 at 3°, 0.88 at 5°, 1.00 at 8° (docs/design.md).
+  // map's depths do not match its translations (bas-relief): on a synthetic sequence
+  // (tests/mapping/pipeline_test.cc) the trajectory's Sim(3) scale met the map points' depth
+  // scale, of the parallaxes tried, only at this default (measured: docs/design.md, "SLAM
+  // integration").
   double mono_init_parallax_deg = 8.0;
   // mono: the initial map's median depth (the scale of a monocular map is arbitrary; this
   // keeps the network's sparse input in the depth range it was trained on).
@@ -106,6 +112,8 @@ struct FrontendOptions {
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.frontend.<key> = value: must be …".
   std::string Validate() const;
+  // The mode as the enum; throws bbc::Error naming slam.frontend.mode when it is none.
+  FrontendMode Mode() const;
 };
 
 struct FrontendPoint {

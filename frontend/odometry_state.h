@@ -56,6 +56,7 @@ std::optional<Eigen::Vector3d> Triangulate(const PinholeCamera& camera, const Po
 
 struct Odometry::Impl {
   FrontendOptions options;
+  FrontendMode mode;
   PinholeCamera camera;
   FeatureTracker tracker;
   std::vector<FrontendPoint> points;
@@ -93,12 +94,12 @@ struct Odometry::Impl {
   int64_t keyframe_frame = 0;
   int keyframe_tracked = 0;
 
-  Impl(const FrontendOptions& o, const PinholeCamera& c) : options(o), camera(c), tracker(o.tracker) {}
+  Impl(const FrontendOptions& o, const PinholeCamera& c) : options(o), mode(o.Mode()), camera(c), tracker(o.tracker) {}
 
-  bool Rgbd() const { return options.mode == "rgbd"; }
-  bool Mono() const { return options.mode == "mono"; }
+  bool Rgbd() const { return mode == FrontendMode::kRgbd; }
+  bool Mono() const { return mode == FrontendMode::kMono; }
   // The modes whose poses come from PnP on the map points.
-  bool Tracks() const { return options.mode != "gt-pose"; }
+  bool Tracks() const { return mode != FrontendMode::kGtPose; }
 
   // The constant-velocity prediction of the next pose.
   Pose Predict() const;

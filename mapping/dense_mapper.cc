@@ -314,12 +314,13 @@ void DenseMapper::Finalize(Record& r) {
   const cv::Mat depth = cv::max(b.Depth(r.w_final), 0);
   f.depth = ConfidentDepth(depth, f.confident);
   Timer t;
-  if (options_.fusion.weighting != "threshold" && b.has_confidence()) {
+  const FusionOptions::Weighting weighting = options_.fusion.WeightingMode();
+  if (weighting != FusionOptions::Weighting::kThreshold && b.has_confidence()) {
     // Every pixel, weighted by its confidence (FusionOptions::weighting) or, for "support",
     // the confident ones with weight 1 and the others by confidence and distance to the fit's
     // points.
     cv::Mat weight = cv::min(b.confidence, 1.0);
-    if (options_.fusion.weighting == "support") {
+    if (weighting == FusionOptions::Weighting::kSupport) {
       cv::Mat distance, falloff;
       // The fit's points: the map points at confident pixels (FitWeightsToPoints' gate).
       const cv::Mat fitted = (r.sparse > 0) & f.confident;

@@ -142,6 +142,23 @@ void FusionOptions::Visit(OptionsVisitor& v) {
   v.Field("support_px", support_px);
 }
 
+const char* FusionOptions::WeightingName(Weighting weighting) {
+  switch (weighting) {
+    case Weighting::kThreshold: return "threshold";
+    case Weighting::kConfidence: return "confidence";
+    case Weighting::kSupport: return "support";
+  }
+  return "?";
+}
+
+FusionOptions::Weighting FusionOptions::WeightingMode() const {
+  for (const Weighting w : {Weighting::kThreshold, Weighting::kConfidence, Weighting::kSupport}) {
+    if (weighting == WeightingName(w)) return w;
+  }
+  BBC_THROW() << "slam.fusion.weighting = " << weighting << ": must be one of threshold, confidence, support";
+  return Weighting::kSupport;  // not reached
+}
+
 std::string FusionOptions::Validate() const {
   return Validator("slam.fusion")
       .Positive("voxel_size", voxel_size)
@@ -150,7 +167,8 @@ std::string FusionOptions::Validate() const {
       .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
       .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
                block_voxels, "must be 4, 8, 16 or 32")
-      .OneOf("weighting", weighting, {"threshold", "confidence", "support"})
+      .OneOf("weighting", weighting,
+             {WeightingName(Weighting::kThreshold), WeightingName(Weighting::kConfidence), WeightingName(Weighting::kSupport)})
       .Positive("support_px", support_px)
       .Require(min_weight > 0 && min_weight <= 1, "min_weight", min_weight, "must be in (0, 1]")
       .message();

@@ -60,6 +60,10 @@ struct FusionOptions {
   void Visit(OptionsVisitor& v);
   // "" when valid, else "slam.fusion.<key> = value: must be …".
   std::string Validate() const;
+  enum class Weighting { kThreshold, kConfidence, kSupport };
+  static const char* WeightingName(Weighting weighting);
+  // `weighting` as the enum; throws bbc::Error naming slam.fusion.weighting when it is none.
+  Weighting WeightingMode() const;
 };
 
 // Projective TSDF fusion with a weight per pixel, in blocks allocated where depths are fused;
