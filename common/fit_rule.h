@@ -1,6 +1,6 @@
 #pragma once
 
-// The rule of the basis-weight fit, written once for both sides (paper Eq. (4)–(5);
+// The rule of the basis-weight fit, written once for both sides (paper Eq. (4)–(6);
 // docs/design.md, "The least-squares fit and the losses" and "Robust fit"): the training
 // layer (net/least_squares_fit.h, batched in LibTorch) and the runtime (runtime/basis_depth.h,
 // Eigen, what the SLAM side and `bbc infer` call) fit the same weights to the same bases and

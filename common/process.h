@@ -8,10 +8,10 @@
 namespace bbc {
 
 // Keeps freed large blocks (up to 1 GiB) in the heap instead of returning them to the
-// kernel; the process keeps its peak memory. On the
-// VMs we measured, the page faults of fresh 1–2 MB image buffers cost ~5 ms per 640×480
-// frame read (13× the read itself); reusing heap memory removes them. Called by `bbc` at
-// start-up; libraries embedding us may call it too.
+// kernel; the process keeps its peak memory. On the VMs we measured, the page faults of
+// fresh 1–2 MB image buffers cost more than the frame read itself (BENCHMARKS.md, "Data
+// pipeline"); reusing heap memory removes them. Called by `bbc` at start-up; libraries
+// embedding us may call it too.
 void ConfigureAllocator();
 
 // Peak resident set size (Linux VmHWM), MiB; −1 when unknown.

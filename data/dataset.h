@@ -1,6 +1,6 @@
 #pragma once
 
-// The dataset readers behind one interface (docs/formats.md, docs/formats.md):
+// The dataset readers behind one interface (docs/formats.md):
 //
 //   kind            path                                   frames
 //   native          folder written by `bbc synth`          every frame of every scene

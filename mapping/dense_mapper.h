@@ -51,13 +51,13 @@ struct DenseMapperOptions {
   // integration", where each is measured):
   // - relative factors with σ = 0.3 m: with the optimizer's 0.05 m they outweigh the map
   //   points and the weights drift;
-  // - reprojection σ = 0.25 px in GBA: the KLT tracks' error on the 320×240 sequences; with
-  //   1 px the thousands of relative rows outweigh the few hundred reprojections and GBA's
-  //   poses follow the network's depth errors (keyframe APE after GBA up to 1.2× the front
+  // - reprojection σ = 0.25 px in GBA: about the KLT tracks' error on the 320×240 sequences;
+  //   with 1 px the thousands of relative rows outweigh the few hundred reprojections and
+  //   GBA's poses follow the network's depth errors (keyframe APE after GBA above the front
   //   end's in rgbd);
   // - relative factors to the 2 most overlapping keyframes only: LBA with marginalization
-  //   costs about half of all pairs' with the same depth and trajectory on the measured
-  //   sequences.
+  //   costs less than with all pairs, with the same depth and trajectory on the measured
+  //   sequences (timings: BENCHMARKS.md, "LBA with two neighbours").
   DenseMapperOptions() {
     optimizer.relative_sigma = 0.3;
     optimizer.reprojection_sigma_px = 0.25;

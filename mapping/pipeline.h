@@ -39,8 +39,9 @@ struct SlamOptions : DenseMapperOptions {
   bool global_ba = true;
   // In mono, GBA's map-point priors have this σ (map units) instead of
   // optimizer.point_prior_sigma: at 5 cm the window's points and poses drift together and the
-  // keyframe APE after GBA reached 1.33× the front end's; at 1 cm 1.19× (docs/design.md,
-  // "SLAM integration"), while in rgbd 1 cm made one sequence worse than its front end.
+  // keyframe APE after GBA rises further above the front end's than at 1 cm, while in rgbd
+  // 1 cm made one sequence worse than its front end (measured: docs/design.md, "SLAM
+  // integration").
   double mono_point_prior_sigma = 0.01;
   // Frames read from the sequence (0 = all).
   int max_frames = 0;

@@ -1,8 +1,9 @@
 #pragma once
 
-// The SLAM side's view of one network prediction (docs/design.md, "The SLAM maths"–10): N depth bases and a
-// confidence map at the input resolution; the dense depth is D(p) = Σᵢ wᵢ Bᵢ(p) with the
-// weights w fitted to sparse depths. No LibTorch.
+// The SLAM side's view of one network prediction (docs/design.md, "The SLAM maths" and
+// "Export and runtime"): N depth bases and a confidence map at the input resolution; the
+// dense depth is D(p) = Σᵢ wᵢ Bᵢ(p) with the weights w fitted to sparse depths (paper
+// Eq. (4)–(6)). No LibTorch.
 
 #include <Eigen/Core>
 #include <algorithm>

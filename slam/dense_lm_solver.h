@@ -2,11 +2,12 @@
 
 // Internal to bbc_slam (not installed): the dense Levenberg–Marquardt solver of LBA
 // (lba_solver = "dense", the default; docs/design.md, "SLAM side"). LBA has few unknowns (the
-// window's basis weights, window · N) and many residual rows (~50k), where Ceres's per-block
-// overhead dominated; this solver accumulates the normal equations straight from the factors
-// into one dense system. It minimizes the cost Ceres would, ½ Σ ρ(r²) with the robust loss per
-// row, so both reach the same minimum (tests/slam/dense_lm_solver_test.cc; the LBA solvers
-// side by side in tests/slam/optimizer_test.cc).
+// window's basis weights, window · N) and many residual rows (their counts in that section),
+// where Ceres's per-block overhead dominated; this solver accumulates the normal equations
+// straight from the factors into one dense system. It minimizes the cost Ceres would,
+// ½ Σ ρ(r²) with the robust loss per row, so both reach the same minimum
+// (tests/slam/dense_lm_solver_test.cc; the LBA solvers side by side in
+// tests/slam/optimizer_test.cc).
 
 #include <ceres/loss_function.h>
 

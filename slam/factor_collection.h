@@ -176,7 +176,8 @@ void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr 
   });
 }
 
-// The prior r = √info (ŵ − w) on each solved keyframe's weight block, ŵ its value now.
+// The prior r = √info (ŵ − w) (the paper's Eq. (12)) on each solved keyframe's weight block,
+// ŵ its value now.
 template <class StatePtr>
 void CollectWeightPriors(const std::vector<StatePtr>& solved, const OptimizerOptions& options, std::vector<Factor>* out) {
   const double sqrt_info = std::sqrt(options.prior_information);

@@ -1,9 +1,12 @@
 #pragma once
 
 // The Schur-complement maths of marginalization, apart from the estimator (docs/design.md,
-// "The SLAM maths"): the dense tangent-space system of the factors touching the leaving blocks
-// → the marginal prior ½ |r₀ + J₀ (x ⊟ x₀)|² on the kept blocks, and its factor.
-// DepthWeightOptimizer::MarginalizeOldest (slam/marginalizer.cc) builds the system.
+// "The SLAM maths"; the paper's §4, "Weight Marginalization", which gives no equation): the
+// dense tangent-space system of the factors touching the leaving blocks → the marginal prior
+// ½ |r₀ + J₀ (x ⊟ x₀)|² on the kept blocks, and its factor.
+// DepthWeightOptimizer::MarginalizeOldest (slam/marginalizer.cc) builds the system; which
+// factors and blocks it takes (more than the paper's relative and prior weight factors):
+// docs/design.md, "SLAM side".
 
 #include <ceres/cost_function.h>
 

@@ -15,9 +15,10 @@
 //    the prior always stands for every keyframe that has left; a point of the prior that no
 //    window keyframe observes any more is marginalized with its own prior). Other points are
 //    held constant there. Keeping the shared points in the prior matters: held constant, the
-//    sliding-window GBA's APE was 32 % above the batch's in tests/slam/optimizer_test.cc, with
-//    them 1 % below. Without `marginalize` the keyframe simply leaves and its factors are
-//    dropped. Keyframes that left keep their last estimate and are never optimized again.
+//    sliding-window GBA's APE was well above the batch's in tests/slam/optimizer_test.cc, with
+//    them about the batch's (measured: docs/design.md, "SLAM side"). Without `marginalize`
+//    the keyframe simply leaves and its factors are dropped. Keyframes that left keep their
+//    last estimate and are never optimized again.
 //  - LBA's factors are built for constant poses and points (FixedPoseRelativeDepthFactor,
 //    FixedPointsDepthWeightFactor): the same residuals, a fraction of the work.
 //  - Memory: each keyframe keeps an interleaved copy of its bases (W·H·N floats) and its
@@ -36,15 +37,16 @@
 //                           keep their estimates.
 //    Until the first keyframe has left both are the same problem.
 //
-// Factors (slam/factors.h): relative depth factors between every ordered pair (i, j) of
-// solved keyframes whose overlap (the share of i's samples that land inside j with positive
-// depth) is at least min_overlap (optionally only i's max_neighbours best), one per sample of
-// i that projects into j at the current estimate and is within relative_gate there (all
-// samples of a pair form one Ceres residual block); a prior r = √info (ŵ − w) on each solved
-// weight block from its value before the solve; sparse depth factors z(T_i X_k) − D_i(x_k) for
-// each observation of a map point; in GBA, with points, reprojection factors and a prior on
-// each point at the position SetMapPoints gave it (PointPriorFactor), and optionally a scale
-// anchor (ScaleAnchorFactor, off by default). A relative factor's point whose bilinear cell
+// Factors (slam/factors.h): relative depth factors (the paper's Eq. (10)–(11)) between every
+// ordered pair (i, j) of solved keyframes whose overlap (the share of i's samples that land
+// inside j with positive depth) is at least min_overlap (optionally only i's max_neighbours
+// best), one per sample of i that projects into j at the current estimate and is within
+// relative_gate there (all samples of a pair form one Ceres residual block); a prior
+// r = √info (ŵ − w) (Eq. (12)) on each solved weight block from its value before the solve;
+// sparse depth factors z(T_i X_k) − D_i(x_k) (Eq. (9)) for each observation of a map point;
+// in GBA, with points, reprojection factors and a prior on each point at the position
+// SetMapPoints gave it (PointPriorFactor), and optionally a scale anchor (ScaleAnchorFactor,
+// off by default), none of them the paper's. A relative factor's point whose bilinear cell
 // in j spans a depth edge gives no residual (max_cell_depth_ratio). Reprojection is not
 // robust (the front end rejects outlier tracks; a robust loss would let points slide and the
 // depths shrink); relative and sparse depth factors go through the robust loss. Pixels below
@@ -124,8 +126,8 @@ struct OptimizerOptions {
   double relative_gate = 0.3;
   // A relative factor's point whose bilinear cell in j spans a depth edge (corner depths
   // differing by more than this ratio) gives no residual at that step (DepthFactorOptions;
-  // 0: no test). Without it, samples that land on occlusion boundaries pull the poses by
-  // centimetres even with exact bases.
+  // 0: no test). Without it, samples that land on occlusion boundaries pull the poses even
+  // with exact bases (measured: docs/design.md, "SLAM side").
   double max_cell_depth_ratio = 1.05;
   // Least share of i's samples landing inside j with positive depth for the pair (i, j) to
   // get relative factors; estimated from at most `overlap_probes` evenly spread samples.
@@ -137,8 +139,8 @@ struct OptimizerOptions {
   // Standard deviation (metres) of GBA's scale anchor (0: none, the default): the distances
   // from the first solved keyframe of `scale_anchor_keyframes` others, spread evenly and
   // ending with the last, stay as they were before the solve. Each anchored keyframe keeps
-  // its radial pose error (with 8 cm pose errors the anchor doubles GBA's APE in
-  // tests/slam/optimizer_test.cc), and the anchor is not marginalized; the map points' priors
+  // its radial pose error (GBA's APE rises with the anchor in tests/slam/optimizer_test.cc:
+  // docs/design.md, "SLAM side"), and the anchor is not marginalized; the map points' priors
   // hold the scale instead. For GBA without map points (none observed).
   double scale_anchor_sigma = 0.0;
   int scale_anchor_keyframes = 2;

@@ -3,7 +3,8 @@
 // The factors of the depth-weight optimizer (slam/optimizer.h) on map points and camera
 // centres, beside the depth factors of slam/factors.h: the reprojection factor of GBA with
 // points (also used by the front end's local BA), the point prior that holds the metric
-// scale, and the optional scale anchor. Why GBA needs them: docs/design.md, "SLAM side".
+// scale, and the optional scale anchor. None is among the paper's factors (its Eq. (9)–(12));
+// why GBA needs them: docs/design.md, "SLAM side".
 // Analytic Jacobians w.r.t. the ambient parameters (a pose block has 7, see pose_manifold.h).
 
 #include <ceres/cost_function.h>

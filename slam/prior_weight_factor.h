@@ -1,7 +1,8 @@
 #pragma once
 
-// The prior depth-weight factor (docs/design.md, "The SLAM maths"; the paper's Eq. (12)): a Gaussian prior on a
-// keyframe's basis weights.
+// The prior depth-weight factor (docs/design.md, "The SLAM maths"; the paper's Eq. (12)): a
+// Gaussian prior on a keyframe's basis weights, the paper's ŵ − w whitened by the square-root
+// information S.
 
 #include <ceres/cost_function.h>
 

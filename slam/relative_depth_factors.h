@@ -1,11 +1,13 @@
 #pragma once
 
-// The relative depth weight factors (docs/design.md, "The SLAM maths"; the paper's Eq. (10)–(11)):
-// a pixel of keyframe i back-projected with its fitted depth, moved to keyframe j and compared
-// with j's fitted depth there — one pixel with both poses variable, many pixels of a pair with
-// the poses held constant (LBA) or variable (GBA, marginalization). Analytic Jacobians w.r.t.
-// the ambient parameters (a pose block has 7, see pose_manifold.h); a row that leaves image j,
-// lands on an unconfident pixel or across a depth edge gives residual 0 and zero Jacobians.
+// The relative depth weight factors (docs/design.md, "The SLAM maths"; the paper's
+// Eq. (10)–(11), whitened by sigma, with an optional robust loss): a pixel of keyframe i
+// back-projected with its fitted depth and moved to keyframe j (Eq. (10)), compared with j's
+// fitted depth there (Eq. (11)) — one pixel with both poses variable, many pixels of a pair
+// with the poses held constant (LBA) or variable (GBA, marginalization). Analytic Jacobians
+// w.r.t. the ambient parameters (a pose block has 7, see pose_manifold.h); a row that leaves
+// image j, lands on an unconfident pixel or across a depth edge (a test not in the paper)
+// gives residual 0 and zero Jacobians.
 // The factors keep pointers to their BasisDepths, which must outlive them.
 
 #include <ceres/cost_function.h>

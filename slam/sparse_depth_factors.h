@@ -1,12 +1,13 @@
 #pragma once
 
-// The sparse depth weight factors (docs/design.md, "The SLAM maths"; the paper's Eq. (9)):
-// a map point's depth in a keyframe against the keyframe's fitted depth there, with the pose,
-// the point and the weights variable (GBA, marginalization) or the pose and the points held
-// constant (LBA). Analytic Jacobians w.r.t. the ambient parameters (a pose block has 7, see
-// pose_manifold.h); a point behind the camera, outside the image or on an unconfident pixel
-// gives residual 0 and zero Jacobians (Valid() says so) rather than NaN. The factors keep a
-// pointer to their BasisDepth, which must outlive them.
+// The sparse depth weight factors (docs/design.md, "The SLAM maths"; the paper's Eq. (9),
+// whitened by sigma, with an optional robust loss): a map point's depth in a keyframe against
+// the keyframe's fitted depth there, with the pose, the point and the weights variable (GBA,
+// marginalization) or the pose and the points held constant (LBA). Analytic Jacobians w.r.t.
+// the ambient parameters (a pose block has 7, see pose_manifold.h); a point behind the
+// camera, outside the image or on an unconfident pixel gives residual 0 and zero Jacobians
+// (Valid() says so) rather than NaN. The factors keep a pointer to their BasisDepth, which
+// must outlive them.
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>

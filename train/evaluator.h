@@ -1,6 +1,6 @@
 #pragma once
 
-// Depth-completion evaluation (paper Table 1 protocol, docs/design.md, "Metrics" metrics): for each sparse
+// Depth-completion evaluation (paper Table 1 protocol, docs/design.md, "Metrics"): for each sparse
 // protocol × noise setting, the network's bases are fitted to the same sparse points that
 // it got as input (inference), and the metrics are averaged over images.
 
