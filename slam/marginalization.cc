@@ -32,6 +32,98 @@ void KeepPositiveTerms(const Eigen::VectorXd& s, const Eigen::MatrixXd& rows, co
 
 }  // namespace
 
+// ---- TangentSystem ----
+
+bool TangentSystem::AddBlock(double* block, int tangent_size, bool pose) {
+  BBC_CHECK(H_.size() == 0) << "TangentSystem: blocks are added before the terms";
+  if (layout_.count(block)) return false;
+  Slot& slot = layout_[block];
+  slot.offset = size_;
+  slot.tangent = tangent_size;
+  slot.pose = pose;
+  if (pose) PoseManifold().PlusJacobian(block, slot.plus_jacobian.data());
+  size_ += tangent_size;
+  return true;
+}
+
+int TangentSystem::MakeSpans(const std::vector<double*>& blocks) {
+  if (H_.rows() != size_) {
+    H_ = Eigen::MatrixXd::Zero(size_, size_);
+    b_ = Eigen::VectorXd::Zero(size_);
+  }
+  spans_.clear();
+  slots_.clear();
+  int columns = 0;
+  for (double* block : blocks) {
+    const auto it = layout_.find(block);
+    slots_.push_back(it == layout_.end() ? nullptr : &it->second);
+    if (it == layout_.end()) continue;
+    spans_.push_back({it->second.offset, columns, it->second.tangent});
+    columns += it->second.tangent;
+  }
+  return columns;
+}
+
+void TangentSystem::Accumulate(int rows) {
+  const auto Jr = Jc_.topRows(rows);
+  Hc_.setZero(Jc_.cols(), Jc_.cols());
+  Hc_.selfadjointView<Eigen::Lower>().rankUpdate(Jr.transpose());
+  Hc_.triangularView<Eigen::StrictlyUpper>() = Hc_.transpose();
+  bc_.noalias() = Jr.transpose() * rs_.head(rows);
+  for (const Span& a : spans_) {
+    b_.segment(a.offset, a.size) += bc_.segment(a.column, a.size);
+    for (const Span& c : spans_) H_.block(a.offset, c.offset, a.size, c.size) += Hc_.block(a.column, c.column, a.size, c.size);
+  }
+}
+
+void TangentSystem::AddTerm(const std::vector<double*>& blocks, const Eigen::VectorXd& r, const std::vector<RowMajorMatrix>& J,
+                            double scale) {
+  const int columns = MakeSpans(blocks);
+  if (columns == 0) return;
+  Jc_.resize(r.size(), columns);
+  for (size_t k = 0, s = 0; k < blocks.size(); ++k) {
+    const Slot* slot = slots_[k];
+    if (!slot) continue;
+    if (slot->pose) {
+      Jc_.middleCols(spans_[s].column, spans_[s].size).noalias() = scale * (J[k] * slot->plus_jacobian);
+    } else {
+      Jc_.middleCols(spans_[s].column, spans_[s].size) = scale * J[k];
+    }
+    ++s;
+  }
+  rs_ = scale * r;
+  Accumulate(static_cast<int>(r.size()));
+}
+
+bool TangentSystem::BeginRows(const std::vector<double*>& blocks, int max_rows) {
+  const int columns = MakeSpans(blocks);
+  rows_ = 0;
+  if (columns == 0) return false;
+  Jc_.resize(max_rows, columns);
+  rs_.resize(max_rows);
+  return true;
+}
+
+void TangentSystem::AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes) {
+  for (size_t blk = 0, s = 0; blk < slots_.size(); ++blk) {
+    const Slot* slot = slots_[blk];
+    if (!slot) continue;
+    if (slot->pose) {
+      Jc_.row(rows_).segment(spans_[s].column, spans_[s].size).noalias() =
+          Eigen::Map<const Eigen::Matrix<double, 1, kPoseSize>>(row_jacobians[blk]) * slot->plus_jacobian;
+    } else {
+      Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) = Eigen::Map<const Eigen::RowVectorXd>(row_jacobians[blk], sizes[blk]);
+    }
+    ++s;
+  }
+  rs_[rows_++] = residual;
+}
+
+void TangentSystem::EndRows() {
+  if (rows_ > 0) Accumulate(rows_);
+  rows_ = 0;
+}
+
 // ---- Marginalization ----
 
 int MarginalPrior::tangent_size() const {

@@ -11,6 +11,7 @@
 #include <ceres/cost_function.h>
 
 #include <Eigen/Core>
+#include <map>
 #include <vector>
 
 #include "slam/pose_manifold.h"
@@ -47,6 +48,64 @@ struct MarginalizeOptions {
   // this, else by pivoted LDLᵀ (rank-revealing for a semidefinite H*), else by
   // eigen-decomposition.
   double min_cholesky_rcond = 1e-10;
+};
+
+// The dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr that Marginalize takes, accumulated from
+// the factors touching the leaving blocks. Blocks are added first (the marginalized ones
+// before the kept ones), each with its tangent size; a pose block's ambient Jacobian columns
+// are mapped into its tangent space by PoseManifold's PlusJacobian at the block's value when
+// it was added. Then terms: residual rows with the ambient Jacobians of their blocks, blocks
+// not in the system being constants. A robust term comes in weighted (the caller's rule:
+// √ρ′ of the factor's squared norm for a residual block, ApplyRobustLossPerRow for a row of
+// a pair factor).
+class TangentSystem {
+ public:
+  using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+  // False (and nothing added) when `block` is in already.
+  bool AddBlock(double* block, int tangent_size, bool pose);
+  bool Has(const double* block) const { return layout_.count(block) > 0; }
+  int size() const { return size_; }
+
+  // H += s² JᵀJ, b += s² Jᵀr for the rows r and the ambient Jacobians J[k] (r.size() rows) of
+  // `blocks`.
+  void AddTerm(const std::vector<double*>& blocks, const Eigen::VectorXd& r, const std::vector<RowMajorMatrix>& J,
+               double scale);
+  // Row by row: BeginRows(blocks, most rows), AddRow per row (its ambient Jacobian rows, one
+  // per block, `sizes` long), EndRows; the same sums as AddTerm without the buffers of a term.
+  // BeginRows returns false when no block of `blocks` is in the system (skip the rows).
+  bool BeginRows(const std::vector<double*>& blocks, int max_rows);
+  void AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes);
+  void EndRows();
+
+  const Eigen::MatrixXd& H() const { return H_; }
+  const Eigen::VectorXd& b() const { return b_; }
+
+ private:
+  struct Slot {
+    int offset, tangent;
+    bool pose;
+    Eigen::Matrix<double, kPoseSize, kPoseTangentSize, Eigen::RowMajor> plus_jacobian;
+  };
+  struct Span {
+    int offset, column, size;
+  };
+  // The spans of the blocks of `blocks` in the system, in order, and each block's slot (null
+  // for a constant); returns the number of columns.
+  int MakeSpans(const std::vector<double*>& blocks);
+  // H += JcᵀJc, b += Jcᵀ rs over the first `rows` rows.
+  void Accumulate(int rows);
+
+  std::map<const double*, Slot> layout_;
+  int size_ = 0;
+  Eigen::MatrixXd H_;
+  Eigen::VectorXd b_;
+  std::vector<Span> spans_;
+  std::vector<const Slot*> slots_;
+  RowMajorMatrix Jc_;
+  Eigen::VectorXd rs_, bc_;
+  Eigen::MatrixXd Hc_;
+  int rows_ = 0;
 };
 
 // docs/design.md, "The SLAM maths": from the dense tangent-space system H = Σ JᵀJ, b = Σ Jᵀr of the factors touching
