@@ -9,6 +9,8 @@
 #include <limits>
 #include <map>
 
+#include "slam/robust_rows.h"
+
 namespace bbc::optimizer_internal {
 
 DenseNormalEquations::DenseNormalEquations(const std::vector<Factor>& factors,
@@ -72,10 +74,9 @@ bool DenseNormalEquations::Linearize(double* cost, Eigen::MatrixXd* H, Eigen::Ve
     if (!r.allFinite()) return false;
     if (t.factor->robust && loss_) {
       for (int k = 0; k < m; ++k) {
-        double rho[3];
-        loss_->Evaluate(r[k] * r[k], rho);
-        *cost += 0.5 * rho[0];
-        w[k] = std::max(rho[1], 0.0);
+        double rho = 0.0;
+        w[k] = RobustWeight(*loss_, r[k] * r[k], &rho);  // the one rule (slam/robust_rows.h)
+        *cost += 0.5 * rho;
       }
     } else {
       *cost += 0.5 * r.squaredNorm();

@@ -104,7 +104,8 @@ bool TangentSystem::BeginRows(const std::vector<double*>& blocks, int max_rows) 
   return true;
 }
 
-void TangentSystem::AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes) {
+void TangentSystem::AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes,
+                            double scale) {
   for (size_t blk = 0, s = 0; blk < slots_.size(); ++blk) {
     const Slot* slot = slots_[blk];
     if (!slot) continue;
@@ -114,9 +115,10 @@ void TangentSystem::AddRow(double residual, double const* const* row_jacobians, 
     } else {
       Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) = Eigen::Map<const Eigen::RowVectorXd>(row_jacobians[blk], sizes[blk]);
     }
+    if (scale != 1.0) Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) *= scale;
     ++s;
   }
-  rs_[rows_++] = residual;
+  rs_[rows_++] = scale * residual;
 }
 
 void TangentSystem::EndRows() {

@@ -55,9 +55,8 @@ struct MarginalizeOptions {
 // before the kept ones), each with its tangent size; a pose block's ambient Jacobian columns
 // are mapped into its tangent space by PoseManifold's PlusJacobian at the block's value when
 // it was added. Then terms: residual rows with the ambient Jacobians of their blocks, blocks
-// not in the system being constants. A robust term comes in weighted (the caller's rule:
-// √ρ′ of the factor's squared norm for a residual block, ApplyRobustLossPerRow for a row of
-// a pair factor).
+// not in the system being constants, each scaled by the caller (a robust term by √ρ′, the
+// rule of slam/robust_rows.h).
 class TangentSystem {
  public:
   using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -72,10 +71,11 @@ class TangentSystem {
   void AddTerm(const std::vector<double*>& blocks, const Eigen::VectorXd& r, const std::vector<RowMajorMatrix>& J,
                double scale);
   // Row by row: BeginRows(blocks, most rows), AddRow per row (its ambient Jacobian rows, one
-  // per block, `sizes` long), EndRows; the same sums as AddTerm without the buffers of a term.
+  // per block, `sizes` long, row and Jacobian scaled by `scale`), EndRows; the same sums as
+  // AddTerm without the buffers of a term.
   // BeginRows returns false when no block of `blocks` is in the system (skip the rows).
   bool BeginRows(const std::vector<double*>& blocks, int max_rows);
-  void AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes);
+  void AddRow(double residual, double const* const* row_jacobians, const std::vector<int32_t>& sizes, double scale = 1.0);
   void EndRows();
 
   const Eigen::MatrixXd& H() const { return H_; }

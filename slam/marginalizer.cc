@@ -157,8 +157,8 @@ void DepthWeightOptimizer::MarginalizeOldest() {
   }
 
   // The relative rows of the pairs with the leaving keyframe, each evaluated once with its
-  // Jacobians: the rows RowSelected keeps, the loss per row (ApplyRobustLossPerRow), as the
-  // pair factors of GBA apply it.
+  // Jacobians: the rows RowSelected keeps, each a robust term of its own (RobustWeight, the
+  // rule of slam/robust_rows.h, as the dense LBA solver weights them).
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options_));
   const DepthFactorOptions relative = DepthOptions(true, options_);
   ForEachRelativePair(window, leaving, options_, [&](State* i, State* j) {
@@ -174,24 +174,18 @@ void DepthWeightOptimizer::MarginalizeOldest() {
       double residual = 0.0;
       const auto status = all.EvaluateRow(k, params, &residual, row_jacobians);  // before reading `residual`
       if (!RowSelected(status, residual, options_)) continue;
-      if (loss) ApplyRobustLossPerRow(*loss, 1, sizes, &residual, row_jacobians);
-      system.AddRow(residual, row_jacobians, sizes);
+      const double scale = loss ? std::sqrt(RobustWeight(*loss, residual * residual)) : 1.0;
+      system.AddRow(residual, row_jacobians, sizes, scale);
     }
     system.EndRows();
   });
 
-  // The other factors, a robust one weighted by √ρ′(|r|²) of its whole residual block (as
-  // Ceres applies a loss to a block).
+  // The other factors, a robust one a term as a whole residual block (the same rule).
   Eigen::VectorXd r;
   std::vector<RowMajorMatrix> J;
   for (const Factor& f : factors) {
     if (!EvaluateFactor(f, &r, &J)) continue;
-    double scale = 1.0;
-    if (f.robust && loss) {
-      double rho[3];
-      loss->Evaluate(r.squaredNorm(), rho);
-      scale = std::sqrt(std::max(rho[1], 0.0));
-    }
+    const double scale = f.robust && loss ? std::sqrt(RobustWeight(*loss, r.squaredNorm())) : 1.0;
     system.AddTerm(f.blocks, r, J, scale);
   }
   ++num_marginalized_;

@@ -6,6 +6,13 @@
 
 namespace bbc {
 
+double RobustWeight(const ceres::LossFunction& loss, double squared_norm, double* rho) {
+  double values[3];
+  loss.Evaluate(squared_norm, values);
+  if (rho) *rho = values[0];
+  return std::max(values[1], 0.0);
+}
+
 void ApplyRobustLossPerRow(const ceres::LossFunction& loss, int rows, const std::vector<int32_t>& block_sizes, double* residuals,
                            double** jacobians) {
   for (int k = 0; k < rows; ++k) {

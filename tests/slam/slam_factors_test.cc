@@ -796,6 +796,57 @@ void RandomSystem(std::mt19937_64& rng, int rows, int n, Eigen::MatrixXd* H, Eig
 
 PriorBlock Euclidean(const Eigen::VectorXd& x0) { return {PriorBlock::Kind::kEuclidean, x0}; }
 
+// TangentSystem (slam/marginalization.h): H = Σ JᵀJ, b = Σ Jᵀr in the blocks' tangent spaces
+// (a pose's ambient columns through PlusJacobian), constants skipped, the row-by-row path
+// equal to the term path; and the one robust rule (slam/robust_rows.h) is ρ′.
+TEST(TangentSystem, AccumulatesTangentNormalEquationsAndTheRobustWeightIsRhoPrime) {
+  std::mt19937_64 rng(21);
+  Eigen::VectorXd pose(kPoseSize), weights = RandomVector(rng, 3, 1.0), constant = RandomVector(rng, 2, 1.0);
+  PoseToBlock(Pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized())), Eigen::Vector3d(0.1, -0.2, 0.3)),
+              pose.data());
+  const std::vector<double*> blocks = {pose.data(), constant.data(), weights.data()};
+  const int rows = 5;
+  std::vector<RowMajorMatrix> J = {RandomVector(rng, rows * kPoseSize, 1.0).reshaped<Eigen::RowMajor>(rows, kPoseSize),
+                                   RandomVector(rng, rows * 2, 1.0).reshaped<Eigen::RowMajor>(rows, 2),
+                                   RandomVector(rng, rows * 3, 1.0).reshaped<Eigen::RowMajor>(rows, 3)};
+  const Eigen::VectorXd r = RandomVector(rng, rows, 1.0);
+  const double scale = 0.7;
+  TangentSystem terms, by_rows;
+  for (TangentSystem* s : {&terms, &by_rows}) {
+    ASSERT_TRUE(s->AddBlock(weights.data(), 3, false));
+    ASSERT_TRUE(s->AddBlock(pose.data(), kPoseTangentSize, true));
+    EXPECT_FALSE(s->AddBlock(pose.data(), kPoseTangentSize, true));  // once
+  }
+  EXPECT_EQ(terms.size(), 3 + kPoseTangentSize);
+  terms.AddTerm(blocks, r, J, scale);
+  ASSERT_TRUE(by_rows.BeginRows(blocks, rows));
+  const std::vector<int32_t> sizes = {kPoseSize, 2, 3};
+  for (int k = 0; k < rows; ++k) {
+    const double* row_jacobians[3] = {J[0].row(k).data(), J[1].row(k).data(), J[2].row(k).data()};
+    by_rows.AddRow(r[k], row_jacobians, sizes, scale);
+  }
+  by_rows.EndRows();
+  // The expected system: columns weights (3) then the pose's tangent (6).
+  RowMajorMatrix plus(kPoseSize, kPoseTangentSize);
+  ASSERT_TRUE(PoseManifold().PlusJacobian(pose.data(), plus.data()));
+  Eigen::MatrixXd Jt(rows, 3 + kPoseTangentSize);
+  Jt << J[2], J[0] * plus;
+  const Eigen::MatrixXd H = scale * scale * Jt.transpose() * Jt;
+  const Eigen::VectorXd b = scale * scale * Jt.transpose() * r;
+  EXPECT_LT((terms.H() - H).norm(), 1e-12 * H.norm());
+  EXPECT_LT((terms.b() - b).norm(), 1e-12 * b.norm());
+  EXPECT_LT((by_rows.H() - H).norm(), 1e-12 * H.norm());
+  EXPECT_LT((by_rows.b() - b).norm(), 1e-12 * b.norm());
+  TangentSystem none;
+  none.AddBlock(weights.data(), 3, false);
+  EXPECT_FALSE(none.BeginRows({constant.data()}, rows));  // only constants: nothing to add
+  const ceres::HuberLoss huber(1.0);
+  double rho = 0;
+  EXPECT_DOUBLE_EQ(RobustWeight(huber, 0.25, &rho), 1.0);  // quadratic part
+  EXPECT_DOUBLE_EQ(rho, 0.25);
+  EXPECT_DOUBLE_EQ(RobustWeight(huber, 4.0), 0.5);          // ρ′ = δ / |r|
+}
+
 TEST(Marginalize, FactorsTheSchurComplement) {
   std::mt19937_64 rng(11);
   Eigen::MatrixXd H;
