@@ -8,7 +8,7 @@
 
 #include "bench/benchmarks.h"
 #include "bench/reference.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -4,7 +4,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

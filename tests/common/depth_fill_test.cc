@@ -6,7 +6,7 @@
 #include <random>
 
 #include "common/check.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

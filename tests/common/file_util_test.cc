@@ -6,7 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 #include <signal.h>
 

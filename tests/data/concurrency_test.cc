@@ -9,7 +9,7 @@
 
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "data/formats.h"
 #include "data/synth_dataset.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -21,7 +21,7 @@
 #ifdef BBC_RUNTIME_TORCHSCRIPT
 #include "runtime/torchscript.h"
 #endif
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 #include "train/project_config.h"
 
 namespace bbc {

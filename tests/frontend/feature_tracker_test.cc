@@ -17,7 +17,7 @@
 #include <string>
 
 #include "common/check.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -20,7 +20,7 @@
 #include "common/check.h"
 #include "common/trajectory_metrics.h"
 #include "synth/world.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "net/least_squares_fit.h"
-#include "tests/gradient_check.h"
+#include "tests/support/gradient_check.h"
 
 namespace bbc {
 namespace {

@@ -24,7 +24,7 @@
 #include "slam/pose_manifold.h"
 #include "synth/gt_bases.h"
 #include "tests/mapping/synthetic_sequence.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -10,7 +10,7 @@
 #include <set>
 
 #include "common/check.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -4,7 +4,7 @@
 
 #include "common/check.h"
 #include "common/config.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 #include "train/project_config.h"
 
 namespace bbc {

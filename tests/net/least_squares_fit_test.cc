@@ -8,8 +8,8 @@
 #include "common/check.h"
 #include "runtime/basis_depth.h"
 #include "tests/support/bases.h"
-#include "tests/gradient_check.h"
-#include "tests/test_support.h"
+#include "tests/support/gradient_check.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

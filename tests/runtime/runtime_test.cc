@@ -1,9 +1,12 @@
-// The runtime without any model file: basis sampling, the weight fit (ridge, confidence
-// gating, Huber) and the inference worker's queue, results, errors and shutdown.
+// The runtime without any model file: basis sampling and its gradients (plain and interleaved),
+// the weight fit (ridge, confidence gating, Huber) and the inference worker's queue, results,
+// errors and shutdown.
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <random>
 #include <thread>
@@ -13,7 +16,7 @@
 #include "runtime/inference_worker.h"
 #include "runtime/sparse_text.h"
 #include "tests/support/bases.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {
@@ -36,6 +39,83 @@ std::vector<SparseDepthPoint> PointsOf(const cv::Mat& depth, int n, uint64_t see
   }
   return points;
 }
+
+// ---- BasisDepth::SampleWithGradient and its interleaved copy (the SLAM factors' sampling) ----
+
+namespace gradient {
+
+constexpr int kWidth = 64, kHeight = 48;
+
+BasisDepth MakeBases(double bump_x, double bump_y) { return testing_support::BumpBases(kWidth, kHeight, bump_x, bump_y); }
+
+double Uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+
+TEST(BasisDepthGradient, MatchesFiniteDifferencesOfSample) {
+  const BasisDepth bd = MakeBases(0.4, 0.6);
+  std::mt19937_64 rng(1);
+  const double h = 1e-4;
+  for (int trial = 0; trial < 200; ++trial) {
+    double u = Uniform(rng, 0, kWidth - 1), v = Uniform(rng, 0, kHeight - 1);
+    // Keep the ±h stencil inside one bilinear cell, where the interpolant is smooth.
+    u = std::floor(u) + 0.1 + 0.8 * (u - std::floor(u));
+    v = std::floor(v) + 0.1 + 0.8 * (v - std::floor(v));
+    if (u > kWidth - 1 || v > kHeight - 1) continue;
+    double values[4], d_du[4], d_dv[4], sample[4], up[4], um[4], vp[4], vm[4];
+    ASSERT_TRUE(bd.SampleWithGradient(u, v, values, d_du, d_dv));
+    ASSERT_TRUE(bd.Sample(u, v, sample) && bd.Sample(u + h, v, up) && bd.Sample(u - h, v, um) &&
+                bd.Sample(u, v + h, vp) && bd.Sample(u, v - h, vm));
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_EQ(values[i], sample[i]);
+      EXPECT_NEAR(d_du[i], (up[i] - um[i]) / (2 * h), 1e-8) << "basis " << i << " at " << u << ", " << v;
+      EXPECT_NEAR(d_dv[i], (vp[i] - vm[i]) / (2 * h), 1e-8) << "basis " << i << " at " << u << ", " << v;
+    }
+    EXPECT_NEAR(d_du[1], 1.0 / kWidth, 1e-7);  // the linear bases have exact gradients
+    EXPECT_NEAR(d_dv[2], 1.0 / kHeight, 1e-7);
+    EXPECT_NEAR(d_dv[1], 0.0, 1e-7);
+  }
+}
+
+TEST(BasisDepthGradient, BorderIsOneSidedAndOutsideFails) {
+  const BasisDepth bd = MakeBases(0.9, 0.9);
+  double values[4], d_du[4], d_dv[4], sample[4], left[4], above[4];
+  const double u = kWidth - 1, v = kHeight - 1, h = 1e-4;
+  ASSERT_TRUE(bd.SampleWithGradient(u, v, values, d_du, d_dv));
+  ASSERT_TRUE(bd.Sample(u, v, sample) && bd.Sample(u - h, v, left) && bd.Sample(u, v - h, above));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(values[i], sample[i]);
+    EXPECT_NEAR(d_du[i], (sample[i] - left[i]) / h, 1e-7);
+    EXPECT_NEAR(d_dv[i], (sample[i] - above[i]) / h, 1e-7);
+  }
+  ASSERT_TRUE(bd.SampleWithGradient(0, 0, values, d_du, d_dv));
+  EXPECT_NEAR(d_du[1], 1.0 / kWidth, 1e-7);
+  EXPECT_FALSE(bd.SampleWithGradient(kWidth - 1 + 1e-9, 3, values, d_du, d_dv));
+  EXPECT_FALSE(bd.SampleWithGradient(3, -1e-9, values, d_du, d_dv));
+  EXPECT_FALSE(bd.SampleWithGradient(std::nan(""), 3, values, d_du, d_dv));
+  EXPECT_FALSE(BasisDepth().SampleWithGradient(0, 0, values, d_du, d_dv));
+}
+
+TEST(InterleavedBases, SamplesEqualBasisDepthBitForBit) {
+  const BasisDepth bd = MakeBases(0.4, 0.6);
+  const InterleavedBases interleaved(bd);
+  EXPECT_EQ(interleaved.num_bases(), 4);
+  EXPECT_EQ(interleaved.size(), bd.size());
+  std::mt19937_64 rng(31);
+  std::vector<Eigen::Vector2d> points = {{0, 0}, {kWidth - 1, kHeight - 1}, {kWidth - 1, 3.5}, {7.0, kHeight - 1}, {12, 9}};
+  for (int k = 0; k < 200; ++k) points.emplace_back(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
+  for (const Eigen::Vector2d& p : points) {
+    Eigen::Vector4d a, a_du, a_dv, b, b_du, b_dv;
+    ASSERT_TRUE(bd.SampleWithGradient(p.x(), p.y(), a.data(), a_du.data(), a_dv.data()));
+    ASSERT_TRUE(interleaved.SampleWithGradient(p.x(), p.y(), b.data(), b_du.data(), b_dv.data()));
+    EXPECT_TRUE(a == b && a_du == b_du && a_dv == b_dv) << p.transpose();
+  }
+  Eigen::Vector4d v, du, dv;
+  EXPECT_FALSE(interleaved.SampleWithGradient(-0.01, 3, v.data(), du.data(), dv.data()));
+  EXPECT_FALSE(interleaved.SampleWithGradient(3, kHeight - 0.99, v.data(), du.data(), dv.data()));
+  InterleavedBases::Cell cell;
+  EXPECT_FALSE(interleaved.Locate(std::nan(""), 3, &cell));
+}
+
+}  // namespace gradient
 
 TEST(BasisDepth, BilinearSampleAndBorder) {
   const BasisDepth bd = MakeBases(40, 30, false);

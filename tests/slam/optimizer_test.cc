@@ -26,7 +26,7 @@
 #include "synth/render.h"
 #include "synth/scene.h"
 #include "tests/support/jacobians.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {

@@ -24,7 +24,7 @@
 #include "slam/pose_manifold.h"
 #include "tests/support/bases.h"
 #include "tests/support/jacobians.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {
@@ -105,52 +105,6 @@ ceres::NumericDiffOptions RiddersWithinOnePixel() {
   ceres::NumericDiffOptions options;
   options.ridders_relative_initial_step_size = 1e-5;
   return options;
-}
-
-// ---- BasisDepth::SampleWithGradient ----
-
-TEST(BasisDepthGradient, MatchesFiniteDifferencesOfSample) {
-  const BasisDepth bd = MakeBases(0.4, 0.6);
-  std::mt19937_64 rng(1);
-  const double h = 1e-4;
-  for (int trial = 0; trial < 200; ++trial) {
-    double u = Uniform(rng, 0, kWidth - 1), v = Uniform(rng, 0, kHeight - 1);
-    // Keep the ±h stencil inside one bilinear cell, where the interpolant is smooth.
-    u = std::floor(u) + 0.1 + 0.8 * (u - std::floor(u));
-    v = std::floor(v) + 0.1 + 0.8 * (v - std::floor(v));
-    if (u > kWidth - 1 || v > kHeight - 1) continue;
-    double values[4], d_du[4], d_dv[4], sample[4], up[4], um[4], vp[4], vm[4];
-    ASSERT_TRUE(bd.SampleWithGradient(u, v, values, d_du, d_dv));
-    ASSERT_TRUE(bd.Sample(u, v, sample) && bd.Sample(u + h, v, up) && bd.Sample(u - h, v, um) &&
-                bd.Sample(u, v + h, vp) && bd.Sample(u, v - h, vm));
-    for (int i = 0; i < 4; ++i) {
-      EXPECT_EQ(values[i], sample[i]);
-      EXPECT_NEAR(d_du[i], (up[i] - um[i]) / (2 * h), 1e-8) << "basis " << i << " at " << u << ", " << v;
-      EXPECT_NEAR(d_dv[i], (vp[i] - vm[i]) / (2 * h), 1e-8) << "basis " << i << " at " << u << ", " << v;
-    }
-    EXPECT_NEAR(d_du[1], 1.0 / kWidth, 1e-7);  // the linear bases have exact gradients
-    EXPECT_NEAR(d_dv[2], 1.0 / kHeight, 1e-7);
-    EXPECT_NEAR(d_dv[1], 0.0, 1e-7);
-  }
-}
-
-TEST(BasisDepthGradient, BorderIsOneSidedAndOutsideFails) {
-  const BasisDepth bd = MakeBases(0.9, 0.9);
-  double values[4], d_du[4], d_dv[4], sample[4], left[4], above[4];
-  const double u = kWidth - 1, v = kHeight - 1, h = 1e-4;
-  ASSERT_TRUE(bd.SampleWithGradient(u, v, values, d_du, d_dv));
-  ASSERT_TRUE(bd.Sample(u, v, sample) && bd.Sample(u - h, v, left) && bd.Sample(u, v - h, above));
-  for (int i = 0; i < 4; ++i) {
-    EXPECT_EQ(values[i], sample[i]);
-    EXPECT_NEAR(d_du[i], (sample[i] - left[i]) / h, 1e-7);
-    EXPECT_NEAR(d_dv[i], (sample[i] - above[i]) / h, 1e-7);
-  }
-  ASSERT_TRUE(bd.SampleWithGradient(0, 0, values, d_du, d_dv));
-  EXPECT_NEAR(d_du[1], 1.0 / kWidth, 1e-7);
-  EXPECT_FALSE(bd.SampleWithGradient(kWidth - 1 + 1e-9, 3, values, d_du, d_dv));
-  EXPECT_FALSE(bd.SampleWithGradient(3, -1e-9, values, d_du, d_dv));
-  EXPECT_FALSE(bd.SampleWithGradient(std::nan(""), 3, values, d_du, d_dv));
-  EXPECT_FALSE(BasisDepth().SampleWithGradient(0, 0, values, d_du, d_dv));
 }
 
 // ---- Pose manifold ----
@@ -477,26 +431,6 @@ TEST(RelativeDepthWeightFactor, DegenerateCasesAreSwitchedOffAndFinite) {
 // ---- The block factors of the optimizer: InterleavedBases, FixedPoseRelativeDepthFactor,
 // RelativeDepthPairFactor, FixedPointsDepthWeightFactor ----
 
-TEST(InterleavedBases, SamplesEqualBasisDepthBitForBit) {
-  const BasisDepth bd = MakeBases(0.4, 0.6);
-  const InterleavedBases interleaved(bd);
-  EXPECT_EQ(interleaved.num_bases(), 4);
-  EXPECT_EQ(interleaved.size(), bd.size());
-  std::mt19937_64 rng(31);
-  std::vector<Eigen::Vector2d> points = {{0, 0}, {kWidth - 1, kHeight - 1}, {kWidth - 1, 3.5}, {7.0, kHeight - 1}, {12, 9}};
-  for (int k = 0; k < 200; ++k) points.emplace_back(Uniform(rng, 0, kWidth - 1), Uniform(rng, 0, kHeight - 1));
-  for (const Eigen::Vector2d& p : points) {
-    Eigen::Vector4d a, a_du, a_dv, b, b_du, b_dv;
-    ASSERT_TRUE(bd.SampleWithGradient(p.x(), p.y(), a.data(), a_du.data(), a_dv.data()));
-    ASSERT_TRUE(interleaved.SampleWithGradient(p.x(), p.y(), b.data(), b_du.data(), b_dv.data()));
-    EXPECT_TRUE(a == b && a_du == b_du && a_dv == b_dv) << p.transpose();
-  }
-  Eigen::Vector4d v, du, dv;
-  EXPECT_FALSE(interleaved.SampleWithGradient(-0.01, 3, v.data(), du.data(), dv.data()));
-  EXPECT_FALSE(interleaved.SampleWithGradient(3, kHeight - 0.99, v.data(), du.data(), dv.data()));
-  InterleavedBases::Cell cell;
-  EXPECT_FALSE(interleaved.Locate(std::nan(""), 3, &cell));
-}
 
 // Pixels of frame i (some on the unconfident quarter, some landing outside j) with the two
 // poses and weights of one pair: the rows the block factors hold.

@@ -10,7 +10,7 @@
 #include "common/config.h"
 #include "common/file_util.h"
 #include "data/synth_dataset.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 #include "tests/train/micro_config.h"
 #include "train/checkpoint.h"
 

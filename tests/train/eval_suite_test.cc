@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 #include "tests/train/micro_config.h"
 #include "unseen/unseen_world.h"
 

@@ -11,7 +11,7 @@
 
 #include "common/check.h"
 #include "data/dataset.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc::unseen {
 namespace {

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "common/check.h"
-#include "tests/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace bbc {
 namespace {
