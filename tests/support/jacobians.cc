@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
+
+#include <ceres/gradient_checker.h>
 
 namespace bbc::testing_support {
 
@@ -22,58 +25,44 @@ Eigen::VectorXd Evaluate(const ceres::CostFunction& f, const Blocks& blocks, std
   return r;
 }
 
-// Central differences of f on every ambient parameter.
-std::vector<Eigen::MatrixXd> NumericJacobians(const ceres::CostFunction& f, Blocks blocks, double h) {
-  std::vector<Eigen::MatrixXd> J;
-  for (size_t k = 0; k < blocks.size(); ++k) {
-    J.emplace_back(f.num_residuals(), blocks[k].size());
-    for (int i = 0; i < blocks[k].size(); ++i) {
-      const double x = blocks[k][i];
-      blocks[k][i] = x + h;
-      const Eigen::VectorXd plus = Evaluate(f, blocks);
-      blocks[k][i] = x - h;
-      const Eigen::VectorXd minus = Evaluate(f, blocks);
-      blocks[k][i] = x;
-      J[k].col(i) = (plus - minus) / (2 * h);
-    }
-  }
-  return J;
+namespace {
+
+// Ceres's GradientChecker at the blocks: the analytic Jacobians (ambient and, with manifolds,
+// in the tangent spaces as Ceres forms them) beside Ridders' numeric ones. Its first step
+// (1e-2 of the parameter by default) would span many pixels and so many bilinear kinks of the
+// bases: it starts within one.
+ceres::GradientChecker::ProbeResults Probe(const ceres::CostFunction& f, const Blocks& blocks,
+                                           const std::vector<const ceres::Manifold*>& manifolds) {
+  ceres::NumericDiffOptions options;
+  options.ridders_relative_initial_step_size = 1e-5;
+  const std::vector<const ceres::Manifold*> m = manifolds.empty() ? std::vector<const ceres::Manifold*>(blocks.size(), nullptr)
+                                                                  : manifolds;
+  const ceres::GradientChecker checker(&f, &m, options);
+  std::vector<const double*> params;
+  for (const Eigen::VectorXd& b : blocks) params.push_back(b.data());
+  ceres::GradientChecker::ProbeResults results;
+  // The tolerance is ours (ExpectJacobiansNear): a precision that never fails the probe.
+  checker.Probe(params.data(), std::numeric_limits<double>::max(), &results);
+  EXPECT_TRUE(results.return_value) << results.error_log;
+  return results;
 }
 
-// Central differences of r(x ⊞ δ) in δ, with a null manifold meaning Euclidean; and the
-// analytic ambient Jacobians times the manifolds' PlusJacobian (what Ceres forms).
+template <class Matrices>
+std::vector<Eigen::MatrixXd> Dense(const Matrices& matrices) {
+  return std::vector<Eigen::MatrixXd>(matrices.begin(), matrices.end());
+}
+
+}  // namespace
+
+std::vector<Eigen::MatrixXd> NumericJacobians(const ceres::CostFunction& f, const Blocks& blocks) {
+  return Dense(Probe(f, blocks, {}).numeric_jacobians);
+}
+
 void TangentJacobians(const ceres::CostFunction& f, const Blocks& blocks, const std::vector<const ceres::Manifold*>& manifolds,
-                      std::vector<Eigen::MatrixXd>* analytic, std::vector<Eigen::MatrixXd>* numeric, double h) {
-  std::vector<Eigen::MatrixXd> ambient;
-  Evaluate(f, blocks, &ambient);
-  analytic->clear();
-  numeric->clear();
-  for (size_t k = 0; k < blocks.size(); ++k) {
-    const ceres::Manifold* m = manifolds[k];
-    const int tangent = m ? m->TangentSize() : static_cast<int>(blocks[k].size());
-    RowMajorMatrix plus_jacobian = RowMajorMatrix::Identity(blocks[k].size(), tangent);
-    if (m) {
-      EXPECT_TRUE(m->PlusJacobian(blocks[k].data(), plus_jacobian.data()));
-    }
-    analytic->push_back(ambient[k] * plus_jacobian);
-    Eigen::MatrixXd J(f.num_residuals(), tangent);
-    for (int i = 0; i < tangent; ++i) {
-      Blocks moved = blocks;
-      Eigen::VectorXd r[2];
-      for (int s = 0; s < 2; ++s) {
-        Eigen::VectorXd delta = Eigen::VectorXd::Zero(tangent);
-        delta[i] = s == 0 ? h : -h;
-        if (m) {
-          EXPECT_TRUE(m->Plus(blocks[k].data(), delta.data(), moved[k].data()));
-        } else {
-          moved[k] = blocks[k] + delta;
-        }
-        r[s] = Evaluate(f, moved);
-      }
-      J.col(i) = (r[0] - r[1]) / (2 * h);
-    }
-    numeric->push_back(J);
-  }
+                      std::vector<Eigen::MatrixXd>* analytic, std::vector<Eigen::MatrixXd>* numeric) {
+  const ceres::GradientChecker::ProbeResults results = Probe(f, blocks, manifolds);
+  *analytic = Dense(results.local_jacobians);
+  *numeric = Dense(results.local_numeric_jacobians);
 }
 
 // Fails unless every block's Jacobians agree to `tolerance` relative to max(1, max |numeric|).
@@ -93,13 +82,10 @@ void ExpectJacobiansNear(const std::vector<Eigen::MatrixXd>& analytic, const std
 void ExpectJacobiansMatchNumeric(const ceres::CostFunction& f, const Blocks& blocks,
                                  const std::vector<const ceres::Manifold*>& manifolds, const std::string& name,
                                  double tolerance) {
-  std::vector<Eigen::MatrixXd> analytic;
-  Evaluate(f, blocks, &analytic);
-  ExpectJacobiansNear(analytic, NumericJacobians(f, blocks), tolerance, name + " (ambient)");
+  const ceres::GradientChecker::ProbeResults results = Probe(f, blocks, manifolds);
+  ExpectJacobiansNear(Dense(results.jacobians), Dense(results.numeric_jacobians), tolerance, name + " (ambient)");
   if (manifolds.empty()) return;
-  std::vector<Eigen::MatrixXd> tangent_analytic, tangent_numeric;
-  TangentJacobians(f, blocks, manifolds, &tangent_analytic, &tangent_numeric);
-  ExpectJacobiansNear(tangent_analytic, tangent_numeric, tolerance, name + " (tangent)");
+  ExpectJacobiansNear(Dense(results.local_jacobians), Dense(results.local_numeric_jacobians), tolerance, name + " (tangent)");
 }
 
 }  // namespace bbc::testing_support
