@@ -71,6 +71,12 @@ find_package(Torch REQUIRED)
 
 configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/common/version.h @ONLY)
 
+# Each library registers its own tests (beside the code), so testing is set up first.
+if(BBC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(synth)
 add_subdirectory(unseen)
@@ -93,8 +99,6 @@ if(BBC_FUZZ)
 endif()
 
 if(BBC_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
 

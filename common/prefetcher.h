@@ -2,7 +2,7 @@
 
 // Builds items in order on worker threads ahead of the consumer: the trainer's batch loader
 // (train/trainer.cc) and anything else that reads ahead. Torch-free and header-only, so the
-// thread sanitizer build tests it without LibTorch (tests/common/prefetcher_test.cc,
+// thread sanitizer build tests it without LibTorch (common/prefetcher_test.cc,
 // docs/reliability.md).
 
 #include <condition_variable>

@@ -8,3 +8,14 @@ bbc_add_library(NAME bbc_data
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_features2d
                ${HDF5_C_LIBRARIES} ZLIB::ZLIB PkgConfig::MATIO yaml-cpp)
 target_include_directories(bbc_data PRIVATE ${HDF5_C_INCLUDE_DIRS})
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  foreach(name synth_dataset synth_stream scannet tum euroc nyu native sparse
+          augment fast_cache concurrency)
+    bbc_add_test(NAME data/${name}_test SRCS ${name}_test.cc
+      DEPS bbc_data bbc_common opencv_imgcodecs opencv_imgproc opencv_features2d ${HDF5_C_LIBRARIES}
+           PkgConfig::MATIO ZLIB::ZLIB yaml-cpp)
+    target_include_directories(data_${name}_test PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  endforeach()
+endif()

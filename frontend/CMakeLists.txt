@@ -7,3 +7,10 @@ bbc_add_library(NAME bbc_frontend
   HDRS feature_tracker.h odometry.h
   DEPS bbc_common
   PRIVATE_DEPS bbc_slam opencv_video opencv_calib3d opencv_features2d opencv_imgproc)
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  bbc_add_test(NAME frontend/feature_tracker_test SRCS feature_tracker_test.cc
+    DEPS bbc_frontend bbc_common opencv_imgproc opencv_features2d)
+  bbc_add_test(NAME frontend/odometry_test SRCS odometry_test.cc DEPS bbc_frontend bbc_synth bbc_common opencv_imgproc)
+endif()

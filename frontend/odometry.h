@@ -29,7 +29,7 @@
 // more keyframe observations) by Ceres (reprojection, Huber at ransac_px); the two oldest
 // keyframes of the window are held constant (the gauge and the scale), as are the poses of
 // older keyframes that observe the points. Not in rgbd: a reprojection-only BA gives up the
-// sensor's metric scale (measured on the test clip of tests/frontend/odometry_test.cc:
+// sensor's metric scale (measured on the test clip of frontend/odometry_test.cc:
 // docs/design.md, "SLAM integration"). Observations that stay farther than 2 × ransac_px
 // from their point afterwards are removed (a point left with one observation no longer
 // tracks). KeyframePose() gives a keyframe's refined pose: the FrameResult of a keyframe is
@@ -99,7 +99,7 @@ struct FrontendOptions {
   // mono: the initialization's least median parallax (of the triangulated points, rotation
   // removed). With a small baseline the rotation and the translation are confused and the
   // map's depths do not match its translations (bas-relief): on a synthetic sequence
-  // (tests/mapping/pipeline_test.cc) the trajectory's Sim(3) scale met the map points' depth
+  // (mapping/pipeline_test.cc) the trajectory's Sim(3) scale met the map points' depth
   // scale, of the parallaxes tried, only at this default (measured: docs/design.md, "SLAM
   // integration").
   double mono_init_parallax_deg = 8.0;

@@ -6,3 +6,8 @@ bbc_add_library(NAME bbc_mesh
   HDRS mesh.h
   DEPS bbc_common
   PRIVATE_DEPS Open3D::Open3D opencv_imgproc)
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  bbc_add_test(NAME mesh/mesh_test SRCS mesh_test.cc DEPS bbc_mesh bbc_common)
+endif()

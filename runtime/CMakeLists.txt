@@ -33,3 +33,8 @@ if(BBC_RUNTIME_TORCHSCRIPT)
     DEPS bbc_runtime
     PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 endif()
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  bbc_add_test(NAME runtime/runtime_test SRCS runtime_test.cc DEPS bbc_runtime bbc_common bbc_test_support)
+endif()

@@ -9,3 +9,11 @@ bbc_add_library(NAME bbc_slam
   HDRS factors.h depth_factor_options.h sparse_depth_factors.h relative_depth_factors.h prior_weight_factor.h robust_rows.h
        marginalization.h optimizer.h point_factors.h pose_manifold.h pixel_selection.h
   DEPS bbc_runtime bbc_common Ceres::ceres)
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  bbc_add_test(NAME slam/factors_test SRCS factors_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/pixel_selection_test SRCS pixel_selection_test.cc DEPS bbc_slam bbc_common)
+  bbc_add_test(NAME slam/optimizer_test SRCS optimizer_test.cc DEPS bbc_slam bbc_synth bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/dense_lm_solver_test SRCS dense_lm_solver_test.cc DEPS bbc_slam bbc_runtime bbc_common)
+endif()

@@ -6,8 +6,8 @@
 // where Ceres's per-block overhead dominated; this solver accumulates the normal equations
 // straight from the factors into one dense system. It minimizes the cost Ceres would,
 // ½ Σ ρ(r²) with the robust loss per row, so both reach the same minimum
-// (tests/slam/dense_lm_solver_test.cc; the LBA solvers side by side in
-// tests/slam/optimizer_test.cc).
+// (slam/dense_lm_solver_test.cc; the LBA solvers side by side in
+// slam/optimizer_test.cc).
 
 #include <ceres/loss_function.h>
 

@@ -15,7 +15,7 @@
 //    the prior always stands for every keyframe that has left; a point of the prior that no
 //    window keyframe observes any more is marginalized with its own prior). Other points are
 //    held constant there. Keeping the shared points in the prior matters: held constant, the
-//    sliding-window GBA's APE was well above the batch's in tests/slam/optimizer_test.cc, with
+//    sliding-window GBA's APE was well above the batch's in slam/optimizer_test.cc, with
 //    them about the batch's (measured: docs/design.md, "SLAM side"). Without `marginalize`
 //    the keyframe simply leaves and its factors are dropped. Keyframes that left keep their
 //    last estimate and are never optimized again.
@@ -139,7 +139,7 @@ struct OptimizerOptions {
   // Standard deviation (metres) of GBA's scale anchor (0: none, the default): the distances
   // from the first solved keyframe of `scale_anchor_keyframes` others, spread evenly and
   // ending with the last, stay as they were before the solve. Each anchored keyframe keeps
-  // its radial pose error (GBA's APE rises with the anchor in tests/slam/optimizer_test.cc:
+  // its radial pose error (GBA's APE rises with the anchor in slam/optimizer_test.cc:
   // docs/design.md, "SLAM side"), and the anchor is not marginalized; the map points' priors
   // hold the scale instead. For GBA without map points (none observed).
   double scale_anchor_sigma = 0.0;

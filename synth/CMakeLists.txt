@@ -6,3 +6,11 @@ bbc_add_library(NAME bbc_synth
   HDRS domain.h gt_bases.h mesh.h render.h scene.h sensor.h texture.h trajectory.h world.h
   DEPS bbc_common opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  # The synthetic world alone: these tests link bbc_synth and common (no dataset formats, no HDF5).
+  foreach(name render mesh scene domain)
+    bbc_add_test(NAME synth/${name}_test SRCS ${name}_test.cc DEPS bbc_synth bbc_common opencv_imgproc)
+  endforeach()
+endif()

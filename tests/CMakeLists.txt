@@ -1,19 +1,6 @@
+# The unit tests sit beside the code they test (<library>/x_test.cc, registered in the
+# library's CMakeLists.txt); here: what they share (support/) and the package tests.
 add_subdirectory(support)
-add_subdirectory(common)
-add_subdirectory(synth)
-add_subdirectory(unseen)
-add_subdirectory(data)
-add_subdirectory(net)
-add_subdirectory(losses)
-add_subdirectory(train)
-add_subdirectory(export)
-add_subdirectory(runtime)
-add_subdirectory(slam)
-add_subdirectory(frontend)
-add_subdirectory(mesh)
-add_subdirectory(mapping)
-add_subdirectory(bench)
-add_subdirectory(tools)
 
 # A separate CMake project that does find_package(BBCNet) against a temporary install of
 # this build and links BBCNet::common (tests/consumer/).

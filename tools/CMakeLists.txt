@@ -15,8 +15,16 @@ if(BBC_RUNTIME_TORCHSCRIPT)
 endif()
 install(TARGETS bbc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# bbc-slam: links no LibTorch (tests/tools/cli_test.cc checks its libraries).
+# bbc-slam: links no LibTorch (tools/cli_test.cc checks its libraries).
 add_executable(bbc-slam bbc_slam.cc)
 target_link_libraries(bbc-slam PRIVATE bbc_tools_slam)
 target_compile_options(bbc-slam PRIVATE -Wall -Wextra)
 install(TARGETS bbc-slam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
+if(BBC_BUILD_TESTS)
+  bbc_add_test(NAME tools/cli_test SRCS cli_test.cc DEPS bbc_common)
+  target_compile_definitions(tools_cli_test PRIVATE BBC_TOOL_PATH="$<TARGET_FILE:bbc>"
+                                                    BBC_SLAM_TOOL_PATH="$<TARGET_FILE:bbc-slam>")
+  add_dependencies(tools_cli_test bbc bbc-slam)
+endif()

@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "tests/support/test_support.h"
-#include "tests/train/micro_config.h"
+#include "tests/support/micro_config.h"
 #include "unseen/unseen_world.h"
 
 namespace fs = std::filesystem;

@@ -11,7 +11,7 @@
 #include "common/file_util.h"
 #include "data/synth_dataset.h"
 #include "tests/support/test_support.h"
-#include "tests/train/micro_config.h"
+#include "tests/support/micro_config.h"
 #include "train/checkpoint.h"
 
 namespace bbc {

@@ -23,7 +23,7 @@
 #include "data/dataset.h"
 #include "slam/pose_manifold.h"
 #include "synth/gt_bases.h"
-#include "tests/mapping/synthetic_sequence.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 
 namespace bbc {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/test_support.h"
-#include "tests/train/micro_config.h"
+#include "tests/support/micro_config.h"
 
 #include <algorithm>
 #include <filesystem>

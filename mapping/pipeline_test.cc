@@ -1,6 +1,6 @@
 // The SLAM pipeline (mapping/pipeline.h) end to end on a short synthetic TUM sequence, with
 // bases built from the ground-truth depth with a low-frequency error per keyframe (as
-// tests/slam/optimizer_test.cc does) in place of a network: every output exists, the
+// slam/optimizer_test.cc does) in place of a network: every output exists, the
 // optimization beats the single-frame fit, the mesh matches the ground truth; and bad input
 // gives one error line and leaves nothing behind.
 
@@ -22,7 +22,7 @@
 #include "common/pose.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
-#include "tests/mapping/synthetic_sequence.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 
 namespace bbc {
