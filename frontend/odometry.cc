@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "common/check.h"
+#include "common/enum_names.h"
 #include "frontend/odometry_state.h"
 
 namespace bbc {
@@ -33,27 +34,24 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Field("local_ba_iterations", local_ba_iterations);
 }
 
-const char* FrontendModeName(FrontendMode mode) {
-  switch (mode) {
-    case FrontendMode::kRgbd: return "rgbd";
-    case FrontendMode::kGtPose: return "gt-pose";
-    case FrontendMode::kMono: return "mono";
-  }
-  return "?";
-}
+namespace {
+
+constexpr EnumName<FrontendMode> kModeNames[] = {
+    {FrontendMode::kRgbd, "rgbd"}, {FrontendMode::kGtPose, "gt-pose"}, {FrontendMode::kMono, "mono"}};
+
+}  // namespace
+
+const char* FrontendModeName(FrontendMode mode) { return NameOf(kModeNames, mode); }
 
 FrontendMode FrontendOptions::Mode() const {
-  for (const FrontendMode m : {FrontendMode::kRgbd, FrontendMode::kGtPose, FrontendMode::kMono}) {
-    if (mode == FrontendModeName(m)) return m;
-  }
-  BBC_THROW() << "slam.frontend.mode = " << mode << ": must be one of rgbd, gt-pose, mono";
+  if (const EnumName<FrontendMode>* m = FindName(kModeNames, mode)) return m->value;
+  BBC_THROW() << "slam.frontend.mode = '" << mode << "': must be one of " << NameList(kModeNames);
   return FrontendMode::kRgbd;  // not reached
 }
 
 std::string FrontendOptions::Validate() const {
   return Validator("slam.frontend")
-      .OneOf("mode", mode,
-             {FrontendModeName(FrontendMode::kRgbd), FrontendModeName(FrontendMode::kGtPose), FrontendModeName(FrontendMode::kMono)})
+      .Require(FindName(kModeNames, mode) != nullptr, "mode", "'" + mode + "'", "must be one of " + NameList(kModeNames))
       .AtLeast("min_inliers", min_inliers, 6)
       .AtLeast("max_init_frames", max_init_frames, 1)
       .Positive("ransac_px", ransac_px)

@@ -156,6 +156,8 @@ class SlamSession {
   const SlamOptions& options_;
   const Dataset& sequence_;
   size_t frames_ = 0;
+  // The front end's mode, resolved once (options_.frontend.mode is its name).
+  FrontendMode mode_ = FrontendMode::kRgbd;
   bool mono_ = false;
   PinholeCamera camera_;
   Frame first_;
@@ -191,7 +193,8 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
       options_(options),
       sequence_(*run.sequence),
       frames_(std::min(run.sequence->size(), options.max_frames > 0 ? static_cast<size_t>(options.max_frames) : run.sequence->size())),
-      mono_(options.frontend.Mode() == FrontendMode::kMono),
+      mode_(options.frontend.Mode()),
+      mono_(mode_ == FrontendMode::kMono),
       first_(frames_ >= 2 ? run.sequence->Get(0) : Frame()),
       staging_(run.out, run.overwrite),
       dir_(staging_.path()),
@@ -253,12 +256,11 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
 
 void SlamSession::TrackFrame(size_t i, Frame frame) {
   const std::string source = "frame " + std::to_string(i) + " (" + frame.id + ")";
-  const FrontendMode mode = options_.frontend.Mode();
   if (!(frame.camera == camera_)) BBC_THROW() << source << ": the camera changed within the sequence";
-  if (mode == FrontendMode::kGtPose && !frame.T_cam_world) {
+  if (mode_ == FrontendMode::kGtPose && !frame.T_cam_world) {
     BBC_THROW() << source << ": no ground-truth pose (gt-pose mode needs one for every frame)";
   }
-  if (mode == FrontendMode::kRgbd && frame.depth.empty()) {
+  if (mode_ == FrontendMode::kRgbd && frame.depth.empty()) {
     BBC_THROW() << source << ": no depth image (rgbd mode needs one for every frame)";
   }
   const cv::Mat gray = ToGray(frame.image);
@@ -358,7 +360,7 @@ SlamSummary SlamSession::Run() {
                 << options_.min_sparse_points << " map-point depths)";
   }
   // gt-pose: the poses are the ground truth, and GBA would only move them (it solves poses).
-  const bool run_gba = options_.global_ba && options_.frontend.Mode() != FrontendMode::kGtPose;
+  const bool run_gba = options_.global_ba && mode_ != FrontendMode::kGtPose;
   mapper_->SetMapPoints(HostPoints());
   const SolveSummary gba = mapper_->Finish(run_gba);
   if (run_gba && !gba.ok) LogWarning("GBA: " + gba.message + " (keeping the LBA estimate)");

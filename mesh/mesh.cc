@@ -13,6 +13,7 @@
 #include <open3d/utility/Logging.h>
 
 #include "common/check.h"
+#include "common/enum_names.h"
 
 namespace fs = std::filesystem;
 
@@ -142,20 +143,19 @@ void FusionOptions::Visit(OptionsVisitor& v) {
   v.Field("support_px", support_px);
 }
 
-const char* FusionOptions::WeightingName(Weighting weighting) {
-  switch (weighting) {
-    case Weighting::kThreshold: return "threshold";
-    case Weighting::kConfidence: return "confidence";
-    case Weighting::kSupport: return "support";
-  }
-  return "?";
-}
+namespace {
+
+constexpr EnumName<FusionOptions::Weighting> kWeightingNames[] = {{FusionOptions::Weighting::kThreshold, "threshold"},
+                                                                  {FusionOptions::Weighting::kConfidence, "confidence"},
+                                                                  {FusionOptions::Weighting::kSupport, "support"}};
+
+}  // namespace
+
+const char* FusionOptions::WeightingName(Weighting weighting) { return NameOf(kWeightingNames, weighting); }
 
 FusionOptions::Weighting FusionOptions::WeightingMode() const {
-  for (const Weighting w : {Weighting::kThreshold, Weighting::kConfidence, Weighting::kSupport}) {
-    if (weighting == WeightingName(w)) return w;
-  }
-  BBC_THROW() << "slam.fusion.weighting = " << weighting << ": must be one of threshold, confidence, support";
+  if (const EnumName<Weighting>* w = FindName(kWeightingNames, weighting)) return w->value;
+  BBC_THROW() << "slam.fusion.weighting = '" << weighting << "': must be one of " << NameList(kWeightingNames);
   return Weighting::kSupport;  // not reached
 }
 
@@ -167,8 +167,8 @@ std::string FusionOptions::Validate() const {
       .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
       .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
                block_voxels, "must be 4, 8, 16 or 32")
-      .OneOf("weighting", weighting,
-             {WeightingName(Weighting::kThreshold), WeightingName(Weighting::kConfidence), WeightingName(Weighting::kSupport)})
+      .Require(FindName(kWeightingNames, weighting) != nullptr, "weighting", "'" + weighting + "'",
+               "must be one of " + NameList(kWeightingNames))
       .Positive("support_px", support_px)
       .Require(min_weight > 0 && min_weight <= 1, "min_weight", min_weight, "must be in (0, 1]")
       .message();

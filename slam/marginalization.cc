@@ -111,11 +111,11 @@ void TangentSystem::AddRow(double residual, double const* const* row_jacobians, 
     if (!slot) continue;
     if (slot->pose) {
       Jc_.row(rows_).segment(spans_[s].column, spans_[s].size).noalias() =
-          Eigen::Map<const Eigen::Matrix<double, 1, kPoseSize>>(row_jacobians[blk]) * slot->plus_jacobian;
+          scale * (Eigen::Map<const Eigen::Matrix<double, 1, kPoseSize>>(row_jacobians[blk]) * slot->plus_jacobian);
     } else {
-      Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) = Eigen::Map<const Eigen::RowVectorXd>(row_jacobians[blk], sizes[blk]);
+      Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) =
+          scale * Eigen::Map<const Eigen::RowVectorXd>(row_jacobians[blk], sizes[blk]);
     }
-    if (scale != 1.0) Jc_.row(rows_).segment(spans_[s].column, spans_[s].size) *= scale;
     ++s;
   }
   rs_[rows_++] = scale * residual;
