@@ -163,6 +163,11 @@ INSTANTIATE_TEST_SUITE_P(Networks, ExportEquality,
 
 TEST(Export, MetadataRoundTrip) {
   ProjectConfig config = Config("tiny");
+  // A fit rule other than the defaults: the runtime must read the model's own (ModelInfo::fit).
+  config.fit.ridge = 1e-4;
+  config.fit.robust_iterations = 3;
+  config.fit.huber_relative = 0.1;
+  config.fit.underdetermined = "error";
   BBCNet net = MakeNet(config.net, 1);
   const std::string dir = FreshDir("export_meta", false);
   const std::string yaml = OptionsToYaml(config);
@@ -180,11 +185,25 @@ TEST(Export, MetadataRoundTrip) {
     EXPECT_EQ(p->info().num_bases, config.net.num_bases);
     EXPECT_EQ(p->info().stride, config.net.Stride());
     EXPECT_TRUE(p->info().has_confidence);
+    EXPECT_EQ(p->info().fit.ridge, 1e-4) << file;
+    EXPECT_EQ(p->info().fit.robust_iterations, 3) << file;
+    EXPECT_EQ(p->info().fit.huber_relative, 0.1) << file;
+    EXPECT_TRUE(p->info().fit.RefusesUnderdetermined()) << file;
     // The stored config loads back into the same network options.
     ProjectConfig back;
     LoadOptionsFromText(p->info().metadata.at("bbc.config"), file, {}, back);
     EXPECT_EQ(back.net.decoder_channels, config.net.decoder_channels);
   }
+  // Without a stored config: the default rule. With an invalid fit section: an error naming
+  // the file and the key.
+  const std::string bare = FreshDir("export_meta_bare", false);
+  ExportModel(net, "", "onnx", bare);
+  EXPECT_EQ(Predictor::Open(bare + "/model.onnx")->info().fit.robust_iterations, FitRule().robust_iterations);
+  config.fit.robust_iterations = 99;
+  const std::string bad = FreshDir("export_meta_bad_fit", false);
+  ExportModel(net, OptionsToYaml(config), "onnx", bad);
+  EXPECT_TRUE(ThrowsErrorWith([&] { Predictor::Open(bad + "/model.onnx"); },
+                              bad + "/model.onnx (bbc.config): fit.robust_iterations = 99: must be in [0, 20]"));
 }
 
 TEST(Export, GroupNormIsRefusedWithAClearError) {
