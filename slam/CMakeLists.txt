@@ -12,7 +12,11 @@ bbc_add_library(NAME bbc_slam
 
 # Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
 if(BBC_BUILD_TESTS)
-  bbc_add_test(NAME slam/factors_test SRCS factors_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/pose_manifold_test SRCS pose_manifold_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/sparse_depth_factors_test SRCS sparse_depth_factors_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/relative_depth_factors_test SRCS relative_depth_factors_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/prior_weight_factor_test SRCS prior_weight_factor_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME slam/marginalization_test SRCS marginalization_test.cc DEPS bbc_slam bbc_runtime bbc_common bbc_test_support)
   bbc_add_test(NAME slam/pixel_selection_test SRCS pixel_selection_test.cc DEPS bbc_slam bbc_common)
   bbc_add_test(NAME slam/optimizer_test SRCS optimizer_test.cc DEPS bbc_slam bbc_synth bbc_runtime bbc_common bbc_test_support)
   bbc_add_test(NAME slam/dense_lm_solver_test SRCS dense_lm_solver_test.cc DEPS bbc_slam bbc_runtime bbc_common)
