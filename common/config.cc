@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "common/check.h"
 
@@ -138,12 +139,23 @@ class YamlReader : public OptionsVisitor {
     const std::string full = Join(stack_.back().prefix, key);
     std::vector<T> out;
     try {
-      if (!node.IsSequence()) throw YAML::BadConversion(node.Mark());
-      for (const auto& item : node) {
-        if (!item.IsScalar()) throw YAML::BadConversion(item.Mark());
-        out.push_back(item.as<T>());
+      if (node.IsScalar()) {
+        // The older form of a list: one string of space-separated values ("" = empty), as
+        // configs stored in models and checkpoints before data.intrinsics became a list hold.
+        std::istringstream words(node.Scalar());
+        for (std::string word; words >> word;) {
+          const YAML::Node item = YAML::Load(word);
+          if (!item.IsScalar()) throw YAML::BadConversion(node.Mark());
+          out.push_back(item.as<T>());
+        }
+      } else {
+        if (!node.IsSequence()) throw YAML::BadConversion(node.Mark());
+        for (const auto& item : node) {
+          if (!item.IsScalar()) throw YAML::BadConversion(item.Mark());
+          out.push_back(item.as<T>());
+        }
       }
-    } catch (const YAML::BadConversion&) {
+    } catch (const YAML::Exception&) {
       BBC_THROW() << OriginOf(origins_, full) << ": " << full << ": expected a list of " << what;
     }
     value = out;

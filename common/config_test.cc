@@ -23,7 +23,7 @@ struct TrainLike {
     v.Field("milestones", milestones);
   }
   std::string Validate() const {
-    return Validator("train")
+    return Validator("")
         .Positive("learning_rate", learning_rate)
         .OneOf("schedule", schedule, {"step", "cosine"})
         .message();
@@ -114,6 +114,24 @@ TEST(Config, FileErrorsNameTheFile) {
             std::string::npos);
 }
 
+TEST(Config, AListReadsItsOlderStringForm) {
+  // Stored configs (models, checkpoints) from before data.intrinsics became a list hold a
+  // list as one string of space-separated values; they still load.
+  Root root;
+  LoadOptions(WriteConfig("words.yaml", "train:\n  milestones: \"4 7.5\"\n"), {}, root);
+  EXPECT_EQ(root.train.milestones, (std::vector<double>{4, 7.5}));
+  LoadOptions("", {"train.milestones=''"}, root);
+  EXPECT_TRUE(root.train.milestones.empty());
+  LoadOptions("", {"train.milestones=[2, 3]"}, root);
+  EXPECT_EQ(root.train.milestones, (std::vector<double>{2, 3}));
+  EXPECT_NE(LoadError("", {"train.milestones='4 x'"}).find("train.milestones: expected a list of numbers"),
+            std::string::npos);
+  EXPECT_NE(LoadError("", {"train.milestones={a: 1}"}).find("train.milestones: expected a list of numbers"),
+            std::string::npos);
+  EXPECT_NE(LoadError("", {"train.milestones='[1'"}).find("train.milestones: expected a list of numbers"),
+            std::string::npos);
+}
+
 TEST(Config, YamlWriterRoundTrips) {
   Root root;
   root.seed = 9;
@@ -138,11 +156,23 @@ TEST(Validator, ReportsTheFirstViolation) {
   EXPECT_EQ(train.Validate(), "");
   train.learning_rate = -1;
   train.schedule = "linear";
-  EXPECT_EQ(train.Validate(), "train.learning_rate = -1: must be > 0");
+  EXPECT_EQ(train.Validate(), "learning_rate = -1: must be > 0");
   train.learning_rate = 1;
-  EXPECT_EQ(train.Validate(), "train.schedule = 'linear': must be one of step, cosine");
+  EXPECT_EQ(train.Validate(), "schedule = 'linear': must be one of step, cosine");
   EXPECT_EQ(Validator("x").InRange("k", 5, 0, 3).message(), "x.k = 5: must be in [0, 3]");
   EXPECT_EQ(Validator("x").AtLeast("k", 2.0, 2.0).message(), "");
+}
+
+// The one prefix rule: bare keys, the holder adds the section (Section, InSection).
+TEST(Validator, TheHolderAddsTheSectionsName) {
+  TrainLike train;
+  train.learning_rate = -1;
+  EXPECT_EQ(Validator("").Section("train", train.Validate()).message(), "train.learning_rate = -1: must be > 0");
+  EXPECT_EQ(Validator("slam").Section("train", train.Validate()).message(), "slam.train.learning_rate = -1: must be > 0");
+  EXPECT_EQ(Validator("").Positive("seed", -2).Section("train", train.Validate()).message(), "seed = -2: must be > 0");
+  EXPECT_EQ(Validator("").Section("train", TrainLike().Validate()).message(), "");
+  EXPECT_EQ(InSection("data", train.Validate()), "data.learning_rate = -1: must be > 0");
+  EXPECT_EQ(InSection("data", ""), "");
 }
 
 

@@ -10,7 +10,7 @@ void FitRule::Visit(OptionsVisitor& v) {
 }
 
 std::string FitRule::Validate() const {
-  return Validator("fit")
+  return Validator("")
       .InRange("ridge", ridge, 0.0, 1.0)
       .OneOf("underdetermined", underdetermined, {"ridge", "error"})
       .InRange("robust_iterations", robust_iterations, 0, 20)

@@ -18,4 +18,12 @@ Validator& Validator::Merge(const std::string& message) {
   return *this;
 }
 
+Validator& Validator::Section(const char* key, const std::string& message) {
+  return Merge(message.empty() ? message : InSection(prefix_.empty() ? key : prefix_ + "." + key, message));
+}
+
+std::string InSection(const std::string& section, const std::string& message) {
+  return message.empty() ? message : section + "." + message;
+}
+
 }  // namespace bbc

@@ -7,8 +7,8 @@
 //     // Number of scenes to generate.
 //     int scenes = 4;
 //     void Visit(OptionsVisitor& v) { v.Field("scenes", scenes); }
-//     std::string Validate() const {
-//       return Validator("synth").Positive("scenes", scenes).message();
+//     std::string Validate() const {  // "scenes = 0: must be > 0"; the holder adds "synth."
+//       return Validator("").Positive("scenes", scenes).message();
 //     }
 //   };
 
@@ -42,7 +42,14 @@ class OptionsVisitor {
   virtual void EndSection() = 0;
 };
 
-// Collects the first violated rule as "prefix.key = value: must be …".
+// The one prefix rule (docs/design.md, "Build"): an options struct's Validate() names its
+// keys bare ("window = 1: must be >= 2"); whoever holds it adds its section's name, a parent
+// struct with Section() and a caller validating one section alone with InSection(), so that a
+// config's messages name the full path (`slam.optimizer.window = 1: …`). A class that
+// validates the options it is given names the struct instead (`OptimizerOptions: window …`).
+std::string InSection(const std::string& section, const std::string& message);
+
+// Collects the first violated rule as "prefix.key = value: must be …" (prefix "" for bare keys).
 class Validator {
  public:
   explicit Validator(std::string prefix) : prefix_(std::move(prefix)) {}
@@ -82,8 +89,10 @@ class Validator {
     if (!ok) Fail(key, text, "must be [min, max] with " + ToText(lower) + " <= min <= max <= " + ToText(upper));
     return *this;
   }
-  // Adds the message of a nested Validate() ("" = valid).
+  // Adds the message of a Validate() at this struct's own level ("" = valid), e.g. a base's.
   Validator& Merge(const std::string& message);
+  // Adds the message of a nested struct's Validate() held under `key` (prefixed "key.").
+  Validator& Section(const char* key, const std::string& message);
 
   const std::string& message() const { return message_; }
 

@@ -36,7 +36,7 @@ data:
   eval_crop: false        # NYUv2 protocol crop (the demo trains at 320x240 scale)
   association_tolerance: 0.02  # TUM only
   pose_tolerance: 0.02    # TUM/EuRoC only
-  intrinsics: ""          # override "fx fy cx cy"
+  intrinsics: []          # override [fx, fy, cx, cy]
 
 # Training augmentation (sparse-to-dense), scaled to the demo's 320x240 images: ×0.5 to
 # 160x120 (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation

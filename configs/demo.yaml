@@ -81,7 +81,7 @@ data:
   eval_crop: false        # NYUv2 protocol crop
   association_tolerance: 0.02  # TUM only
   pose_tolerance: 0.02    # TUM/EuRoC only
-  intrinsics: ""          # override "fx fy cx cy"
+  intrinsics: []          # override [fx, fy, cx, cy]
 
 # Training augmentation (sparse-to-dense): the stream's 240x180 frames resized to 160x120
 # (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation resize

@@ -9,7 +9,7 @@ data:
   eval_crop: false        # NYUv2 protocol resize 240x320 + centre crop 228x304 (for bbc eval)
   association_tolerance: 0.02  # TUM rgb/depth association, s
   pose_tolerance: 0.02    # ground-truth interpolation tolerance, s
-  intrinsics: ""          # "fx fy cx cy" override
+  intrinsics: []          # [fx, fy, cx, cy] override
 
 # Training augmentation (sparse-to-dense on NYUv2's 640x480).
 augment:

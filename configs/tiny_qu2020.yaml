@@ -9,7 +9,7 @@ data:
   eval_crop: false        # NYUv2 protocol resize 240x320 + centre crop 228x304 (for bbc eval)
   association_tolerance: 0.02  # TUM rgb/depth association, s
   pose_tolerance: 0.02    # ground-truth interpolation tolerance, s
-  intrinsics: ""          # "fx fy cx cy" override
+  intrinsics: []          # [fx, fy, cx, cy] override
 
 # Training augmentation (sparse-to-dense), scaled to the demo's 320x240 images: ×0.5 to
 # 160x120 (as sparse-to-dense's 480 -> 250 for NYUv2), zoom, crop. Evaluation and validation

@@ -23,7 +23,7 @@ void AugmentOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string AugmentOptions::Validate() const {
-  return Validator("augment")
+  return Validator("")
       .InRange("resize_height", resize_height, 0, 8192)
       .InRange("crop_width", crop_width, 0, 8192)
       .InRange("crop_height", crop_height, 0, 8192)

@@ -1,6 +1,7 @@
 #include "data/dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -28,28 +29,31 @@ void DatasetOptions::Visit(OptionsVisitor& v) {
 
 namespace {
 
-// "fx fy cx cy": four finite numbers, fx and fy > 0; "" when they are, else what is wrong.
-std::string IntrinsicsProblem(const std::string& text, double* k) {
-  std::istringstream s(text);
-  std::string cell[4], rest;
-  if (!(s >> cell[0] >> cell[1] >> cell[2] >> cell[3]) || (s >> rest)) return "expected 4 numbers 'fx fy cx cy'";
-  for (int i = 0; i < 4; ++i) {
-    if (!ParseFiniteDouble(cell[i], &k[i])) return "'" + cell[i] + "' is not a finite number ('fx fy cx cy')";
+// [fx, fy, cx, cy]: empty, or four finite numbers with fx and fy > 0; "" when so, else what
+// is wrong.
+std::string IntrinsicsProblem(const std::vector<double>& k) {
+  if (k.empty()) return "";
+  if (k.size() != 4) return "expected 4 numbers [fx, fy, cx, cy] (or [] for the dataset's camera)";
+  for (double x : k) {
+    if (!std::isfinite(x)) return "every number must be finite ([fx, fy, cx, cy])";
   }
-  if (!(k[0] > 0 && k[1] > 0)) return "fx and fy must be > 0 ('fx fy cx cy')";
+  if (!(k[0] > 0 && k[1] > 0)) return "fx and fy must be > 0 ([fx, fy, cx, cy])";
   return "";
 }
 
-std::string IntrinsicsProblemOf(const std::string& text) {
-  double k[4];
-  return text.empty() ? std::string() : IntrinsicsProblem(text, k);
+std::string IntrinsicsText(const std::vector<double>& k) {
+  std::ostringstream s;
+  s << "[";
+  for (size_t i = 0; i < k.size(); ++i) s << (i ? ", " : "") << k[i];
+  s << "]";
+  return s.str();
 }
 
 }  // namespace
 
 std::string DatasetOptions::Validate() const {
-  const std::string intrinsics_problem = IntrinsicsProblemOf(intrinsics);
-  Validator v("data");
+  const std::string intrinsics_problem = IntrinsicsProblem(intrinsics);
+  Validator v("");
   return v.Require(FindDatasetFormat(kind) != nullptr, "kind", "'" + kind + "'", "must be one of " + DatasetFormatList())
       .OneOf("split", split, {"all", "train", "test"})
       .InRange("test_every", test_every, 2, 100000)
@@ -57,9 +61,9 @@ std::string DatasetOptions::Validate() const {
       .InRange("pose_tolerance", pose_tolerance, 0.0, 1.0)
       .Require(depth_scale >= 0, "depth_scale", depth_scale, "must be >= 0 (0 = the format's)")
       .Require(depth_scale == 0 || kind == "tum", "depth_scale", depth_scale, "only the tum reader takes one (the other formats carry theirs)")
-      .Require(intrinsics_problem.empty(), "intrinsics", "'" + intrinsics + "'", intrinsics_problem)
+      .Require(intrinsics_problem.empty(), "intrinsics", IntrinsicsText(intrinsics), intrinsics_problem)
       .Require(intrinsics.empty() || !(kind == "native" || kind == "euroc" || kind == "synth-stream"), "intrinsics",
-               "'" + intrinsics + "'", "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
+               IntrinsicsText(intrinsics), "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
       .message();
 }
 
@@ -97,10 +101,17 @@ std::vector<size_t> SelectSplit(size_t count, const DatasetOptions& options) {
 
 std::optional<PinholeCamera> IntrinsicsOverride(const DatasetOptions& options, int width, int height) {
   if (options.intrinsics.empty()) return std::nullopt;
-  double k[4];
-  const std::string problem = IntrinsicsProblem(options.intrinsics, k);
-  if (!problem.empty()) BBC_THROW() << "data.intrinsics = '" << options.intrinsics << "': " << problem;
+  const std::vector<double>& k = options.intrinsics;
+  const std::string problem = IntrinsicsProblem(k);
+  if (!problem.empty()) BBC_THROW() << "data.intrinsics = " << IntrinsicsText(k) << ": " << problem;
   return PinholeCamera(k[0], k[1], k[2], k[3], width, height);
+}
+
+std::string IntrinsicsKey(const DatasetOptions& options) {
+  std::ostringstream key;
+  key.precision(17);
+  for (size_t i = 0; i < options.intrinsics.size(); ++i) key << (i ? " " : "") << options.intrinsics[i];
+  return key.str();
 }
 
 namespace {
@@ -197,7 +208,7 @@ std::unique_ptr<Dataset> ConcatDatasets(std::vector<std::unique_ptr<Dataset>> pa
 
 std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options, const synth::SynthOptions* world) {
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error(InSection("data", invalid));
   if (options.kind == "synth-stream") {
     if (world == nullptr) BBC_THROW() << "data.kind = synth-stream: this command reads datasets on disk only";
     return OpenSynthStream(options, *world);

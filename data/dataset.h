@@ -49,9 +49,9 @@ struct DatasetOptions {
   double association_tolerance = 0.02;
   // TUM: ground-truth interpolation/nearest tolerance, seconds.
   double pose_tolerance = 0.02;
-  // Intrinsics "fx fy cx cy" overriding the dataset's (TUM has none in its files; the
-  // default there is the Freiburg camera named by the folder).
-  std::string intrinsics;
+  // Intrinsics [fx, fy, cx, cy] (pixels) overriding the dataset's; empty = the dataset's
+  // (TUM has none in its files; the default there is the Freiburg camera named by the folder).
+  std::vector<double> intrinsics;
   // TUM: depth PNG units per metre (0 = the format's 5000; e.g. 1000 for a sensor that writes
   // millimetres in the TUM layout). The other formats carry theirs and take 0 only.
   double depth_scale = 0;
@@ -105,8 +105,10 @@ std::unique_ptr<Dataset> ConcatDatasets(std::vector<std::unique_ptr<Dataset>> pa
 // ("all": every frame; "test": every test_every-th; "train": the others).
 std::vector<size_t> SelectSplit(size_t count, const DatasetOptions& options);
 
-// Parses options.intrinsics ("fx fy cx cy") for an image of width × height; nullopt when
-// empty. Throws bbc::Error naming data.intrinsics when malformed.
+// The camera options.intrinsics ([fx, fy, cx, cy]) gives an image of width × height; nullopt
+// when empty. Throws bbc::Error naming data.intrinsics when malformed.
 std::optional<PinholeCamera> IntrinsicsOverride(const DatasetOptions& options, int width, int height);
+// options.intrinsics as it enters a dataset's identity: "" when empty, else "fx fy cx cy".
+std::string IntrinsicsKey(const DatasetOptions& options);
 
 }  // namespace bbc

@@ -220,7 +220,7 @@ class ScanNetSensDataset : public Dataset {
   }
 
  protected:
-  std::string ShapeKey() const override { return options_.intrinsics; }
+  std::string ShapeKey() const override { return IntrinsicsKey(options_); }
 
  private:
   struct Item {
@@ -374,7 +374,7 @@ class ScanNetFramesDataset : public Dataset {
   }
 
  protected:
-  std::string ShapeKey() const override { return options_.intrinsics; }
+  std::string ShapeKey() const override { return IntrinsicsKey(options_); }
 
  private:
   struct Item {

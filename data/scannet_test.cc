@@ -316,7 +316,7 @@ TEST(ScanNet, ReadsHandMadeSensRawColourZlibDepth) {
   EXPECT_EQ(split->FrameId(0), "raw/2");
 
   DatasetOptions intrinsics = At(dir);
-  intrinsics.intrinsics = "9 8 3.5 2.5";
+  intrinsics.intrinsics = {9, 8, 3.5, 2.5};
   EXPECT_EQ(OpenScanNetSens(intrinsics)->Get(0).camera, PinholeCamera(9, 8, 3.5, 2.5, 7, 5));
 }
 

@@ -30,7 +30,7 @@ void SparseOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string SparseOptions::Validate() const {
-  return Validator("sparse")
+  return Validator("")
       .OneOf("protocol", protocol, {"fast", "random", "mixed", "fast_or_random"})
       .InRange("random_share", random_share, 0.0, 1.0)
       .InRange("fast_points", fast_points, 1, 100000)

@@ -101,7 +101,7 @@ TEST(SparseSampler, FastOrRandomDrawsOneProtocolPerSample) {
   options.random_share = 1.0;
   for (uint64_t seed = 0; seed < 10; ++seed) EXPECT_EQ(SampleSparse(f.gray, f.depth, options, seed).input.size(), 500u);
   options.random_share = 1.5;
-  EXPECT_EQ(options.Validate(), "sparse.random_share = 1.5: must be in [0, 1]");
+  EXPECT_EQ(options.Validate(), "random_share = 1.5: must be in [0, 1]");
 }
 
 TEST(SparseSampler, MixedAndSplitAreDisjoint) {
@@ -192,7 +192,7 @@ TEST(SparseOptions, ValidationNamesTheKey) {
   SparseOptions options;
   EXPECT_EQ(options.Validate(), "");
   options.protocol = "lidar";
-  EXPECT_EQ(options.Validate(), "sparse.protocol = 'lidar': must be one of fast, random, mixed, fast_or_random");
+  EXPECT_EQ(options.Validate(), "protocol = 'lidar': must be one of fast, random, mixed, fast_or_random");
 }
 
 }  // namespace

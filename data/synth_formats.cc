@@ -17,7 +17,7 @@ SynthSummary WriteSynthFormat(const std::string& format, const SynthOptions& opt
     BBC_THROW() << "--format " << format << ": rendered on demand while training (data.kind), nothing to write";
   }
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error(InSection("synth", invalid));
   Timer timer;
   StagingDir staging(out, overwrite);
   {

@@ -19,7 +19,7 @@ class SynthStream : public Dataset {
   SynthStream(const DatasetOptions& options, const synth::SynthOptions& world)
       : world_(world), split_(options.split == "test" ? "test" : "train") {
     const std::string invalid = world.Validate();
-    if (!invalid.empty()) throw Error(invalid);
+    if (!invalid.empty()) throw Error(InSection("synth", invalid));
     size_ = split_ == "test" ? static_cast<size_t>(world.stream_test_frames) : kStreamBound;
   }
 

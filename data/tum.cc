@@ -134,7 +134,7 @@ class TumDataset : public Dataset {
       IntrinsicsOverride(options, 640, 480);  // fails early when malformed
     } else if (!freiburg_) {
       BBC_THROW() << root_ << ": no freiburg1/2/3 in the folder name, so the camera is unknown; "
-                  << "set data.intrinsics to 'fx fy cx cy'";
+                  << "set data.intrinsics to [fx, fy, cx, cy]";
     }
     const std::vector<ListEntry> rgb = ReadList(root_ + "/rgb.txt");
     // Frames are taken in rgb.txt's order: a list out of time order would run a sequence
@@ -166,7 +166,7 @@ class TumDataset : public Dataset {
 
   size_t size() const override { return items_.size(); }
   std::string kind() const override { return "tum"; }
-  std::string ShapeKey() const override { return options_.intrinsics + "|" + std::to_string(options_.depth_scale); }
+  std::string ShapeKey() const override { return IntrinsicsKey(options_) + "|" + std::to_string(options_.depth_scale); }
   size_t skipped() const override { return skipped_; }
 
   std::string FrameId(size_t index) const override {

@@ -55,7 +55,7 @@ void WriteSequence(const std::string& dir, const std::string& rgb, const std::st
   }
 }
 
-std::unique_ptr<Dataset> Open(const std::string& path, const std::string& intrinsics = "") {
+std::unique_ptr<Dataset> Open(const std::string& path, const std::vector<double>& intrinsics = {}) {
   DatasetOptions options;
   options.kind = "tum";
   options.path = path;
@@ -217,7 +217,7 @@ TEST(Tum, ReadsImagesAndDepthPixelByPixel) {
     }
   }
   EXPECT_EQ(frame.camera, PinholeCamera(535.4, 539.2, 320.1, 247.6, 640, 480).Resized(12, 8));
-  EXPECT_EQ(Open(dir, "100 101 5.5 3.5")->Get(0).camera, PinholeCamera(100, 101, 5.5, 3.5, 12, 8));
+  EXPECT_EQ(Open(dir, {100, 101, 5.5, 3.5})->Get(0).camera, PinholeCamera(100, 101, 5.5, 3.5, 12, 8));
 }
 
 // data.depth_scale: a sensor writing millimetres in the TUM layout; only tum takes one.
@@ -233,10 +233,10 @@ TEST(Tum, DepthScaleOverridesTheFormatsFiveThousand) {
   EXPECT_FLOAT_EQ(frame.depth.at<float>(2, 3), (1000 + 300 + 14) / 1000.0f);
   EXPECT_NE(OpenDataset(options)->Identity(), Open(dir)->Identity());
   options.kind = "scannet-frames";
-  EXPECT_EQ(options.Validate(), "data.depth_scale = 1000: only the tum reader takes one (the other formats carry theirs)");
+  EXPECT_EQ(options.Validate(), "depth_scale = 1000: only the tum reader takes one (the other formats carry theirs)");
   options.kind = "tum";
   options.depth_scale = -1;
-  EXPECT_EQ(options.Validate(), "data.depth_scale = -1: must be >= 0 (0 = the format's)");
+  EXPECT_EQ(options.Validate(), "depth_scale = -1: must be >= 0 (0 = the format's)");
 }
 
 TEST(Tum, ErrorsNameTheFileAndLine) {
@@ -262,8 +262,8 @@ TEST(Tum, ErrorsNameTheFileAndLine) {
   const std::string unknown = root + "/my_sequence";
   WriteSequence(unknown, "1.0 rgb/a.png\n", "1.0 depth/a.png\n", "");
   ExpectError([&] { Open(unknown); }, "set data.intrinsics");
-  EXPECT_EQ(Open(unknown, "50 50 5.5 3.5")->size(), 1u);
-  ExpectError([&] { Open(unknown, "50 50"); }, "data.intrinsics");
+  EXPECT_EQ(Open(unknown, {50, 50, 5.5, 3.5})->size(), 1u);
+  ExpectError([&] { Open(unknown, {50, 50}); }, "data.intrinsics");
 }
 
 TEST(Tum, Freiburg1ImagesAreUndistorted) {

@@ -22,7 +22,7 @@ void TrackerOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string TrackerOptions::Validate() const {
-  return Validator("slam.frontend.tracker")
+  return Validator("")
       .Positive("max_features", max_features)
       .AtLeast("min_distance", min_distance, 0.0)
       .InRange("fast_threshold", fast_threshold, 1, 255)
@@ -35,7 +35,7 @@ std::string TrackerOptions::Validate() const {
 
 FeatureTracker::FeatureTracker(const TrackerOptions& options) : options_(options) {
   const std::string message = options_.Validate();
-  if (!message.empty()) BBC_THROW() << message;
+  if (!message.empty()) BBC_THROW() << "TrackerOptions: " << message;
 }
 
 namespace {

@@ -45,12 +45,12 @@ const char* FrontendModeName(FrontendMode mode) { return NameOf(kModeNames, mode
 
 FrontendMode FrontendOptions::Mode() const {
   if (const EnumName<FrontendMode>* m = FindName(kModeNames, mode)) return m->value;
-  BBC_THROW() << "slam.frontend.mode = '" << mode << "': must be one of " << NameList(kModeNames);
+  BBC_THROW() << "FrontendOptions: mode = '" << mode << "': must be one of " << NameList(kModeNames);
   return FrontendMode::kRgbd;  // not reached
 }
 
 std::string FrontendOptions::Validate() const {
-  return Validator("slam.frontend")
+  return Validator("")
       .Require(FindName(kModeNames, mode) != nullptr, "mode", "'" + mode + "'", "must be one of " + NameList(kModeNames))
       .AtLeast("min_inliers", min_inliers, 6)
       .AtLeast("max_init_frames", max_init_frames, 1)
@@ -61,13 +61,13 @@ std::string FrontendOptions::Validate() const {
       .Positive("keyframe_max_gap", keyframe_max_gap)
       .Positive("min_depth", min_depth)
       .Require(depth_edge_ratio == 0 || depth_edge_ratio >= 1, "depth_edge_ratio", depth_edge_ratio, "must be 0 or >= 1")
-      .Require(max_depth > min_depth, "max_depth", max_depth, "must be > slam.frontend.min_depth")
+      .Require(max_depth > min_depth, "max_depth", max_depth, "must be > min_depth")
       .InRange("min_parallax_deg", min_parallax_deg, 0.0, 90.0)
       .InRange("mono_init_parallax_deg", mono_init_parallax_deg, 0.0, 90.0)
       .Positive("mono_scene_depth", mono_scene_depth)
       .AtLeast("local_ba_window", local_ba_window, 0)
       .Positive("local_ba_iterations", local_ba_iterations)
-      .Merge(tracker.Validate())
+      .Section("tracker", tracker.Validate())
       .message();
 }
 
@@ -169,7 +169,7 @@ void Odometry::Impl::CheckInitFrames(int64_t index, int usable) {
 
 Odometry::Odometry(const FrontendOptions& options, const PinholeCamera& camera) {
   const std::string message = options.Validate();
-  if (!message.empty()) BBC_THROW() << message;
+  if (!message.empty()) BBC_THROW() << "FrontendOptions: " << message;
   if (camera.width() <= 0 || camera.height() <= 0) {
     BBC_THROW() << "front end: camera of size " << camera.width() << "x" << camera.height();
   }

@@ -392,23 +392,23 @@ TEST(FrontendOptionsTest, ValidateMessages) {
   EXPECT_EQ(FrontendOptions().Validate(), "");
   EXPECT_EQ(Mode("gt-pose").Validate(), "");
   EXPECT_EQ(Mode("mono").Validate(), "");
-  EXPECT_EQ(Mode("stereo").Validate(), "slam.frontend.mode = 'stereo': must be one of rgbd, gt-pose, mono");
+  EXPECT_EQ(Mode("stereo").Validate(), "mode = 'stereo': must be one of rgbd, gt-pose, mono");
   FrontendOptions o;
   o.max_depth = 0.05;
-  EXPECT_EQ(o.Validate(), "slam.frontend.max_depth = 0.05: must be > slam.frontend.min_depth");
+  EXPECT_EQ(o.Validate(), "max_depth = 0.05: must be > min_depth");
   o = FrontendOptions();
   o.tracker.klt_levels = -1;
-  EXPECT_EQ(o.Validate(), "slam.frontend.tracker.klt_levels = -1: must be in [0, 8]");
+  EXPECT_EQ(o.Validate(), "tracker.klt_levels = -1: must be in [0, 8]");
   o = FrontendOptions();
   o.min_inliers = 3;
-  EXPECT_EQ(o.Validate(), "slam.frontend.min_inliers = 3: must be >= 6");
+  EXPECT_EQ(o.Validate(), "min_inliers = 3: must be >= 6");
   o = FrontendOptions();
   o.local_ba_window = -1;
-  EXPECT_EQ(o.Validate(), "slam.frontend.local_ba_window = -1: must be >= 0");
+  EXPECT_EQ(o.Validate(), "local_ba_window = -1: must be >= 0");
   o = FrontendOptions();
   o.mono_scene_depth = 0;
   EXPECT_EQ(ErrorOf([&] { Odometry odometry(o, PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),
-            "slam.frontend.mono_scene_depth = 0: must be > 0");
+            "FrontendOptions: mono_scene_depth = 0: must be > 0");
   EXPECT_EQ(ErrorOf([] { Odometry odometry{FrontendOptions(), PinholeCamera()}; }), "front end: camera of size 0x0");
 }
 

@@ -14,7 +14,7 @@ void LossOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string LossOptions::Validate() const {
-  return Validator("loss")
+  return Validator("")
       .OneOf("depth_norm", depth_norm, {"l1", "l2"})
       .OneOf("reduction", reduction, {"mean", "sum", "norm"})
       .InRange("confidence_weight", confidence_weight, 0.0, 1e6)

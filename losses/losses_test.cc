@@ -77,7 +77,7 @@ TEST(ConfidenceLoss, TheErrorScaleIsTheDepthOrTheBatchMedian) {
   o.confidence_scale = "batch";
   EXPECT_NEAR(ConfidenceLoss(pred, gt, conf, o).item<double>(), expected(median), 1e-12);
   o.confidence_scale = "relative";
-  EXPECT_EQ(o.Validate(), "loss.confidence_scale = 'relative': must be one of absolute, depth, batch");
+  EXPECT_EQ(o.Validate(), "confidence_scale = 'relative': must be one of absolute, depth, batch");
 }
 
 TEST(DepthLoss, ReductionsAndValidity) {

@@ -24,15 +24,11 @@ void DenseMapperOptions::Visit(OptionsVisitor& v) {
   v.Field("local_ba", local_ba);
 }
 
-std::string DenseMapperOptions::Validate(const std::string& prefix) const {
-  // The optimizer's and the pixel selection's own messages name the bare key.
-  const auto prefixed = [&](const std::string& section, const std::string& message) {
-    return message.empty() ? message : prefix + "." + section + "." + message;
-  };
-  return Validator(prefix)
-      .Merge(prefixed("optimizer", optimizer.Validate()))
-      .Merge(prefixed("pixels", pixels.Validate()))
-      .Merge(fusion.Validate())
+std::string DenseMapperOptions::Validate() const {
+  return Validator("")
+      .Section("optimizer", optimizer.Validate())
+      .Section("pixels", pixels.Validate())
+      .Section("fusion", fusion.Validate())
       .InRange("min_sparse_points", min_sparse_points, 1, 100000)
       .InRange("inference_queue", inference_queue, 1, 64)
       .message();
@@ -59,8 +55,8 @@ struct DenseMapper::Record {
 DenseMapper::DenseMapper(const DenseMapperOptions& options, const PinholeCamera& camera, cv::Size network_size,
                          InferenceWorker::PredictFunction predict, Callbacks callbacks)
     : options_(options), camera_(camera), callbacks_(std::move(callbacks)), clock_(std::make_unique<StageTimes>()) {
-  const std::string invalid = options.Validate("slam");
-  if (!invalid.empty()) throw Error(invalid);
+  const std::string invalid = options.Validate();
+  if (!invalid.empty()) throw Error("DenseMapperOptions: " + invalid);
   if (!predict) BBC_THROW() << "DenseMapper: no network";
   image_size_ = cv::Size(camera.width(), camera.height());
   if (image_size_.area() <= 0) BBC_THROW() << "DenseMapper: the camera has no size";

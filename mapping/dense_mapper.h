@@ -81,8 +81,9 @@ struct DenseMapperOptions {
   FitRule fit;
   // The keys above at the level they are visited at (`bbc slam` puts them under slam.).
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "<prefix>.<key> = value: must be …".
-  std::string Validate(const std::string& prefix) const;
+  // "" when valid, else "<key> = value: must be …" (keys bare, nested ones as optimizer.<key>,
+  // pixels.<key>, fusion.<key>: the holder adds its section, common/options.h).
+  std::string Validate() const;
 };
 
 // A map point seen in a keyframe: the host's id, its pixel in the keyframe's image, and its

@@ -37,9 +37,9 @@ void SlamOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string SlamOptions::Validate() const {
-  return Validator("slam")
-      .Merge(frontend.Validate())
-      .Merge(DenseMapperOptions::Validate("slam"))
+  return Validator("")
+      .Section("frontend", frontend.Validate())
+      .Merge(DenseMapperOptions::Validate())
       .AtLeast("mono_point_prior_sigma", mono_point_prior_sigma, 0.0)
       .Require(max_frames == 0 || max_frames >= 2, "max_frames", max_frames, "must be 0 (every frame) or >= 2")
       .AtLeast("report_keyframes", report_keyframes, 0)
@@ -618,7 +618,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
 
 SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options) {
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error(InSection("slam", invalid));
   if (!(run.sequence != nullptr)) BBC_THROW() << "slam: no sequence";
   if (!(run.predict != nullptr)) BBC_THROW() << "slam: no network";
   size_t frames = run.sequence->size();

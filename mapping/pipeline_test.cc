@@ -246,7 +246,7 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
             m.at("ape").at("keyframes_final").at("rmse").get<double>());
   SlamOptions bad;
   bad.mono_point_prior_sigma = -1;
-  EXPECT_NE(bad.Validate().find("slam.mono_point_prior_sigma = -1"), std::string::npos) << bad.Validate();
+  EXPECT_NE(bad.Validate().find("mono_point_prior_sigma = -1"), std::string::npos) << bad.Validate();
   // The trajectory file has the tracked frames: those from the initialization on.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
             sequence->size() - m.at("frames_before_tracking").get<size_t>());

@@ -50,7 +50,7 @@ SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::stri
   SlamConfig config;
   LoadOptions(path, overrides, VisitFn([&](OptionsVisitor& v) { config.Visit(v); }));
   const std::string invalid = config.slam.Validate();
-  if (!invalid.empty()) BBC_THROW() << (path.empty() ? std::string("config") : path) << ": " << invalid;
+  if (!invalid.empty()) BBC_THROW() << (path.empty() ? std::string("config") : path) << ": " << InSection("slam", invalid);
   return config.slam;
 }
 

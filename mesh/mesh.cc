@@ -160,7 +160,7 @@ FusionOptions::Weighting FusionOptions::WeightingMode() const {
 }
 
 std::string FusionOptions::Validate() const {
-  return Validator("slam.fusion")
+  return Validator("")
       .Positive("voxel_size", voxel_size)
       .Positive("truncation", truncation)
       .Positive("max_depth", max_depth)

@@ -353,7 +353,7 @@ TEST(TsdfFusionTest, BadInputsThrow) {
 
   FusionOptions bad;
   bad.voxel_size = 0.0;
-  EXPECT_EQ(ErrorOf([&] { TsdfFusion f(bad); }), "slam.fusion.voxel_size = 0: must be > 0");
+  EXPECT_EQ(ErrorOf([&] { TsdfFusion f(bad); }), "FusionOptions: voxel_size = 0: must be > 0");
 }
 
 // ---------------------------------------------------------------------------------- options
@@ -382,26 +382,26 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   EXPECT_EQ(options.Validate(), "");
 
   options.voxel_size = 0.0;
-  EXPECT_EQ(options.Validate(), "slam.fusion.voxel_size = 0: must be > 0");
+  EXPECT_EQ(options.Validate(), "voxel_size = 0: must be > 0");
   options = FusionOptions{};
   options.max_depth = -1.0;
-  EXPECT_EQ(options.Validate(), "slam.fusion.max_depth = -1: must be > 0");
+  EXPECT_EQ(options.Validate(), "max_depth = -1: must be > 0");
   options = FusionOptions{};
   options.truncation = 0.01;
-  EXPECT_NE(options.Validate().find("slam.fusion.truncation = 0.01"), std::string::npos)
+  EXPECT_NE(options.Validate().find("truncation = 0.01"), std::string::npos)
       << options.Validate();
   options = FusionOptions{};
   options.block_voxels = 12;
-  EXPECT_EQ(options.Validate(), "slam.fusion.block_voxels = 12: must be 4, 8, 16 or 32");
+  EXPECT_EQ(options.Validate(), "block_voxels = 12: must be 4, 8, 16 or 32");
   options = FusionOptions{};
   options.weighting = "soft";
-  EXPECT_NE(options.Validate().find("slam.fusion.weighting"), std::string::npos) << options.Validate();
+  EXPECT_NE(options.Validate().find("weighting"), std::string::npos) << options.Validate();
   options = FusionOptions{};
   options.min_weight = 0;
-  EXPECT_EQ(options.Validate(), "slam.fusion.min_weight = 0: must be in (0, 1]");
+  EXPECT_EQ(options.Validate(), "min_weight = 0: must be in (0, 1]");
   options = FusionOptions{};
   options.support_px = -2;
-  EXPECT_EQ(options.Validate(), "slam.fusion.support_px = -2: must be > 0");
+  EXPECT_EQ(options.Validate(), "support_px = -2: must be > 0");
 }
 
 // ---------------------------------------------------------------------------------- render

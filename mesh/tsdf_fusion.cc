@@ -56,7 +56,7 @@ struct TsdfFusion::Volume {
 
 TsdfFusion::TsdfFusion(const FusionOptions& options) : options_(options) {
   const std::string message = options.Validate();
-  if (!message.empty()) BBC_THROW() << message;
+  if (!message.empty()) BBC_THROW() << "FusionOptions: " << message;
   volume_ = new Volume();
 }
 

@@ -71,7 +71,7 @@ torch::Tensor DecoderStageImpl::forward(const torch::Tensor& x, const torch::Ten
 
 BBCNetImpl::BBCNetImpl(const NetOptions& options) : options_(options) {
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error("NetOptions: " + invalid);
   const std::string& norm = options.norm;
   image_stem = register_module("image_stem", ConvBn(1, options.image_stem, 3, 1, true, norm));
   depth_stem = register_module("depth_stem", ConvBn(options.DepthChannels(), options.depth_stem, 3, 1, true, norm));

@@ -79,7 +79,7 @@ TEST(BBCNet, BaselineHasNoConfidenceAndBadShapesAreNamed) {
   }
   NetOptions bad = Tiny();
   bad.decoder_channels = {8};
-  EXPECT_TRUE(ThrowsErrorWith([&] { BBCNet{bad}; }, "net.decoder_channels = 1: needs one width per encoder stage"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { BBCNet{bad}; }, "NetOptions: decoder_channels = 1: needs one width per encoder stage"));
 }
 
 TEST(BBCNet, TheInputFillIsTheLinearFillOfTheSparseMapAndEntersTheBases) {

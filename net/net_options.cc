@@ -25,7 +25,7 @@ std::string NetOptions::Validate() const {
   for (int c : encoder_channels) positive = positive && c > 0;
   for (int c : decoder_channels) positive = positive && c > 0;
   for (int b : encoder_blocks) positive = positive && b > 0;
-  return Validator("net")
+  return Validator("")
       .InRange("num_bases", num_bases, 1, 256)
       .InRange("image_stem", image_stem, 1, 4096)
       .InRange("depth_stem", depth_stem, 1, 4096)

@@ -44,7 +44,7 @@ void FillModelInfo(ModelInfo* info) {
     LoadOptionsSubsetFromText(config->second, info->path + " (bbc.config)",
                               VisitFn([&](OptionsVisitor& v) { v.Section("fit", info->fit); }));
     const std::string invalid = info->fit.Validate();
-    if (!invalid.empty()) throw Error(info->path + " (bbc.config): " + invalid);
+    if (!invalid.empty()) throw Error(info->path + " (bbc.config): " + InSection("fit", invalid));
   }
 }
 

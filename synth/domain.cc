@@ -51,7 +51,7 @@ void DomainOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string DomainOptions::Validate() const {
-  return Validator("synth.domain")
+  return Validator("")
       .Interval("room_length", room_length, 2.0, 20.0)
       .Interval("room_width", room_width, 2.0, 20.0)
       .Interval("room_height", room_height, 2.2, 6.0)

@@ -31,24 +31,24 @@ TEST(Domain, MalformedRangesAreOneMessageNamingTheKey) {
   DomainOptions o;
   EXPECT_EQ(o.Validate(), "");
   o.focal_scale = {0.9, 0.7};
-  EXPECT_EQ(o.Validate(), "synth.domain.focal_scale = [0.9, 0.7]: must be [min, max] with 0.2 <= min <= max <= 3");
+  EXPECT_EQ(o.Validate(), "focal_scale = [0.9, 0.7]: must be [min, max] with 0.2 <= min <= max <= 3");
   o = DomainOptions();
   o.lights = {2};
-  EXPECT_TRUE(HasPrefix(o.Validate(), "synth.domain.lights = [2]: must be [min, max]")) << o.Validate();
+  EXPECT_TRUE(HasPrefix(o.Validate(), "lights = [2]: must be [min, max]")) << o.Validate();
   o = DomainOptions();
   o.image_noise = {0.5, std::nan("")};
-  EXPECT_TRUE(HasPrefix(o.Validate(), "synth.domain.image_noise = [0.5, nan]")) << o.Validate();
+  EXPECT_TRUE(HasPrefix(o.Validate(), "image_noise = [0.5, nan]")) << o.Validate();
   o = DomainOptions();
   o.doorway_share = 1.5;
-  EXPECT_EQ(o.Validate(), "synth.domain.doorway_share = 1.5: must be in [0, 1]");
+  EXPECT_EQ(o.Validate(), "doorway_share = 1.5: must be in [0, 1]");
   o = DomainOptions();
   o.min_depth = {0.3, 5.0};
   o.max_depth = {4.0, 9.0};
-  EXPECT_TRUE(HasPrefix(o.Validate(), "synth.domain.max_depth = 4: must start above min_depth")) << o.Validate();
+  EXPECT_TRUE(HasPrefix(o.Validate(), "max_depth = 4: must start above min_depth")) << o.Validate();
   // The world's options report the nested section.
   SynthOptions world;
   world.domain.jpeg_quality = {95, 45};
-  EXPECT_TRUE(HasPrefix(world.Validate(), "synth.domain.jpeg_quality = [95, 45]")) << world.Validate();
+  EXPECT_TRUE(HasPrefix(world.Validate(), "domain.jpeg_quality = [95, 45]")) << world.Validate();
 }
 
 TEST(Domain, EveryRoomShapeAndFurnitureFamilyAppears) {

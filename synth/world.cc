@@ -36,7 +36,7 @@ void SynthOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string SynthOptions::Validate() const {
-  return Validator("synth")
+  return Validator("")
       .InRange("scenes", scenes, 1, 100000)
       .InRange("frames", frames, 1, 1000000)
       .InRange("width", width, 16, 8192)
@@ -59,7 +59,7 @@ std::string SynthOptions::Validate() const {
       .InRange("val_every", val_every, 0, 1000)
       .InRange("stream_test_frames", stream_test_frames, 1, 100000)
       .InRange("stream_views_per_room", stream_views_per_room, 1, 1000)
-      .Merge(domain.Validate())
+      .Section("domain", domain.Validate())
       .message();
 }
 

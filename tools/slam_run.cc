@@ -36,11 +36,10 @@ void RunSlamCommand(const SlamCommandOptions& o) {
     }
     data.depth_scale = camera.depth_scale;
     camera_size = cv::Size(camera.camera.width(), camera.camera.height());
-    data.intrinsics = std::to_string(camera.camera.fx()) + " " + std::to_string(camera.camera.fy()) + " " +
-                      std::to_string(camera.camera.cx()) + " " + std::to_string(camera.camera.cy());
+    data.intrinsics = {camera.camera.fx(), camera.camera.fy(), camera.camera.cx(), camera.camera.cy()};
   }
   const std::string data_invalid = data.Validate();
-  if (!data_invalid.empty()) BBC_THROW() << "--format " << o.format << ": " << data_invalid;
+  if (!data_invalid.empty()) BBC_THROW() << "--format " << o.format << ": " << InSection("data", data_invalid);
   const auto sequence = OpenDataset(data);
   if (sequence->size() == 0) BBC_THROW() << "--sequence " << o.sequence << ": no frames";
 

@@ -19,7 +19,7 @@ bool IsTumSequence(const fs::path& folder) {
 }
 
 // The tum-kind parts of a folder that is a TUM sequence or holds several (sorted by name).
-std::vector<DatasetOptions> TumParts(const std::string& path, const std::string& intrinsics, const char* flag) {
+std::vector<DatasetOptions> TumParts(const std::string& path, const std::vector<double>& intrinsics, const char* flag) {
   std::error_code ec;
   if (!fs::is_directory(path, ec)) BBC_THROW() << flag << " " << path << ": not a folder";
   std::vector<std::string> folders;
@@ -55,8 +55,8 @@ double LinearRmse(const std::vector<EvalRow>& rows, const EvalRow& r) {
 const std::vector<RealFrameFolder>& RealFrameFolders() {
   // The cameras their sources publish (docs/formats.md, "Real frames").
   static const std::vector<RealFrameFolder> folders = {
-      {"tum-desk", "520.9 521.0 325.1 249.7", "real Kinect frames of an office desk (TUM RGB-D)"},
-      {"icl-living-room", "481.2 480.0 319.5 239.5", "a living room of another group's ray tracer (ICL-NUIM)"},
+      {"tum-desk", {520.9, 521.0, 325.1, 249.7}, "real Kinect frames of an office desk (TUM RGB-D)"},
+      {"icl-living-room", {481.2, 480.0, 319.5, 239.5}, "a living room of another group's ray tracer (ICL-NUIM)"},
   };
   return folders;
 }
@@ -75,7 +75,7 @@ std::vector<EvalSet> TransferSets(const ProjectConfig& trained, const std::strin
     EvalSet u;
     u.name = "unseen world";
     u.what = "rooms of the independently written unseen world (bbc synth --world unseen)";
-    u.parts = TumParts(unseen, "", "--unseen");
+    u.parts = TumParts(unseen, {}, "--unseen");
     sets.push_back(u);
   }
   if (!real_frames.empty()) {

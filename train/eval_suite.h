@@ -27,10 +27,10 @@ struct EvalSet {
   std::vector<DatasetOptions> parts;
 };
 
-// The real-frame folders this project knows, with their cameras (fx fy cx cy at 640×480).
+// The real-frame folders this project knows, with their cameras ([fx, fy, cx, cy] at 640×480).
 struct RealFrameFolder {
   const char* folder;
-  const char* intrinsics;
+  std::vector<double> intrinsics;
   const char* what;
 };
 const std::vector<RealFrameFolder>& RealFrameFolders();

@@ -78,7 +78,7 @@ TEST(EvalSuite, EverySetHasTheNetworkAndBothFills) {
   EXPECT_EQ(sets[1].name, "unseen world");
   EXPECT_EQ(sets[1].parts.size(), 2u);  // both sequences, read as one set
   EXPECT_EQ(sets[2].name, "real: tum-desk");
-  EXPECT_EQ(sets[2].parts.at(0).intrinsics, "520.9 521.0 325.1 249.7");
+  EXPECT_EQ(sets[2].parts.at(0).intrinsics, (std::vector<double>{520.9, 521.0, 325.1, 249.7}));
   int pictures = 0;
   const auto results = EvaluateSets(MicroModel(config), config, sets, 1, [&](size_t, int, const EvalPicture& p) {
     EXPECT_TRUE(p.bases.defined());

@@ -47,15 +47,15 @@ struct ProjectConfig {
   }
   std::string Validate() const {
     return Validator("")
-        .Merge(synth.Validate())
-        .Merge(data.Validate())
-        .Merge(sparse.Validate())
-        .Merge(augment.Validate())
-        .Merge(net.Validate())
-        .Merge(fit.Validate())
-        .Merge(loss.Validate())
-        .Merge(train.Validate())
-        .Merge(eval.Validate())
+        .Section("synth", synth.Validate())
+        .Section("data", data.Validate())
+        .Section("sparse", sparse.Validate())
+        .Section("augment", augment.Validate())
+        .Section("net", net.Validate())
+        .Section("fit", fit.Validate())
+        .Section("loss", loss.Validate())
+        .Section("train", train.Validate())
+        .Section("eval", eval.Validate())
         .message();
   }
 };

@@ -27,7 +27,7 @@ void TrainOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string TrainOptions::Validate() const {
-  return Validator("train")
+  return Validator("")
       .OneOf("optimizer", optimizer, {"adam", "adamw"})
       .Require(learning_rate > 0 && learning_rate < 10, "learning_rate", learning_rate, "must be in (0, 10)")
       .InRange("weight_decay", weight_decay, 0.0, 1.0)
@@ -63,7 +63,7 @@ void EvalOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string EvalOptions::Validate() const {
-  return Validator("eval")
+  return Validator("")
       .OneOf("protocol", protocol, {"random", "fast", "all"})
       .OneOf("noise", noise, {"off", "on", "both"})
       .InRange("confidence_threshold", confidence_threshold, 0.0, 1e6)

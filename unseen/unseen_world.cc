@@ -647,7 +647,7 @@ class RoomBuilder {
 };
 
 std::string UnseenOptions::Validate() const {
-  return Validator("unseen")
+  return Validator("")
       .InRange("sequences", sequences, 1, 1000)
       .InRange("frames", frames, 2, 100000)
       .AtLeast("seed", seed, 0)
@@ -741,7 +741,7 @@ PinholeCamera UnseenCamera(double scale) {
 
 void WriteUnseenTum(const UnseenOptions& options, const std::string& folder, ProgressBar& progress) {
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error(InSection("unseen", invalid));
   const PinholeCamera camera = UnseenCamera(options.scale);
   for (int i = 0; i < options.sequences; ++i) {
     char name[64];
@@ -793,7 +793,7 @@ void WriteUnseenTum(const UnseenOptions& options, const std::string& folder, Pro
 
 std::string WriteUnseenDataset(const UnseenOptions& options, const std::string& out, bool overwrite) {
   const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw Error(invalid);
+  if (!invalid.empty()) throw Error(InSection("unseen", invalid));
   StagingDir staging(out, overwrite);
   {
     ProgressBar progress("synth unseen", static_cast<int64_t>(options.sequences) * options.frames, "frames");
