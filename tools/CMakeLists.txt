@@ -23,8 +23,11 @@ install(TARGETS bbc-slam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
 if(BBC_BUILD_TESTS)
-  bbc_add_test(NAME tools/cli_test SRCS cli_test.cc DEPS bbc_common)
-  target_compile_definitions(tools_cli_test PRIVATE BBC_TOOL_PATH="$<TARGET_FILE:bbc>"
-                                                    BBC_SLAM_TOOL_PATH="$<TARGET_FILE:bbc-slam>")
-  add_dependencies(tools_cli_test bbc bbc-slam)
+  # They run the real binaries (tools/cli_test_support.h), one test binary per command family.
+  foreach(test cli_test net_tools_test infer_test slam_run_test)
+    bbc_add_test(NAME tools/${test} SRCS ${test}.cc DEPS bbc_common)
+    target_compile_definitions(tools_${test} PRIVATE BBC_TOOL_PATH="$<TARGET_FILE:bbc>"
+                                                     BBC_SLAM_TOOL_PATH="$<TARGET_FILE:bbc-slam>")
+    add_dependencies(tools_${test} bbc bbc-slam)
+  endforeach()
 endif()
