@@ -78,14 +78,14 @@ BasisDepth GroundTruthBases(const Dataset& sequence, int64_t id, cv::Size size) 
   return b;
 }
 
-SlamRun MakeRun(const Dataset& sequence, const std::string& out) {
+SlamRun MakeRun(const Dataset& sequence, const std::string& out, const std::string& sequence_dir = SequenceDir()) {
   SlamRun run;
   run.sequence = &sequence;
   run.network_size = cv::Size(160, 120);
   run.predict = [&sequence](int64_t id, const cv::Mat& gray, const cv::Mat&) {
     return GroundTruthBases(sequence, id, gray.size());
   };
-  run.ground_truth_mesh = SequenceDir() + "/mesh.ply";
+  run.ground_truth_mesh = sequence_dir + "/mesh.ply";
   run.out = out;
   run.model_name = "ground-truth bases with a low-frequency error";
   return run;
@@ -250,6 +250,32 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   // The trajectory file has the tracked frames: those from the initialization on.
   EXPECT_EQ(ReadTumTrajectory(out + "/trajectory.txt").size(),
             sequence->size() - m.at("frames_before_tracking").get<size_t>());
+}
+
+// Issue 26's monocular bound on a longer clip: over 200 frames (several times the
+// local BA window, keyframes added and marginalized throughout) the map's scale per keyframe
+// stays within 3 % of its median.
+TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {
+  const std::string dir = testing_support::WriteSyntheticTumSequence("bbc_pipeline_test_long_sequence", 200);
+  const auto sequence = OpenSequence(dir);
+  ASSERT_GE(sequence->size(), 190u);  // the TUM reader drops the frames without a depth image within 20 ms
+  SlamOptions options;
+  options.frontend.mode = "mono";
+  options.mesh_samples = 20000;
+  const SlamSummary s = RunSlam(MakeRun(*sequence, TempDir("mono_long") + "/out", dir), options);
+  const Json& m = s.metrics;
+  const Json& scale = m.at("map_scale");
+  std::printf("200-frame mono clip: %d keyframes (%d dense), %d segments, %d lost frames, %d marginalized; scale spread %.4f, "
+              "range %.4f, depth vs trajectory %.3f; keyframe APE after GBA / front end %.3f\n",
+              m.at("keyframes").get<int>(), m.at("dense_keyframes").get<int>(), m.at("segments").get<int>(),
+              m.at("lost_frames").get<int>(), m.at("marginalized").get<int>(), scale.at("spread").get<double>(),
+              scale.at("range").get<double>(), scale.at("depth_vs_trajectory").get<double>(),
+              m.at("ape").at("final_vs_front_end").get<double>());
+  EXPECT_GT(m.at("dense_keyframes").get<int>(), 10);
+  EXPECT_GT(m.at("marginalized").get<int>(), 0);  // longer than the window
+  EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
+  EXPECT_LE(scale.at("spread").get<double>(), 0.03);
+  EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 0.05 * m.at("ape").at("frames").at("path_length").get<double>());
 }
 
 // A sequence of constant grey frames with depth: nothing to track.
