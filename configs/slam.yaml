@@ -14,6 +14,7 @@ slam:
       border: 8             # tracks this close to the border are dropped, px
     min_inliers: 20         # fewer PnP inliers (or tracks) than this: tracking lost
     max_init_frames: 30     # tracking starts at the first frame with min_inliers usable corners, among these many
+    dense_fallback: true    # rgbd: a frame the features cannot track is aligned densely (RGB-D odometry) to the previous one
     ransac_px: 2.0          # RANSAC reprojection threshold, px
     keyframe_translation: 0.08   # a keyframe after this much motion, m
     keyframe_rotation_deg: 8.0   # or this much rotation

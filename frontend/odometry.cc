@@ -19,6 +19,7 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Section("tracker", tracker);
   v.Field("min_inliers", min_inliers);
   v.Field("max_init_frames", max_init_frames);
+  v.Field("dense_fallback", dense_fallback);
   v.Field("ransac_px", ransac_px);
   v.Field("keyframe_translation", keyframe_translation);
   v.Field("keyframe_rotation_deg", keyframe_rotation_deg);
@@ -232,7 +233,15 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
     bool lost = result.tracks < m.options.min_inliers;
     if (m.Tracks() && !lost) lost = !m.SolvePose(prediction, &T_cam_world, &result.inliers);
     if (!m.Tracks()) result.inliers = m.DropOutlierTracks(T_cam_world);
-    if (lost) {
+    if (lost && m.Rgbd() && m.options.dense_fallback && m.DenseAlign(gray, depth, prediction, &T_cam_world)) {
+      // The tracks are gone but the pose is known: a keyframe with new map points here,
+      // in the same metric map (no new segment).
+      ++m.dense_tracked;
+      m.tracker.Clear();
+      m.point_of_track.clear();
+      result.dense = true;
+      result.keyframe = true;
+    } else if (lost) {
       // rgbd and mono keep the prediction; a new segment starts at this frame.
       if (m.Tracks()) T_cam_world = prediction;
       ++m.lost;
@@ -258,6 +267,7 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
     }
     result.T_cam_world = T_cam_world;
   }
+  if (result.initialized) m.RememberFrame(gray, depth, result.T_cam_world);
   m.recent.push_back(result.T_cam_world);
   if (m.recent.size() > 2) m.recent.erase(m.recent.begin());
   ++m.frames;
@@ -267,6 +277,7 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
 const std::vector<FrontendPoint>& Odometry::points() const { return impl_->points; }
 const std::vector<int64_t>& Odometry::keyframes() const { return impl_->keyframes; }
 int Odometry::lost_count() const { return impl_->lost; }
+int Odometry::dense_tracked_count() const { return impl_->dense_tracked; }
 int Odometry::segments() const { return impl_->segment + 1; }
 const FrontendOptions& Odometry::options() const { return impl_->options; }
 

@@ -81,6 +81,10 @@ struct FrontendOptions {
   // rgbd); the frames before it are skipped (FrameResult::initialized false). No such frame
   // among the first max_init_frames is an error (a textureless sequence).
   int max_init_frames = 30;
+  // rgbd: a frame whose feature tracking fails (too few tracks or PnP inliers) is aligned
+  // densely to the previous frame (Open3D's RGB-D odometry, photometric + depth) instead of
+  // taking the constant-velocity prediction; only when that fails too is tracking lost.
+  bool dense_fallback = true;
   // RANSAC reprojection threshold, pixels.
   double ransac_px = 2.0;
   // Keyframe rules (see the file comment).
@@ -131,6 +135,8 @@ struct FrameResult {
   bool keyframe = false;
   // This frame lost tracking (its pose is the constant-velocity prediction).
   bool lost = false;
+  // rgbd: feature tracking failed and the dense alignment gave the pose (not lost).
+  bool dense = false;
   // False for the frames before tracking started (they have no pose), and in mono for the
   // frames of a re-initialization after lost tracking.
   bool initialized = true;
@@ -166,6 +172,8 @@ class Odometry {
   Pose KeyframePose(int64_t frame) const;
   // Times tracking was lost, and map segments (1 + lost).
   int lost_count() const;
+  // rgbd: frames whose feature tracking failed and whose pose the dense alignment gave.
+  int dense_tracked_count() const;
   int segments() const;
   const FrontendOptions& options() const;
 

@@ -89,6 +89,12 @@ struct Odometry::Impl {
   std::unordered_map<int64_t, FirstObservation> first_observation;
   // The last two poses, for the constant-velocity prediction.
   std::vector<Pose> recent;
+  // rgbd with dense_fallback: the previous frame (dense_tracking.cc), and the frames whose
+  // pose came from the dense alignment.
+  cv::Mat previous_gray, previous_depth;
+  Pose previous_pose;
+  bool has_previous = false;
+  int dense_tracked = 0;
   // The last keyframe: pose, frame and how many map points it tracked.
   Pose keyframe_pose;
   int64_t keyframe_frame = 0;
@@ -111,6 +117,10 @@ struct Odometry::Impl {
   int TrackedPoints() const;
   // PnP + RANSAC on the tracks with map points; false when lost. Removes outlier tracks.
   bool SolvePose(const Pose& prediction, Pose* T_cam_world, int* inliers_out);
+  // rgbd: this frame aligned densely to the previous one from `prediction`; false when the
+  // alignment fails or lands far from the prediction (dense_tracking.cc).
+  bool DenseAlign(const cv::Mat& gray, const cv::Mat& depth, const Pose& prediction, Pose* T_cam_world) const;
+  void RememberFrame(const cv::Mat& gray, const cv::Mat& depth, const Pose& T_cam_world);
   // gt-pose: drops the tracks whose point reprojects farther than ransac_px from them (a
   // track that slid off its point); returns how many tracks with points remain.
   int DropOutlierTracks(const Pose& T_cam_world);

@@ -313,6 +313,46 @@ TEST_F(OdometryTest, RecoversFromACutToAnotherRoom) {
   EXPECT_GT(new_points, 30);
 }
 
+// rgbd, frames 25–34 of room A blurred flat (a fast pan, a defocused camera): the KLT tracks
+// die and PnP has too few points. With slam.frontend.dense_fallback the dense RGB-D
+// alignment to the previous frame gives those poses and tracking is never lost; without
+// it they are the constant-velocity prediction, lost, and the trajectory is worse.
+TEST_F(OdometryTest, RgbdBlurredFramesAreTrackedDensely) {
+  const Clip& clip = *room_a_;
+  const auto run = [&](bool dense_fallback, int* lost, int* dense) {
+    FrontendOptions o = Small("rgbd");
+    o.dense_fallback = dense_fallback;
+    Odometry odometry(o, clip.camera);
+    std::vector<Pose> estimate;
+    *dense = 0;
+    for (size_t i = 0; i < clip.gray.size(); ++i) {
+      cv::Mat gray = clip.gray[i];
+      if (i >= 25 && i < 35) {
+        cv::GaussianBlur(clip.gray[i], gray, cv::Size(0, 0), 4.0);
+        gray.convertTo(gray, CV_8U, 0.3, 90);  // low contrast: FAST finds (almost) nothing
+      }
+      const FrameResult r = odometry.Process(gray, clip.depth[i], std::nullopt, i / 30.0);
+      EXPECT_FALSE(r.dense && r.lost);
+      *dense += r.dense;
+      estimate.push_back(r.T_cam_world);
+    }
+    *lost = odometry.lost_count();
+    EXPECT_EQ(odometry.dense_tracked_count(), *dense);
+    return ComputeApe(estimate, clip.T_cam_world, /*with_scale=*/false).rmse;
+  };
+  int lost_with = 0, dense_with = 0, lost_without = 0, dense_without = 0;
+  const double with = run(true, &lost_with, &dense_with);
+  const double without = run(false, &lost_without, &dense_without);
+  std::printf("blurred frames: dense fallback %d frames, lost %d, APE %.2f mm; without: lost %d, APE %.2f mm\n",
+              dense_with, lost_with, 1e3 * with, lost_without, 1e3 * without);
+  EXPECT_GE(lost_without, 5);  // the blur does defeat the feature tracking
+  EXPECT_EQ(dense_without, 0);
+  EXPECT_EQ(lost_with, 0);
+  EXPECT_GE(dense_with, 5);
+  EXPECT_LT(with, 0.03);
+  EXPECT_LT(with, without);
+}
+
 TEST_F(OdometryTest, TexturelessStartThrowsNamingFrameZero) {
   const PinholeCamera& camera = room_a_->camera;
   const cv::Mat grey(camera.height(), camera.width(), CV_8UC1, cv::Scalar(128));

@@ -523,6 +523,8 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   // AddKeyframe calls that waited for a full inference queue (the tracker waited).
   metrics["inference_queue_full"] = stats.blocked;
   metrics["lost_frames"] = lost_frames_;
+  // rgbd: frames the features could not track, posed by the dense alignment (not lost).
+  metrics["dense_tracked_frames"] = odometry_.dense_tracked_count();
   metrics["frames_before_tracking"] = skipped_frames_;
   metrics["segments"] = odometry_.segments();
   metrics["map_points"] = static_cast<int64_t>(odometry_.points().size());
@@ -593,7 +595,10 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
                       ", confidence threshold " + Fixed(min_conf, 2) + " (" + Fixed(100 * confident_share, 1) +
                       " % of the pixels pass it)",
                   "tracking lost " + std::to_string(odometry_.lost_count()) + " time(s), " +
-                      std::to_string(odometry_.segments()) + " map segment(s)",
+                      std::to_string(odometry_.segments()) + " map segment(s)" +
+                      (odometry_.dense_tracked_count() > 0
+                           ? "; " + std::to_string(odometry_.dense_tracked_count()) + " frame(s) tracked by the dense alignment"
+                           : std::string()),
                   std::string("trajectory alignment: ") + (mono_ ? "Sim(3) (Umeyama; monocular scale is free)" : "SE(3) (Umeyama)"),
                   "throughput: " + Fixed(frames_ / seconds, 1) + " frames/s"};
   report.tables.push_back({"Timing", timing_rows});
