@@ -27,16 +27,8 @@
 namespace bbc {
 namespace {
 
-using factors_test_support::RandomVector;
-using factors_test_support::RandomPose;
-using factors_test_support::PoseBlock;
-using factors_test_support::RandomWeights;
-using testing_support::ThrowsErrorWith;
-using testing_support::Blocks;
-using testing_support::Evaluate;
-using testing_support::ExpectJacobiansMatchNumeric;
-using testing_support::RowMajorMatrix;
-using testing_support::TangentJacobians;
+using namespace factors_test_support;
+using namespace testing_support;
 
 // Random tangent system H = JᵀJ, b = Jᵀr from `rows` residuals on `n` variables.
 void RandomSystem(std::mt19937_64& rng, int rows, int n, Eigen::MatrixXd* H, Eigen::VectorXd* b) {

@@ -15,9 +15,7 @@
 namespace bbc {
 namespace {
 
-using factors_test_support::RandomVector;
-using factors_test_support::RandomPose;
-using factors_test_support::PoseBlock;
+using namespace factors_test_support;
 
 TEST(PoseManifold, TransformsMatchPoseAndTheirJacobians) {
   std::mt19937_64 rng(2);

@@ -16,11 +16,8 @@
 namespace bbc {
 namespace {
 
-using factors_test_support::RandomVector;
-using testing_support::ThrowsErrorWith;
-using testing_support::Evaluate;
-using testing_support::ExpectJacobiansNear;
-using testing_support::NumericJacobians;
+using namespace factors_test_support;
+using namespace testing_support;
 
 TEST(PriorWeightFactor, ResidualAndJacobian) {
   std::mt19937_64 rng(10);

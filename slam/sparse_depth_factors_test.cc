@@ -28,23 +28,8 @@
 namespace bbc {
 namespace {
 
-using factors_test_support::kWidth;
-using factors_test_support::kHeight;
-using factors_test_support::MakeBases;
-using factors_test_support::MakeCamera;
-using factors_test_support::Uniform;
-using factors_test_support::RandomPose;
-using factors_test_support::PoseBlock;
-using factors_test_support::RandomWeights;
-using factors_test_support::AwayFromKinks;
-using factors_test_support::ExpectSwitchedOff;
-using factors_test_support::Pointers;
-using factors_test_support::RiddersWithinOnePixel;
-using testing_support::ThrowsErrorWith;
-using testing_support::Blocks;
-using testing_support::Evaluate;
-using testing_support::ExpectJacobiansMatchNumeric;
-using testing_support::RowMajorMatrix;
+using namespace factors_test_support;
+using namespace testing_support;
 
 // ---- SparseDepthWeightFactor ----
 
