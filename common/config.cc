@@ -139,9 +139,10 @@ class YamlReader : public OptionsVisitor {
     const std::string full = Join(stack_.back().prefix, key);
     std::vector<T> out;
     try {
-      if (node.IsScalar()) {
+      if (node.IsScalar() && (node.Scalar().empty() || node.Scalar().find_first_of(" \t") != std::string::npos)) {
         // The older form of a list: one string of space-separated values ("" = empty), as
-        // configs stored in models and checkpoints before data.intrinsics became a list hold.
+        // configs stored in models and checkpoints before data.intrinsics became a list hold
+        // (a single value without a space is not a list: an error, as before).
         std::istringstream words(node.Scalar());
         for (std::string word; words >> word;) {
           const YAML::Node item = YAML::Load(word);

@@ -126,6 +126,7 @@ TEST(Config, AListReadsItsOlderStringForm) {
   EXPECT_EQ(root.train.milestones, (std::vector<double>{2, 3}));
   EXPECT_NE(LoadError("", {"train.milestones='4 x'"}).find("train.milestones: expected a list of numbers"),
             std::string::npos);
+  EXPECT_NE(LoadError("", {"train.milestones=4"}).find("train.milestones: expected a list of numbers"), std::string::npos);
   EXPECT_NE(LoadError("", {"train.milestones={a: 1}"}).find("train.milestones: expected a list of numbers"),
             std::string::npos);
   EXPECT_NE(LoadError("", {"train.milestones='[1'"}).find("train.milestones: expected a list of numbers"),

@@ -39,7 +39,8 @@ struct FitRule {
 
   // The config section `fit`.
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "fit.<key> = value: must be …".
+  // "" when valid, else "<key> = value: must be …" (keys bare, the holder adds "fit.":
+  // common/options.h).
   std::string Validate() const;
 
   // The constants of the rule (the torch side applies them to whole tensors).

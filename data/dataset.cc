@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -108,10 +110,17 @@ std::optional<PinholeCamera> IntrinsicsOverride(const DatasetOptions& options, i
 }
 
 std::string IntrinsicsKey(const DatasetOptions& options) {
-  std::ostringstream key;
-  key.precision(17);
-  for (size_t i = 0; i < options.intrinsics.size(); ++i) key << (i ? " " : "") << options.intrinsics[i];
-  return key.str();
+  // Each number in its shortest form that reads back the same ("520.9", not 17 digits).
+  std::string key;
+  for (double x : options.intrinsics) {
+    char text[32];
+    for (int precision = 1; precision <= 17; ++precision) {
+      std::snprintf(text, sizeof(text), "%.*g", precision, x);
+      if (std::strtod(text, nullptr) == x) break;
+    }
+    key += (key.empty() ? "" : " ") + std::string(text);
+  }
+  return key;
 }
 
 namespace {

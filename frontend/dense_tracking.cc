@@ -8,6 +8,7 @@
 #include <open3d/geometry/Image.h>
 #include <open3d/geometry/RGBDImage.h>
 #include <open3d/pipelines/odometry/Odometry.h>
+#include <open3d/utility/Logging.h>
 
 #include <cmath>
 #include <cstring>
@@ -29,9 +30,11 @@ constexpr double kMaxJumpDeg = 10.0;
 // another scene can converge near the prediction with its depths disagreeing).
 constexpr double kMinAgreeing = 0.5;
 constexpr double kAgreeRelative = 0.05;
+// ... and at least this many of the sampled pixels must land (a share of a handful is noise).
+constexpr int kMinLanded = 100;
 
 // The share of `depth`'s pixels (every 4th row and column) that, moved by T_prev_cur, land
-// on the previous depth within kAgreeRelative; 0 when none lands.
+// on the previous depth within kAgreeRelative; 0 when fewer than kMinLanded land.
 double AgreeingShare(const PinholeCamera& camera, const cv::Mat& depth, const cv::Mat& previous, const Pose& T_prev_cur) {
   int landed = 0, agree = 0;
   for (int v = 0; v < depth.rows; v += 4) {
@@ -49,7 +52,7 @@ double AgreeingShare(const PinholeCamera& camera, const cv::Mat& depth, const cv
       agree += std::abs(zp - p.z()) <= kAgreeRelative * zp;
     }
   }
-  return landed == 0 ? 0.0 : static_cast<double>(agree) / landed;
+  return landed < kMinLanded ? 0.0 : static_cast<double>(agree) / landed;
 }
 
 // A float image of the same size (gray scaled to [0, 1]; depth in metres, 0 = none).
@@ -83,6 +86,12 @@ bool Odometry::Impl::DenseAlign(const cv::Mat& gray, const cv::Mat& depth, const
   const Pose predicted_motion = previous_pose * prediction.Inverse();
   const open3d::pipelines::odometry::OdometryOption option({20, 10, 5}, /*depth_diff_max=*/0.07, options.min_depth,
                                                             options.max_depth);
+  // A failed alignment is an answer here, not a warning for the user (Open3D prints one).
+  struct Quiet {
+    open3d::utility::VerbosityContextManager level{open3d::utility::VerbosityLevel::Error};
+    Quiet() { level.Enter(); }
+    ~Quiet() { level.Exit(); }
+  } quiet;
   const auto [ok, motion, information] = open3d::pipelines::odometry::ComputeRGBDOdometry(
       source, target, intrinsic, predicted_motion.ToMatrix(),
       open3d::pipelines::odometry::RGBDOdometryJacobianFromHybridTerm(), option);

@@ -30,8 +30,8 @@ struct TrackerOptions {
   // Corners and tracks closer than this to the border are dropped.
   int border = 8;
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "slam.frontend.tracker.<key> = value: must be …" (the key's place
-  // in the config: FrontendOptions holds it as its "tracker" section).
+  // "" when valid, else "<key> = value: must be …" (keys bare: FrontendOptions holds it as
+  // its "tracker" section and adds that, common/options.h).
   std::string Validate() const;
 };
 
@@ -46,7 +46,7 @@ struct Track {
 
 class FeatureTracker {
  public:
-  // Throws bbc::Error with Validate()'s message.
+  // Throws bbc::Error with "TrackerOptions: " and Validate()'s message.
   explicit FeatureTracker(const TrackerOptions& options);
 
   // Follows every track into `gray` (CV_8UC1, the size of the first image); tracks that fail

@@ -114,7 +114,8 @@ struct FrontendOptions {
   int local_ba_window = 5;
   int local_ba_iterations = 10;
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "slam.frontend.<key> = value: must be …".
+  // "" when valid, else "<key> = value: must be …" (tracker.<key> for the tracker's; keys
+  // bare, the holder adds the section: common/options.h).
   std::string Validate() const;
   // The mode as the enum; throws bbc::Error naming slam.frontend.mode when it is none.
   FrontendMode Mode() const;
@@ -147,7 +148,8 @@ struct FrameResult {
 
 class Odometry {
  public:
-  // Throws bbc::Error with Validate()'s message, or for a camera of zero size.
+  // Throws bbc::Error with "FrontendOptions: " and Validate()'s message, or for a camera of
+  // zero size.
   Odometry(const FrontendOptions& options, const PinholeCamera& camera);
   ~Odometry();
   Odometry(const Odometry&) = delete;

@@ -51,7 +51,8 @@ struct SlamOptions : DenseMapperOptions {
   double mesh_threshold = 0.05;
   int mesh_samples = 100000;
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "slam.<key> = value: must be …" (nested sections included).
+  // "" when valid, else "<key> = value: must be …" (nested ones as frontend.<key>,
+  // optimizer.<key>, …; the holder adds "slam.": common/options.h).
   std::string Validate() const;
 };
 

@@ -155,7 +155,7 @@ const char* FusionOptions::WeightingName(Weighting weighting) { return NameOf(kW
 
 FusionOptions::Weighting FusionOptions::WeightingMode() const {
   if (const EnumName<Weighting>* w = FindName(kWeightingNames, weighting)) return w->value;
-  BBC_THROW() << "slam.fusion.weighting = '" << weighting << "': must be one of " << NameList(kWeightingNames);
+  BBC_THROW() << "FusionOptions: weighting = '" << weighting << "': must be one of " << NameList(kWeightingNames);
   return Weighting::kSupport;  // not reached
 }
 

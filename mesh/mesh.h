@@ -58,7 +58,8 @@ struct FusionOptions {
   double min_weight = 0.05;
   double support_px = 8.0;
   void Visit(OptionsVisitor& v);
-  // "" when valid, else "slam.fusion.<key> = value: must be …".
+  // "" when valid, else "<key> = value: must be …" (keys bare, the holder adds the section:
+  // common/options.h).
   std::string Validate() const;
   enum class Weighting { kThreshold, kConfidence, kSupport };
   static const char* WeightingName(Weighting weighting);
@@ -70,7 +71,7 @@ struct FusionOptions {
 // the mesh by Open3D 0.16's marching cubes (mesh/tsdf_fusion.cc; docs/design.md, "Fusion").
 class TsdfFusion {
  public:
-  // Throws bbc::Error with Validate()'s message.
+  // Throws bbc::Error with "FusionOptions: " and Validate()'s message.
   explicit TsdfFusion(const FusionOptions& options);
   ~TsdfFusion();
   TsdfFusion(const TsdfFusion&) = delete;

@@ -40,7 +40,7 @@ std::string NetOptions::Validate() const {
       .OneOf("norm", norm, {"batch", "group"})
       .OneOf("input_fill", input_fill, {"none", "nearest", "linear"})
       .OneOf("fill_basis", fill_basis, {"none", "add", "scale"})
-      .Require(fill_basis == "none" || input_fill != "none", "fill_basis", fill_basis, "needs net.input_fill")
+      .Require(fill_basis == "none" || input_fill != "none", "fill_basis", fill_basis, "needs input_fill")
       .Positive("image_std", image_std)
       .Positive("depth_norm", depth_norm)
       .message();

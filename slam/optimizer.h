@@ -191,7 +191,7 @@ struct SolveSummary {
 
 class DepthWeightOptimizer {
  public:
-  // Throws bbc::Error with Validate()'s message when the options are invalid.
+  // Throws bbc::Error with "DepthWeightOptimizer: " and Validate()'s message when the options are invalid.
   explicit DepthWeightOptimizer(const OptimizerOptions& options);
   ~DepthWeightOptimizer();
   DepthWeightOptimizer(const DepthWeightOptimizer&) = delete;

@@ -110,7 +110,8 @@ struct DomainOptions {
   std::vector<double> dropout_share{0.0, 0.02};
 
   void Visit(OptionsVisitor& v);
-  // "" when valid, else e.g. "synth.domain.focal_scale = [0.9, 0.7]: must be [min, max] with …".
+  // "" when valid, else e.g. "focal_scale = [0.9, 0.7]: must be [min, max] with …" (keys
+  // bare, the holder adds "synth.domain.": common/options.h).
   std::string Validate() const;
 };
 

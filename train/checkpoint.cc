@@ -164,6 +164,8 @@ BBCNet LoadModel(const std::string& path, ProjectConfig* config) {
   const CheckpointState state = ReadState(archive, path);
   ProjectConfig stored;
   LoadOptionsFromText(state.config_yaml, path + " (stored config)", {}, stored);
+  const std::string invalid = stored.net.Validate();
+  if (!invalid.empty()) throw Error(path + " (stored config): " + InSection("net", invalid));
   BBCNet model(stored.net);
   LoadInto(archive, path, model, nullptr);
   model->eval();
