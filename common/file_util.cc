@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -24,8 +25,27 @@ std::string UniqueSuffix() {
 }
 
 HeldPath::HeldPath(const std::string& path, bool folder) {
-  // Created under a name that no leftover scan matches (the suffix is not "<pid>-<n>"), locked,
-  // then renamed: a scan never sees the path unlocked while its writer lives.
+#ifdef O_TMPFILE
+  if (!folder) {
+    // A file without a name, locked, then linked at `path`: it appears already held, and a
+    // writer killed before the link leaves nothing. Where the file system has no O_TMPFILE
+    // (or /proc is missing) the named way below is taken.
+    const fs::path parent = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
+    fd_ = ::open(parent.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0666);
+    if (fd_ >= 0) {
+      const std::string self = "/proc/self/fd/" + std::to_string(fd_);
+      if (::flock(fd_, LOCK_EX) == 0 && ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+        return;
+      }
+      const int error = errno;
+      Release();
+      if (error == EEXIST) BBC_THROW() << path << ": cannot write: " << std::strerror(error);
+    }
+  }
+#endif
+  // Created under a name that no leftover scan takes while it may still be locked (the
+  // suffix is "<pid>-<n>.new": see IsStaleLeftover), locked, then renamed: a scan never sees
+  // the path unlocked while its writer lives.
   const std::string creating = path + ".new";
   if (folder) {
     if (::mkdir(creating.c_str(), 0777) != 0) BBC_THROW() << path << ": cannot create folder: " << std::strerror(errno);
@@ -72,12 +92,24 @@ namespace {
 // Whether `entry` is named `prefix` + "<pid>-<n>" (a temporary name of ours) and nobody holds
 // it: its writer died (a kill -9 left it behind) or it predates the locks. Whether the PID
 // runs says nothing: a killed writer can linger as a zombie, and PIDs are reused.
+// A "<pid>-<n>.new" entry is a path its writer had created but not yet locked and renamed
+// (HeldPath: a window of microseconds), or one a writer killed in that window left. It is
+// stale once nobody holds it and it is older than this.
+constexpr auto kCreatingGrace = std::chrono::seconds(60);
+
 bool IsStaleLeftover(const fs::path& entry, const std::string& prefix) {
   const std::string name = entry.filename().string();
   if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return false;
-  const std::string rest = name.substr(prefix.size());
+  std::string rest = name.substr(prefix.size());
+  const bool creating = rest.size() > 4 && rest.compare(rest.size() - 4, 4, ".new") == 0;
+  if (creating) rest.resize(rest.size() - 4);
   const size_t dash = rest.find('-');
   if (dash == 0 || dash == std::string::npos || rest.find_first_not_of("0123456789-") != std::string::npos) return false;
+  if (creating) {
+    std::error_code ec;
+    const auto written = fs::last_write_time(entry, ec);
+    if (ec || fs::file_time_type::clock::now() - written < kCreatingGrace) return false;
+  }
   return HeldPath::Existing(entry.string()).held();
 }
 

@@ -11,6 +11,7 @@
 #include <signal.h>
 
 #include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -90,6 +91,42 @@ TEST(Leftovers, UnheldOnesAreRemovedOrRestoredWhateverThePidInTheirName) {
   std::ofstream(folder + "/.a.txt.tmp-notes") << "mine";
   EXPECT_EQ(RemoveStaleLeftovers(folder, ".a.txt.tmp-"), 0);
   EXPECT_TRUE(fs::exists(folder + "/.a.txt.tmp-notes"));
+}
+
+// A writer killed between creating its path and locking it (HeldPath's "<pid>-<n>.new" name,
+// the named way a folder or a file without O_TMPFILE takes) left it unheld: it goes once it is
+// a minute old; a younger one may be a live writer's, about to be locked, and stays. A file
+// HeldPath makes appears at its name already held and leaves no ".new" behind.
+TEST(Leftovers, ACreatingNameGoesOnceItIsOldAndUnheld) {
+  const std::string folder = Fresh("creating");
+  CreateDirectories(folder);
+  const std::string old_file = folder + "/.c.txt.tmp-1-5.new", young_file = folder + "/.c.txt.tmp-1-6.new";
+  const std::string old_folder = folder + "/run.partial-1-7.new";
+  std::ofstream(old_file) << "half";
+  std::ofstream(young_file) << "half";
+  CreateDirectories(old_folder);
+  const auto two_minutes_ago = fs::file_time_type::clock::now() - std::chrono::minutes(2);
+  fs::last_write_time(old_file, two_minutes_ago);
+  fs::last_write_time(old_folder, two_minutes_ago);
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".c.txt.tmp-"), 1);
+  EXPECT_FALSE(fs::exists(old_file));
+  EXPECT_TRUE(fs::exists(young_file));
+  EXPECT_EQ(RemoveStaleLeftovers(folder, "run.partial-"), 1);
+  EXPECT_FALSE(fs::exists(old_folder));
+  // Held and old: kept.
+  const std::string held_name = folder + "/.c.txt.tmp-1-8.new";
+  std::ofstream(held_name) << "half";
+  fs::last_write_time(held_name, two_minutes_ago);
+  HeldPath holder = HeldPath::Existing(held_name);
+  ASSERT_TRUE(holder.held());
+  EXPECT_EQ(RemoveStaleLeftovers(folder, ".c.txt.tmp-"), 0);
+  EXPECT_TRUE(fs::exists(held_name));
+  // A new held file: at its name, locked, and nothing else appeared beside it.
+  const std::string made = folder + "/.d.txt.tmp-1-9";
+  HeldPath writer(made, /*folder=*/false);
+  EXPECT_TRUE(fs::is_regular_file(made));
+  EXPECT_FALSE(HeldPath::Existing(made).held());
+  EXPECT_FALSE(fs::exists(made + ".new"));
 }
 
 // A killed writer's lock is gone even while the killed process is a zombie (kill -9 of a child
