@@ -31,14 +31,10 @@ std::unique_ptr<Dataset> Open(const std::string& path) {
   return OpenDataset(options);
 }
 
+// The shared check (tests/support/test_support.h), under this file's short name.
 template <class Fn>
 void ExpectError(Fn fn, const std::string& part) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected an error naming '" << part << "'";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(testing_support::ThrowsErrorWith(fn, part));
 }
 
 // Mean and 75th percentile of |a − b| without a 5 % border.

@@ -63,14 +63,10 @@ std::unique_ptr<Dataset> Open(const std::string& path, const std::vector<double>
   return OpenDataset(options);
 }
 
+// The shared check (tests/support/test_support.h), under this file's short name.
 template <class Fn>
 void ExpectError(Fn fn, const std::string& part) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected an error naming '" << part << "'";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(testing_support::ThrowsErrorWith(fn, part));
 }
 
 // The exact microsecond count of a TUM stamp.
