@@ -166,6 +166,41 @@ int FeatureTracker::Detect() {
   return added;
 }
 
+int FeatureTracker::Realign(const std::vector<cv::Mat>& reference_pyramid,
+                            const std::unordered_map<int64_t, Eigen::Vector2d>& reference_uv, double max_shift_px) {
+  if (reference_pyramid.empty() || previous_pyramid_.empty()) return 0;
+  std::vector<size_t> which;
+  std::vector<cv::Point2f> from, to;
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const auto it = reference_uv.find(tracks_[i].id);
+    if (it == reference_uv.end()) continue;
+    which.push_back(i);
+    from.emplace_back(static_cast<float>(it->second.x()), static_cast<float>(it->second.y()));
+    to.emplace_back(static_cast<float>(tracks_[i].uv.x()), static_cast<float>(tracks_[i].uv.y()));
+  }
+  if (which.empty()) return 0;
+  const cv::Size window(options_.klt_window, options_.klt_window);
+  const int max_level = std::max(0, std::min(static_cast<int>(reference_pyramid.size()),
+                                             static_cast<int>(previous_pyramid_.size())) / 2 - 1);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  std::vector<cv::Point2f> forward = to, backward = from;
+  std::vector<uchar> status_forward, status_backward;
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(reference_pyramid, previous_pyramid_, from, forward, status_forward, error, window,
+                           max_level, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(previous_pyramid_, reference_pyramid, forward, backward, status_backward, error, window,
+                           max_level, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  int moved = 0;
+  for (size_t k = 0; k < which.size(); ++k) {
+    if (!status_forward[k] || !status_backward[k]) continue;
+    const cv::Point2f back = backward[k] - from[k], shift = forward[k] - to[k];
+    if (std::hypot(back.x, back.y) > options_.max_forward_backward_px || std::hypot(shift.x, shift.y) > max_shift_px) continue;
+    tracks_[which[k]].uv = Eigen::Vector2d(forward[k].x, forward[k].y);
+    ++moved;
+  }
+  return moved;
+}
+
 void FeatureTracker::Remove(const std::vector<int64_t>& ids) {
   if (ids.empty()) return;
   const std::unordered_set<int64_t> drop(ids.begin(), ids.end());

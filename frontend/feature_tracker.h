@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "common/options.h"
@@ -57,6 +58,16 @@ class FeatureTracker {
   // Adds FAST corners of the current image (strongest first) at least min_distance from
   // every track until there are max_features tracks; returns how many were added.
   int Detect();
+  // Re-tracks every track that has a position in `reference_uv` from that reference image
+  // (its pyramid(), kept by the caller) straight into the current image, starting at its
+  // chained position: frame-to-frame chaining drifts by a random walk, one step does not.
+  // A track moves when that step and its way back both converge, the way back lands within
+  // max_forward_backward_px of the reference position and the move is at most max_shift_px;
+  // returns how many moved (mono's two-view initialization, frontend/mono_init.cc).
+  int Realign(const std::vector<cv::Mat>& reference_pyramid,
+              const std::unordered_map<int64_t, Eigen::Vector2d>& reference_uv, double max_shift_px);
+  // The current image's KLT pyramid (empty before the first image).
+  const std::vector<cv::Mat>& pyramid() const { return previous_pyramid_; }
   // Removes the tracks with these ids (e.g. RANSAC outliers).
   void Remove(const std::vector<int64_t>& ids);
   // Removes every track (a reset after lost tracking).

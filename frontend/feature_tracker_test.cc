@@ -213,3 +213,60 @@ TEST(FeatureTrackerTest, BadInputsThrow) {
 
 }  // namespace
 }  // namespace bbc
+
+namespace bbc {
+namespace {
+
+// Realign: chaining KLT over many noisy frames drifts by a random walk; one step from the
+// reference image back to the true shift (mono's initialization, frontend/mono_init.cc).
+TEST(FeatureTrackerTest, RealignRemovesTheDriftOfChainedTracks) {
+  const cv::Mat fine = FineTexture(5);
+  TrackerOptions options;
+  options.max_features = 80;
+  options.fast_threshold = 20;
+  FeatureTracker tracker(options);
+  std::mt19937 rng(3);
+  const auto noisy = [&](double dx, double dy) {
+    cv::Mat image = Sample(fine, dx, dy), noise(image.size(), CV_16S);
+    cv::randn(noise, 0, 20);
+    image.convertTo(image, CV_16S);
+    cv::Mat out;
+    cv::Mat(image + noise).convertTo(out, CV_8U);
+    return out;
+  };
+  tracker.Track(noisy(0, 0));
+  ASSERT_GT(tracker.Detect(), 30);
+  std::unordered_map<int64_t, Eigen::Vector2d> reference;
+  for (const Track& t : tracker.tracks()) reference[t.id] = t.uv;
+  const std::vector<cv::Mat> reference_pyramid = tracker.pyramid();
+  double dx = 0, dy = 0;
+  for (int frame = 1; frame <= 60; ++frame) {
+    dx += 0.125 * (frame % 3);
+    dy -= 0.125 * (frame % 2);
+    tracker.Track(noisy(dx, dy));
+  }
+  const auto mean_error = [&] {
+    double sum = 0;
+    for (const Track& t : tracker.tracks()) sum += (t.uv - reference.at(t.id) - Eigen::Vector2d(dx, dy)).norm();
+    return sum / tracker.tracks().size();
+  };
+  ASSERT_GT(tracker.tracks().size(), 20u);
+  const double chained = mean_error();
+  const int moved = tracker.Realign(reference_pyramid, reference, /*max_shift_px=*/3.0);
+  const double realigned = mean_error();
+  std::printf("after 60 noisy frames: chained tracks %.3f px off the true shift, realigned %.3f px (%d of %zu moved)\n",
+              chained, realigned, moved, tracker.tracks().size());
+  EXPECT_GT(moved, static_cast<int>(tracker.tracks().size()) / 2);
+  EXPECT_LT(realigned, 0.6 * chained);
+  EXPECT_LT(realigned, 0.25);
+  // A track without a reference position, or a reference too far away, is left alone.
+  std::unordered_map<int64_t, Eigen::Vector2d> far;
+  for (const auto& [id, uv] : reference) far[id] = uv + Eigen::Vector2d(6, 0);
+  const std::vector<Track> before = tracker.tracks();
+  EXPECT_EQ(tracker.Realign(reference_pyramid, far, /*max_shift_px=*/3.0), 0);
+  EXPECT_EQ(tracker.Realign(reference_pyramid, {}, 3.0), 0);
+  for (size_t i = 0; i < before.size(); ++i) EXPECT_EQ(tracker.tracks()[i].uv, before[i].uv);
+}
+
+}  // namespace
+}  // namespace bbc

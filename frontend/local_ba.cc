@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <unordered_set>
 
 #include "frontend/odometry_state.h"
@@ -16,7 +17,7 @@ namespace bbc {
 using namespace frontend_internal;
 
 // The local bundle adjustment of the file comment, after a keyframe was added.
-void Odometry::Impl::LocalBundleAdjust() {
+void Odometry::Impl::LocalBundleAdjust(size_t held) {
   if (options.local_ba_window <= 0 || !Mono()) return;
   std::vector<int64_t> window;
   for (size_t k = keyframes.size(); k-- > 0 && static_cast<int>(window.size()) < options.local_ba_window;) {
@@ -24,7 +25,6 @@ void Odometry::Impl::LocalBundleAdjust() {
     window.push_back(keyframes[k]);
   }
   std::reverse(window.begin(), window.end());
-  const size_t held = 2;
   if (window.size() <= held) return;
   const std::unordered_set<int64_t> in_window(window.begin(), window.end());
   std::vector<int> local;
@@ -71,7 +71,8 @@ void Odometry::Impl::LocalBundleAdjust() {
   for (const auto& [frame, block] : poses) {
     if (in_window.count(frame)) keyframe_poses[frame] = PoseFromBlock(block.data());
   }
-  // Observations that stay off their point are removed; a point without the newest
+  // Observations that stay off their point, or whose point left [min_depth, max_depth] (an
+  // ill-conditioned point can run off far away), are removed; a point without the newest
   // keyframe's observation no longer tracks.
   std::unordered_map<int, int64_t> track_of_point;
   for (const auto& [track, point] : point_of_track) track_of_point[point] = track;
@@ -84,7 +85,8 @@ void Odometry::Impl::LocalBundleAdjust() {
     obs.erase(std::remove_if(obs.begin(), obs.end(),
                              [&](const auto& o) {
                                const Eigen::Vector3d c = keyframe_poses.at(o.first) * p.position;
-                               return !(c.z() > 0) || (camera.Project(c) - o.second).norm() > 2 * options.ransac_px;
+                               return !(c.z() >= options.min_depth && c.z() <= options.max_depth) ||
+                                      (camera.Project(c) - o.second).norm() > 2 * options.ransac_px;
                              }),
               obs.end());
     const bool current = !obs.empty() && obs.back().first == keyframes.back();
@@ -92,6 +94,36 @@ void Odometry::Impl::LocalBundleAdjust() {
     if (!current && track != track_of_point.end()) unlinked.push_back(track->second);
   }
   for (int64_t id : unlinked) point_of_track.erase(id);
+}
+
+}  // namespace bbc
+
+namespace bbc {
+
+using namespace frontend_internal;
+
+void Odometry::Impl::RefineInitialization() {
+  if (keyframes.size() < 2) return;
+  const int64_t reference = keyframes[keyframes.size() - 2], current = keyframes.back();
+  LocalBundleAdjust(/*held=*/1);
+  // The adjustment leaves the scale free (one pose held): back to the initialization's.
+  const Pose& T_ref = keyframe_poses.at(reference);
+  std::vector<double> depths;
+  for (const FrontendPoint& p : points) {
+    if (p.segment != segment) continue;
+    const double z = (T_ref * p.position).z();
+    if (z > 0) depths.push_back(z);
+  }
+  if (depths.empty()) return;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double scale = options.mono_scene_depth / depths[depths.size() / 2];
+  if (!(scale > 0) || !std::isfinite(scale)) return;
+  const Pose ref_to_world = T_ref.Inverse();
+  for (FrontendPoint& p : points) {
+    if (p.segment == segment) p.position = ref_to_world * (scale * (T_ref * p.position));
+  }
+  const Pose relative = keyframe_poses.at(current) * ref_to_world;
+  keyframe_poses[current] = Pose(relative.rotation(), scale * relative.translation()) * T_ref;
 }
 
 }  // namespace bbc

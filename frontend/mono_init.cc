@@ -20,6 +20,7 @@ void Odometry::Impl::StartReference(int64_t index, const Pose& pose) {
   reference_pose = pose;
   reference_uv.clear();
   for (const Track& t : tracker.tracks()) reference_uv[t.id] = t.uv;
+  reference_pyramid = tracker.pyramid();
 }
 
 // mono: the two-view initialization of the file comment; true when the map starts here.
@@ -28,6 +29,7 @@ bool Odometry::Impl::InitializeMono(int64_t index) {
     StartReference(index, reference_pose);
     return false;
   }
+  tracker.Realign(reference_pyramid, reference_uv, /*max_shift_px=*/3.0);
   std::vector<cv::Point2d> a, b;
   std::vector<int64_t> ids;
   std::vector<double> angles;
@@ -112,7 +114,8 @@ bool Odometry::Impl::InitializeMono(int64_t index) {
   }
   has_reference = false;
   reference_uv.clear();
-  LocalBundleAdjust();
+  reference_pyramid.clear();
+  RefineInitialization();
   keyframe_pose = keyframe_poses.at(index);
   keyframe_frame = index;
   keyframe_tracked = TrackedPoints();

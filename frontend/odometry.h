@@ -14,11 +14,16 @@
 //            reprojects farther than ransac_px from it is dropped (the PnP outliers of rgbd).
 //   mono     two-view initialization: a reference frame with min_inliers corners, then the
 //            first frame whose tracks from it have a median parallax of
-//            mono_init_parallax_deg: essential matrix (RANSAC, ransac_px), recoverPose,
+//            mono_init_parallax_deg. Each candidate frame's tracks are first re-tracked in
+//            one step from the reference image (FeatureTracker::Realign: the frame-to-frame
+//            chain drifts by ~1 px over the init window, which let the essential matrix
+//            confuse rotation and translation). Then essential matrix (RANSAC, ransac_px), recoverPose,
 //            triangulation of the inliers (cheirality, reprojection, parallax of
 //            min_parallax_deg / 2 each), a median parallax of the triangulated points of
 //            mono_init_parallax_deg, and at least min_inliers points. The map's scale is free: it is set so that the initial
-//            points' median depth in the reference is mono_scene_depth. The reference frame
+//            points' median depth in the reference is mono_scene_depth, after a two-view
+//            bundle adjustment (reference held; Odometry::Impl::RefineInitialization) that
+//            the later local BAs, which hold their two oldest keyframes, cannot do. The reference frame
 //            is the map's first keyframe (its pose the world's origin), though its
 //            FrameResult came before tracking started; the frames between it and the
 //            initialization have no pose. Then PnP tracking as rgbd, and new points
@@ -31,7 +36,7 @@
 // older keyframes that observe the points. Not in rgbd: a reprojection-only BA gives up the
 // sensor's metric scale (measured on the test clip of frontend/odometry_test.cc:
 // docs/design.md, "SLAM integration"). Observations that stay farther than 2 × ransac_px
-// from their point afterwards are removed (a point left with one observation no longer
+// from their point afterwards, or whose point left [min_depth, max_depth], are removed (a point left with one observation no longer
 // tracks). KeyframePose() gives a keyframe's refined pose: the FrameResult of a keyframe is
 // its pose after its own local BA, later ones move it.
 //
@@ -106,7 +111,7 @@ struct FrontendOptions {
   // (mapping/pipeline_test.cc) the trajectory's Sim(3) scale met the map points' depth
   // scale, of the parallaxes tried, only at this default (measured: docs/design.md, "SLAM
   // integration").
-  double mono_init_parallax_deg = 8.0;
+  double mono_init_parallax_deg = 6.0;
   // mono: the initial map's median depth (the scale of a monocular map is arbitrary; this
   // keeps the network's sparse input in the depth range it was trained on).
   double mono_scene_depth = 2.5;

@@ -72,6 +72,7 @@ struct Odometry::Impl {
   int64_t reference_frame = 0;
   Pose reference_pose;
   std::unordered_map<int64_t, Eigen::Vector2d> reference_uv;
+  std::vector<cv::Mat> reference_pyramid;  // its KLT pyramid (FeatureTracker::Realign)
   int lost = 0;
   int segment = 0;
   int64_t frames = 0;
@@ -139,7 +140,11 @@ struct Odometry::Impl {
   // The keyframe work: observations of tracked points, new corners, new points, local BA.
   void MakeKeyframe(int64_t index, const Pose& T_cam_world, const cv::Mat& depth);
   // The local bundle adjustment of the file comment, after a keyframe was added.
-  void LocalBundleAdjust();
+  void LocalBundleAdjust(size_t held = 2);
+  // mono: the two-view bundle adjustment of a new initialization (its reference held),
+  // the map then rescaled so that the points' median depth in the reference is
+  // mono_scene_depth (frontend/local_ba.cc).
+  void RefineInitialization();
   // Textureless start: none of the first max_init_frames frames of the sequence had
   // min_inliers usable corners.
   void CheckInitFrames(int64_t index, int usable);

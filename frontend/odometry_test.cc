@@ -185,7 +185,7 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
     estimate.push_back(r.T_cam_world);
     truth.push_back(clip.T_cam_world[i]);
   }
-  // The initialization waits for mono_init_parallax_deg (8°) of parallax: frame 42 here.
+  // The initialization waits for mono_init_parallax_deg (6°) of parallax: frame 28 here.
   ASSERT_GE(estimate.size(), 60u);
   EXPECT_GT(before, 0);
   const ApeResult sim3 = ComputeApe(estimate, truth, /*with_scale=*/true);
@@ -209,7 +209,8 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
       EXPECT_LE((clip.camera.Project(c) - uv).norm(), 2 * options.ransac_px + 1e-9);
     }
   }
-  EXPECT_TRUE(ThrowsErrorWith([&] { odometry.KeyframePose(kf.back() + 1); }, "front end: frame 113 is not a keyframe"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { odometry.KeyframePose(kf.back() + 1); },
+                              "front end: frame " + std::to_string(kf.back() + 1) + " is not a keyframe"));
 }
 
 TEST_F(OdometryTest, GtPoseTriangulatesPointsOnTheSurface) {

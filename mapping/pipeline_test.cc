@@ -266,11 +266,12 @@ TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {
   const Json& m = s.metrics;
   const Json& scale = m.at("map_scale");
   std::printf("200-frame mono clip: %d keyframes (%d dense), %d segments, %d lost frames, %d marginalized; scale spread %.4f, "
-              "range %.4f, depth vs trajectory %.3f; keyframe APE after GBA / front end %.3f\n",
+              "range %.4f, depth vs trajectory %.3f; keyframe APE after GBA / front end %.3f (%.2f / %.2f mm)\n",
               m.at("keyframes").get<int>(), m.at("dense_keyframes").get<int>(), m.at("segments").get<int>(),
               m.at("lost_frames").get<int>(), m.at("marginalized").get<int>(), scale.at("spread").get<double>(),
               scale.at("range").get<double>(), scale.at("depth_vs_trajectory").get<double>(),
-              m.at("ape").at("final_vs_front_end").get<double>());
+              m.at("ape").at("final_vs_front_end").get<double>(), 1e3 * m.at("ape").at("keyframes_final").at("rmse").get<double>(),
+              1e3 * m.at("ape").at("keyframes_front_end").at("rmse").get<double>());
   EXPECT_GT(m.at("dense_keyframes").get<int>(), 10);
   EXPECT_GT(m.at("marginalized").get<int>(), 0);  // longer than the window
   EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
