@@ -24,6 +24,7 @@ slam:
     max_depth: 10.0
     depth_edge_ratio: 1.05  # rgbd: no point where the 3x3 sensor depth has a hole or spans more than this ratio
     min_parallax_deg: 3.0   # gt-pose and mono: least parallax of a triangulation
+    realign_px: 3.0         # every frame's tracks re-tracked in one step from the last keyframe's image, moving at most this far, px (0 = off: the frame-to-frame chain drifts)
     mono_init_parallax_deg: 6.0  # mono: least median parallax of the initialization (smaller: bas-relief maps)
     mono_scene_depth: 2.5   # mono: the initial points' median depth (sets the free scale), m
     local_ba_window: 5      # mono: local bundle adjustment over this many keyframes (0 = off)

@@ -29,7 +29,7 @@ bool Odometry::Impl::InitializeMono(int64_t index) {
     StartReference(index, reference_pose);
     return false;
   }
-  tracker.Realign(reference_pyramid, reference_uv, /*max_shift_px=*/3.0);
+  if (options.realign_px > 0) tracker.Realign(reference_pyramid, reference_uv, options.realign_px);
   std::vector<cv::Point2d> a, b;
   std::vector<int64_t> ids;
   std::vector<double> angles;
@@ -119,6 +119,7 @@ bool Odometry::Impl::InitializeMono(int64_t index) {
   keyframe_pose = keyframe_poses.at(index);
   keyframe_frame = index;
   keyframe_tracked = TrackedPoints();
+  RememberKeyframeImage();
   return true;
 }
 

@@ -29,6 +29,7 @@ void FrontendOptions::Visit(OptionsVisitor& v) {
   v.Field("depth_edge_ratio", depth_edge_ratio);
   v.Field("max_depth", max_depth);
   v.Field("min_parallax_deg", min_parallax_deg);
+  v.Field("realign_px", realign_px);
   v.Field("mono_init_parallax_deg", mono_init_parallax_deg);
   v.Field("mono_scene_depth", mono_scene_depth);
   v.Field("local_ba_window", local_ba_window);
@@ -64,6 +65,7 @@ std::string FrontendOptions::Validate() const {
       .Require(depth_edge_ratio == 0 || depth_edge_ratio >= 1, "depth_edge_ratio", depth_edge_ratio, "must be 0 or >= 1")
       .Require(max_depth > min_depth, "max_depth", max_depth, "must be > min_depth")
       .InRange("min_parallax_deg", min_parallax_deg, 0.0, 90.0)
+      .Require(realign_px >= 0, "realign_px", realign_px, "must be >= 0 (0 = off)")
       .InRange("mono_init_parallax_deg", mono_init_parallax_deg, 0.0, 90.0)
       .Positive("mono_scene_depth", mono_scene_depth)
       .AtLeast("local_ba_window", local_ba_window, 0)
@@ -153,6 +155,13 @@ void Odometry::Impl::MakeKeyframe(int64_t index, const Pose& T_cam_world, const 
   keyframe_pose = keyframe_poses.at(index);
   keyframe_frame = index;
   keyframe_tracked = TrackedPoints();
+  RememberKeyframeImage();
+}
+
+void Odometry::Impl::RememberKeyframeImage() {
+  keyframe_pyramid = tracker.pyramid();
+  keyframe_uv.clear();
+  for (const Track& t : tracker.tracks()) keyframe_uv[t.id] = t.uv;
 }
 
 // Textureless start: none of the first max_init_frames frames of the sequence had
@@ -189,6 +198,7 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
   result.timestamp = timestamp;
   result.tracks = m.tracker.Track(gray);
   m.ForgetDeadTracks();
+  if (m.initialized && m.options.realign_px > 0) m.tracker.Realign(m.keyframe_pyramid, m.keyframe_uv, m.options.realign_px);
 
   if (!m.initialized && m.Mono()) {
     if (!m.InitializeMono(index)) {

@@ -2,7 +2,9 @@
 
 // The bundled visual odometry of `bbc slam` (docs/design.md, "SLAM integration"): a small,
 // real front end in the spirit of ORB-SLAM3's RGB-D tracking (reference only, GPL; written
-// from the description). No LibTorch.
+// from the description). No LibTorch. In every mode the tracks are followed frame to frame
+// (FeatureTracker) and then re-tracked in one step from the last keyframe's image
+// (realign_px), so that a track's pixel does not drift between keyframes.
 //
 //   rgbd     map points are created at keyframes from the sensor depth at the tracks
 //            (metric scale); every frame's pose comes from PnP + RANSAC on the tracks that
@@ -105,12 +107,17 @@ struct FrontendOptions {
   double depth_edge_ratio = 1.05;
   // gt-pose and mono: least parallax between the two rays of a triangulation.
   double min_parallax_deg = 3.0;
+  // Every frame's tracks are re-tracked in one KLT step from the last keyframe's image
+  // (and, in mono's initialization, from the reference's), moving each at most this many
+  // pixels from its frame-to-frame position (FeatureTracker::Realign; 0 = off). The chain
+  // alone drifts by a random walk (~1 px over 30 frames on the unseen world's rooms), which
+  // the PnP poses and the triangulations inherit (measured: docs/design.md, "SLAM integration").
+  double realign_px = 3.0;
   // mono: the initialization's least median parallax (of the triangulated points, rotation
   // removed). With a small baseline the rotation and the translation are confused and the
-  // map's depths do not match its translations (bas-relief): on a synthetic sequence
-  // (mapping/pipeline_test.cc) the trajectory's Sim(3) scale met the map points' depth
-  // scale, of the parallaxes tried, only at this default (measured: docs/design.md, "SLAM
-  // integration").
+  // map's depths do not match its translations (bas-relief); with the re-tracking above, 6°
+  // gave the trajectory's Sim(3) scale closest to the map points' depth scale on the
+  // measured sequences (docs/design.md, "SLAM integration").
   double mono_init_parallax_deg = 6.0;
   // mono: the initial map's median depth (the scale of a monocular map is arbitrary; this
   // keeps the network's sparse input in the depth range it was trained on).

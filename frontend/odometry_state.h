@@ -100,6 +100,10 @@ struct Odometry::Impl {
   Pose keyframe_pose;
   int64_t keyframe_frame = 0;
   int keyframe_tracked = 0;
+  // The last keyframe's KLT pyramid and its tracks' pixels there (FeatureTracker::Realign).
+  std::vector<cv::Mat> keyframe_pyramid;
+  std::unordered_map<int64_t, Eigen::Vector2d> keyframe_uv;
+  void RememberKeyframeImage();
 
   Impl(const FrontendOptions& o, const PinholeCamera& c) : options(o), mode(o.Mode()), camera(c), tracker(o.tracker) {}
 
