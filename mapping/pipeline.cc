@@ -1,5 +1,6 @@
 #include "mapping/pipeline.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -56,6 +57,7 @@ const char* StageName(Stage stage) {
     case Stage::kNetworkFit: return "network fit";
     case Stage::kAfterLba: return "after LBA";
     case Stage::kAfterGba: return "after GBA";
+    case Stage::kBestFit: return "best fit of the bases";
   }
   return "?";
 }
@@ -78,6 +80,24 @@ double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
 }
 
 // |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
+// Stage::kBestFit: the weights minimizing Σ (Σᵢ wᵢ Bᵢ(p) − gt(p))² over the pixels with
+// ground truth (normal equations, a 1e-9 ridge for bases that coincide there), and their depth.
+cv::Mat BestFitDepth(const BasisDepth& b, const cv::Mat& gt, const cv::Mat& has_gt) {
+  const int n = b.num_bases();
+  Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd Atb = Eigen::VectorXd::Zero(n), row(n);
+  for (int y = 0; y < gt.rows; ++y) {
+    for (int x = 0; x < gt.cols; ++x) {
+      if (!has_gt.at<uchar>(y, x)) continue;
+      for (int i = 0; i < n; ++i) row[i] = b.bases[i].at<float>(y, x);
+      AtA.noalias() += row * row.transpose();
+      Atb += row * static_cast<double>(gt.at<float>(y, x));
+    }
+  }
+  AtA.diagonal().array() += 1e-9 * std::max(1.0, AtA.diagonal().maxCoeff());
+  return b.Depth(AtA.ldlt().solve(Atb));
+}
+
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
   for (int y = 0; y < gt.rows; y += 2) {
     for (int x = 0; x < gt.cols; x += 2) {
@@ -314,6 +334,8 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
     }
     const cv::Mat has_gt = gt > kMinValidDepth;
     const int valid = cv::countNonZero(has_gt);
+    depth[Stage::kBestFit] = BestFitDepth(b, gt, has_gt);
+    if (mono_) depth[Stage::kBestFit] *= MedianScale(depth[Stage::kBestFit], gt);
     if (valid > 0) {
       confident_shares_.push_back(cv::countNonZero(has_gt & mask) / double(valid));
       // How much of each view each stage covers (issue 26): the map points, the confident

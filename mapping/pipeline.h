@@ -64,10 +64,14 @@ struct SlamOptions : DenseMapperOptions {
 };
 
 // The stages every keyframe's depth is reported at (metrics.json's "depth" keys; StageName).
-enum class Stage { kSparse, kNearestFill, kLinearFill, kNetworkFit, kAfterLba, kAfterGba };
-inline constexpr Stage kStages[] = {Stage::kSparse,     Stage::kNearestFill, Stage::kLinearFill,
-                                    Stage::kNetworkFit, Stage::kAfterLba,    Stage::kAfterGba};
-// "Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA".
+// kBestFit is no stage of the method but its bound: the weights fitted by least squares to
+// every ground-truth pixel, the best depth any weights of these bases give (what LBA and GBA
+// could reach at most; it needs the ground truth, so only evaluation has it).
+enum class Stage { kSparse, kNearestFill, kLinearFill, kNetworkFit, kAfterLba, kAfterGba, kBestFit };
+inline constexpr Stage kStages[] = {Stage::kSparse,     Stage::kNearestFill, Stage::kLinearFill, Stage::kNetworkFit,
+                                    Stage::kAfterLba,    Stage::kAfterGba,    Stage::kBestFit};
+// "Sp", "nearest fill", "linear fill", "network fit", "after LBA", "after GBA",
+// "best fit of the bases".
 const char* StageName(Stage stage);
 
 struct SlamRun {

@@ -133,6 +133,13 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   EXPECT_LT(StageRmse(m, "after LBA"), 1.02 * fit) << s.table;
   EXPECT_LT(StageRmse(m, "after GBA"), 1.05 * fit) << s.table;
   EXPECT_LT(fit, 0.5 * StageRmse(m, "linear fill")) << s.table;
+  // The bound: no weights of these bases do better than their least-squares fit to the
+  // ground truth (per keyframe, so the mean of the RMSEs too).
+  const double best = StageRmse(m, "best fit of the bases");
+  EXPECT_GT(best, 0.0);
+  EXPECT_LE(best, fit + 1e-6) << s.table;
+  EXPECT_LE(best, StageRmse(m, "after GBA") + 1e-6) << s.table;
+  EXPECT_NE(s.table.find("| best fit of the bases |"), std::string::npos) << s.table;
   EXPECT_LT(m.at("ape").at("keyframes_final").at("rmse").get<double>(), 0.03) << s.table;
   // GBA's effect on the keyframes' trajectory, reported (issue 26 wants it ≤ 1).
   EXPECT_GT(m.at("ape").at("final_vs_front_end").get<double>(), 0.0);

@@ -4,7 +4,8 @@
 # three of the unseen world, with the exported model of `bbc demo` (configs/slam.yaml as
 # shipped). Writes OUT/table.md: per sequence and mode the depth RMSE of the nearest and
 # linear fill of the same map points and of the network at each stage (all pixels, and the
-# confident ones against the linear fill there), keyframe APE after GBA against the front
+# confident ones against the linear fill there), the bound on any weights (the bases'
+# least-squares fit to the ground truth) against the fit, keyframe APE after GBA against the front
 # end's, the share of the views fused into the mesh, the mesh's F-score and completion, the
 # monocular map's scale spread and its depth scale against its trajectory's. Runs that
 # finished are kept.
@@ -40,8 +41,8 @@ def get(m, *keys):
             return float('nan')
         m = m[k]
     return m
-print('| sequence | mode | nearest fill | linear fill | network fit | after LBA | after GBA | GBA / fit | confident: linear fill / after GBA | confident share | fused share | keyframe APE, GBA / front end | mesh F-score | mesh completion (m) | map scale spread | depth vs trajectory scale |')
-print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+print('| sequence | mode | nearest fill | linear fill | network fit | after LBA | after GBA | GBA / fit | best fit of the bases / fit | confident: linear fill / after GBA | confident share | fused share | keyframe APE, GBA / front end | mesh F-score | mesh completion (m) | map scale spread | depth vs trajectory scale |')
+print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
 for path in sorted(glob.glob(out + '/runs/*/metrics.json')):
     name = os.path.basename(os.path.dirname(path))
     world, number, mode = name.rsplit('_', 2) if not name.endswith('gt-pose') else (*name[:-len('_gt-pose')].rsplit('_', 1), 'gt-pose')
@@ -51,7 +52,7 @@ for path in sorted(glob.glob(out + '/runs/*/metrics.json')):
     fit, gba = rmse('network fit'), rmse('after GBA')
     cells = [world.replace('_', ' ') + ' ' + number, mode,
              '%.4f' % rmse('nearest fill'), '%.4f' % rmse('linear fill'), '%.4f' % fit, '%.4f' % rmse('after LBA'), '%.4f' % gba,
-             '%.3f' % (gba / fit), '%.4f / %.4f' % (rmse('linear fill', 'confident'), rmse('after GBA', 'confident')),
+             '%.3f' % (gba / fit), '%.3f' % (rmse('best fit of the bases') / fit), '%.4f / %.4f' % (rmse('linear fill', 'confident'), rmse('after GBA', 'confident')),
              '%.2f' % m.get('confident_share', float('nan')), '%.2f' % get(m, 'coverage', 'fused'),
              '%.3f' % get(m, 'ape', 'final_vs_front_end'), '%.3f' % get(m, 'mesh', 'fscore'), '%.3f' % get(m, 'mesh', 'completion'),
              '%.3f' % get(m, 'map_scale', 'spread'), '%.3f' % get(m, 'map_scale', 'depth_vs_trajectory')]
