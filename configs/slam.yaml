@@ -51,7 +51,7 @@ slam:
     num_threads: 1          # Ceres threads
     function_tolerance: 1.0e-6
     lba_solver: dense       # dense or ceres
-    marginalize: false      # marginalize keyframes leaving the window (the streaming way; GBA then solves only the last window), else drop them from LBA and keep every keyframe for a batch GBA at the end (bbc slam default)
+    marginalize: true       # marginalize keyframes leaving the window (else drop them)
     max_prior_points: 48    # map points the marginal prior keeps
   # Samples of the relative depth factors per keyframe (slam/pixel_selection.h).
   pixels:

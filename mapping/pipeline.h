@@ -33,13 +33,6 @@ class Dataset;
 // min_sparse_points, inference_queue, local_ba, at the slam. level) and the front end's and
 // run's own.
 struct SlamOptions : DenseMapperOptions {
-  // A recorded sequence has an end: every keyframe is kept to it and GBA solves them all
-  // (optimizer.marginalize false, the batch problem; a host streaming without end keeps the
-  // library's default, the sliding window with marginalization). The windowed GBA left the
-  // keyframes that had left the window at their front-end poses and moved only the last
-  // window's, which on the unseen world made the rgbd keyframe APE 4–12 % worse than the
-  // front end's; the batch GBA is 0.43–1.02× it there (docs/design.md, "SLAM integration").
-  SlamOptions() { optimizer.marginalize = false; }
   FrontendOptions frontend;
   // Run GBA at the end (with the map points' positions); not in gt-pose, where the poses are
   // the ground truth ("after GBA" is then the LBA estimate).

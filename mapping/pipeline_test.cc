@@ -260,7 +260,7 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
 }
 
 // Issue 26's monocular bound on a longer clip: over 200 frames (several times the
-// LBA window, keyframes leaving it throughout) the map's scale per keyframe
+// local BA window, keyframes added and marginalized throughout) the map's scale per keyframe
 // stays within 3 % of its median.
 TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {
   const std::string dir = testing_support::WriteSyntheticTumSequence("bbc_pipeline_test_long_sequence", 200);
@@ -280,9 +280,7 @@ TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {
               m.at("ape").at("final_vs_front_end").get<double>(), 1e3 * m.at("ape").at("keyframes_final").at("rmse").get<double>(),
               1e3 * m.at("ape").at("keyframes_front_end").at("rmse").get<double>());
   EXPECT_GT(m.at("dense_keyframes").get<int>(), 10);
-  // Longer than the LBA window: keyframes left it (kept for the batch GBA, SlamOptions).
-  EXPECT_GT(m.at("dense_keyframes").get<int>(), options.optimizer.window);
-  EXPECT_EQ(m.at("marginalized").get<int>(), 0);
+  EXPECT_GT(m.at("marginalized").get<int>(), 0);  // longer than the window
   EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
   EXPECT_LE(scale.at("spread").get<double>(), 0.03);
   EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 0.05 * m.at("ape").at("frames").at("path_length").get<double>());
