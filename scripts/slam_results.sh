@@ -10,6 +10,7 @@
 # monocular map's scale spread and its depth scale against its trajectory's. Runs that
 # finished are kept.
 # Usage: bash scripts/slam_results.sh [OUT=out/slam_results] [MODEL=out/demo/export/model.onnx]
+# (SLAM_ARGS="--set slam.optimizer.marginalize=false" adds options to every run.)
 # (≈ 3 min on 2 cores after `bbc demo`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -28,7 +29,8 @@ for seq in "$out"/training_world/rgbd_dataset_* "$out"/unseen_world/rgbd_dataset
     run="$out/runs/$(basename "$(dirname "$seq")")_${seq##*_}_$mode"
     [ -f "$run/metrics.json" ] && continue
     # A mono run may not start (too few corners to track): its line says so, the table skips it.
-    $slam slam --sequence "$seq" --model "$model" --mode "$mode" --out "$run" --overwrite > "$run.log" 2>&1 ||
+    # shellcheck disable=SC2086
+    $slam slam --sequence "$seq" --model "$model" --mode "$mode" --out "$run" --overwrite ${SLAM_ARGS:-} > "$run.log" 2>&1 ||
       echo "slam_results: $(basename "$run") failed: $(tail -1 "$run.log")" >&2
   done
 done
