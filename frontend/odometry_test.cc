@@ -134,7 +134,7 @@ TEST_F(OdometryTest, RgbdPosesMatchTheGroundTruth) {
               estimate.size(), se3.path_length, 1e3 * se3.rmse, 1e3 * se3.max, sim3.alignment.scale,
               odometry.keyframes().size(), odometry.points().size());
   EXPECT_GT(se3.path_length, 0.3);  // the camera really moved
-  EXPECT_LT(se3.rmse, 0.02);
+  EXPECT_LT(se3.rmse, 0.012);  // 8.2 mm with the re-tracking (realign_px), 12.4 mm without
   EXPECT_NEAR(sim3.alignment.scale, 1.0, 0.03);  // metric scale from the sensor depth
   EXPECT_EQ(odometry.lost_count(), 0);
   EXPECT_EQ(odometry.segments(), 1);
@@ -195,7 +195,9 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
               before, estimate.size(), sim3.path_length, 1e3 * sim3.rmse, 100 * sim3.rmse / sim3.path_length,
               sim3.alignment.scale, odometry.keyframes().size(), odometry.points().size());
   EXPECT_GT(sim3.path_length, 0.2);
-  EXPECT_LT(sim3.rmse, 0.05 * sim3.path_length);
+  // 0.6 % with the re-tracking from the reference / last keyframe and the two-view BA of
+  // the initialization; 1.9 % before them (docs/design.md, "SLAM integration").
+  EXPECT_LT(sim3.rmse, 0.012 * sim3.path_length);
   EXPECT_EQ(odometry.lost_count(), 0);
   // Every point is in front of the keyframes that observe it and reprojects near each pixel.
   ASSERT_GT(odometry.points().size(), 50u);
