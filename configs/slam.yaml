@@ -51,7 +51,7 @@ slam:
     num_threads: 1          # Ceres threads
     function_tolerance: 1.0e-6
     lba_solver: dense       # dense or ceres
-    marginalize: true       # marginalize keyframes leaving the window, GBA then solves the last window (memory flat); false: drop them from LBA, keep every keyframe and run the batch GBA over all at the end (better trajectories, ~0.6 MB a keyframe: docs/design.md)
+    marginalize: true       # marginalize keyframes leaving the window, GBA then solves the last window (memory flat); false: drop them from LBA, keep every keyframe and run the batch GBA over all at the end (better trajectories on most measured sequences, ~0.6 MB a keyframe: docs/design.md)
     max_prior_points: 48    # map points the marginal prior keeps
   # Samples of the relative depth factors per keyframe (slam/pixel_selection.h).
   pixels:

@@ -190,11 +190,14 @@ int FeatureTracker::Realign(const std::vector<cv::Mat>& reference_pyramid,
                            max_level, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
   cv::calcOpticalFlowPyrLK(previous_pyramid_, reference_pyramid, forward, backward, status_backward, error, window,
                            max_level, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  const double lo = options_.border;
+  const double hi_u = previous_.cols - 1 - options_.border, hi_v = previous_.rows - 1 - options_.border;
   int moved = 0;
   for (size_t k = 0; k < which.size(); ++k) {
     if (!status_forward[k] || !status_backward[k]) continue;
     const cv::Point2f back = backward[k] - from[k], shift = forward[k] - to[k];
     if (std::hypot(back.x, back.y) > options_.max_forward_backward_px || std::hypot(shift.x, shift.y) > max_shift_px) continue;
+    if (!(forward[k].x >= lo && forward[k].x <= hi_u && forward[k].y >= lo && forward[k].y <= hi_v)) continue;
     tracks_[which[k]].uv = Eigen::Vector2d(forward[k].x, forward[k].y);
     ++moved;
   }

@@ -62,11 +62,14 @@ class FeatureTracker {
   // (its pyramid(), kept by the caller) straight into the current image, starting at its
   // chained position: frame-to-frame chaining drifts by a random walk, one step does not.
   // A track moves when that step and its way back both converge, the way back lands within
-  // max_forward_backward_px of the reference position and the move is at most max_shift_px;
-  // returns how many moved (mono's two-view initialization, frontend/mono_init.cc).
+  // max_forward_backward_px of the reference position, the move is at most max_shift_px and
+  // it stays off the border; returns how many moved. The front end calls it every frame with
+  // the last keyframe's image and, in mono's initialization, with the reference's
+  // (frontend/odometry.h, realign_px).
   int Realign(const std::vector<cv::Mat>& reference_pyramid,
               const std::unordered_map<int64_t, Eigen::Vector2d>& reference_uv, double max_shift_px);
-  // The current image's KLT pyramid (empty before the first image).
+  // The current image's KLT pyramid (empty before the first image). Track() builds a new
+  // one for every image, so a copy kept by the caller stays that image's.
   const std::vector<cv::Mat>& pyramid() const { return previous_pyramid_; }
   // Removes the tracks with these ids (e.g. RANSAC outliers).
   void Remove(const std::vector<int64_t>& ids);

@@ -218,17 +218,17 @@ namespace bbc {
 namespace {
 
 // Realign: chaining KLT over many noisy frames drifts by a random walk; one step from the
-// reference image back to the true shift (mono's initialization, frontend/mono_init.cc).
+// reference image goes back to the true shift (the front end's realign_px).
 TEST(FeatureTrackerTest, RealignRemovesTheDriftOfChainedTracks) {
   const cv::Mat fine = FineTexture(5);
   TrackerOptions options;
   options.max_features = 80;
   options.fast_threshold = 20;
   FeatureTracker tracker(options);
-  std::mt19937 rng(3);
+  cv::RNG rng(3);
   const auto noisy = [&](double dx, double dy) {
     cv::Mat image = Sample(fine, dx, dy), noise(image.size(), CV_16S);
-    cv::randn(noise, 0, 20);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 20);
     image.convertTo(image, CV_16S);
     cv::Mat out;
     cv::Mat(image + noise).convertTo(out, CV_8U);

@@ -85,8 +85,10 @@ void Odometry::Impl::LocalBundleAdjust(size_t held) {
     obs.erase(std::remove_if(obs.begin(), obs.end(),
                              [&](const auto& o) {
                                const Eigen::Vector3d c = keyframe_poses.at(o.first) * p.position;
-                               return !(c.z() >= options.min_depth && c.z() <= options.max_depth) ||
-                                      (camera.Project(c) - o.second).norm() > 2 * options.ransac_px;
+                               // With one pose held the scale is free until RefineInitialization
+                               // rescales: no depth range then.
+                               const bool in_range = held < 2 || (c.z() >= options.min_depth && c.z() <= options.max_depth);
+                               return !(c.z() > 0) || !in_range || (camera.Project(c) - o.second).norm() > 2 * options.ransac_px;
                              }),
               obs.end());
     const bool current = !obs.empty() && obs.back().first == keyframes.back();

@@ -38,9 +38,10 @@
 // older keyframes that observe the points. Not in rgbd: a reprojection-only BA gives up the
 // sensor's metric scale (measured on the test clip of frontend/odometry_test.cc:
 // docs/design.md, "SLAM integration"). Observations that stay farther than 2 × ransac_px
-// from their point afterwards, or whose point left [min_depth, max_depth], are removed (a point left with one observation no longer
-// tracks). KeyframePose() gives a keyframe's refined pose: the FrameResult of a keyframe is
-// its pose after its own local BA, later ones move it.
+// from their point afterwards, or whose point left [min_depth, max_depth], are removed (a
+// point without the newest keyframe's observation no longer tracks). KeyframePose() gives a
+// keyframe's refined pose: the FrameResult of a keyframe is its pose after its own local BA,
+// later ones move it.
 //
 // Keyframes: the first frame, then a frame whose tracked map points fall below
 // keyframe_tracked_ratio of those of the last keyframe, or that moved keyframe_translation
@@ -116,8 +117,9 @@ struct FrontendOptions {
   // mono: the initialization's least median parallax (of the triangulated points, rotation
   // removed). With a small baseline the rotation and the translation are confused and the
   // map's depths do not match its translations (bas-relief); with the re-tracking above, 6°
-  // gave the trajectory's Sim(3) scale closest to the map points' depth scale on the
-  // measured sequences (docs/design.md, "SLAM integration").
+  // gave a smaller per-keyframe scale spread than 8° (the 200-frame test clip: 1.3 against
+  // 2.2 %) and depths that match the translations on the measured sequences (docs/design.md,
+  // "SLAM integration").
   double mono_init_parallax_deg = 6.0;
   // mono: the initial map's median depth (the scale of a monocular map is arbitrary; this
   // keeps the network's sparse input in the depth range it was trained on).

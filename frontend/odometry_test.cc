@@ -176,6 +176,16 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
   const cv::Mat no_depth;
   for (size_t i = 0; i < clip.gray.size(); ++i) {
     const FrameResult r = odometry.Process(clip.gray[i], no_depth, std::nullopt, i / 30.0);
+    if (r.initialized && estimate.empty()) {
+      // The initialization's bundle adjustment leaves the scale free; the map is then scaled
+      // so that its points' median depth in the reference is mono_scene_depth.
+      const Pose reference = odometry.KeyframePose(odometry.keyframes().front());
+      std::vector<double> depths;
+      for (const FrontendPoint& p : odometry.points()) depths.push_back((reference * p.position).z());
+      ASSERT_GT(depths.size(), 20u);
+      std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+      EXPECT_NEAR(depths[depths.size() / 2], options.mono_scene_depth, 1e-9);
+    }
     if (!r.initialized) {
       ++before;
       EXPECT_TRUE(estimate.empty()) << "frame " << i << ": no pose after tracking started";
@@ -448,6 +458,9 @@ TEST(FrontendOptionsTest, ValidateMessages) {
   o = FrontendOptions();
   o.local_ba_window = -1;
   EXPECT_EQ(o.Validate(), "local_ba_window = -1: must be >= 0");
+  o = FrontendOptions();
+  o.realign_px = -1;
+  EXPECT_EQ(o.Validate(), "realign_px = -1: must be >= 0 (0 = off)");
   o = FrontendOptions();
   o.mono_scene_depth = 0;
   EXPECT_EQ(ErrorOf([&] { Odometry odometry(o, PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),

@@ -79,7 +79,6 @@ double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
   return ratios[ratios.size() / 2];
 }
 
-// |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 // Stage::kBestFit: the weights minimizing Σ (Σᵢ wᵢ Bᵢ(p) − gt(p))² over the pixels with
 // ground truth (normal equations, a 1e-9 ridge for bases that coincide there), and their depth.
 cv::Mat BestFitDepth(const BasisDepth& b, const cv::Mat& gt, const cv::Mat& has_gt) {
@@ -98,6 +97,7 @@ cv::Mat BestFitDepth(const BasisDepth& b, const cv::Mat& gt, const cv::Mat& has_
   return b.Depth(AtA.ldlt().solve(Atb));
 }
 
+// |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
   for (int y = 0; y < gt.rows; y += 2) {
     for (int x = 0; x < gt.cols; x += 2) {
@@ -334,8 +334,9 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
     }
     const cv::Mat has_gt = gt > kMinValidDepth;
     const int valid = cv::countNonZero(has_gt);
+    // Not median-scaled in mono: a scaled depth is still a choice of weights, so the
+    // least-squares fit to the metric ground truth bounds the scaled stages too.
     depth[Stage::kBestFit] = BestFitDepth(b, gt, has_gt);
-    if (mono_) depth[Stage::kBestFit] *= MedianScale(depth[Stage::kBestFit], gt);
     if (valid > 0) {
       confident_shares_.push_back(cv::countNonZero(has_gt & mask) / double(valid));
       // How much of each view each stage covers (issue 26): the map points, the confident
@@ -400,12 +401,15 @@ std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::
   for (const Stage stage : kStages) {
     const DepthMetrics a = AverageMetrics(all_.at(stage)), c = AverageMetrics(confident_.at(stage));
     const bool sparse = stage == Stage::kSparse;
+    // The best fit minimizes the RMSE over all pixels only: it bounds no other column.
+    const bool bound = stage == Stage::kBestFit;
     Json j;
     j["all"] = MetricsToJson(a);
-    j["confident"] = MetricsToJson(c);
+    if (!bound) j["confident"] = MetricsToJson(c);
     (*metrics)["depth"][StageName(stage)] = j;
-    rows.push_back({StageName(stage), Fixed(a.rmse, 4), Fixed(a.mae, 4), Fixed(a.delta1, 3), sparse ? "–" : Fixed(c.rmse, 4),
-                    sparse ? "–" : Fixed(c.delta1, 3), sparse ? "–" : Fixed(a.rmse / linear, 3)});
+    rows.push_back({StageName(stage), Fixed(a.rmse, 4), bound ? "–" : Fixed(a.mae, 4), bound ? "–" : Fixed(a.delta1, 3),
+                    sparse || bound ? "–" : Fixed(c.rmse, 4), sparse || bound ? "–" : Fixed(c.delta1, 3),
+                    sparse ? "–" : Fixed(a.rmse / linear, 3)});
   }
   std::string table = Table::FromRows(rows).Markdown() + "\nConfident pixels: " + Fixed(100 * confident_share, 1) +
                       " % of the pixels with ground truth (C ≥ " + Fixed(min_conf, 2) + ").\n";

@@ -10,7 +10,8 @@
 //
 // Stages reported for every keyframe (Stage): "Sp" (the map points' own depths, at their
 // pixels), "nearest fill" / "linear fill" of the same points (the baselines of every table),
-// "network fit", "after LBA" (each keyframe's weights when LBA last touched it), "after GBA".
+// "network fit", "after LBA" (each keyframe's weights when LBA last touched it), "after GBA",
+// and their bound "best fit of the bases" (Stage::kBestFit).
 //
 // The dense back end is the plug-in class a host SLAM uses (mapping/dense_mapper.h): RunSlam is
 // our front end driving it, as a host would.
@@ -58,8 +59,9 @@ struct SlamOptions : DenseMapperOptions {
 
 // The stages every keyframe's depth is reported at (metrics.json's "depth" keys; StageName).
 // kBestFit is no stage of the method but its bound: the weights fitted by least squares to
-// every ground-truth pixel, the best depth any weights of these bases give (what LBA and GBA
-// could reach at most; it needs the ground truth, so only evaluation has it).
+// every ground-truth pixel, the lowest RMSE over all pixels any weights of these bases give
+// (what LBA and GBA could reach at most, also against the median-scaled mono stages; it
+// bounds only that RMSE, and it needs the ground truth, so only evaluation has it).
 enum class Stage { kSparse, kNearestFill, kLinearFill, kNetworkFit, kAfterLba, kAfterGba, kBestFit };
 inline constexpr Stage kStages[] = {Stage::kSparse,     Stage::kNearestFill, Stage::kLinearFill, Stage::kNetworkFit,
                                     Stage::kAfterLba,    Stage::kAfterGba,    Stage::kBestFit};

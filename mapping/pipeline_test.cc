@@ -225,13 +225,14 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_GT(m.at("dense_keyframes").get<int>(), 2);
   EXPECT_LT(StageRmse(m, "network fit"), 0.8 * StageRmse(m, "linear fill")) << s.table;
   EXPECT_LT(StageRmse(m, "after GBA"), 0.8 * StageRmse(m, "linear fill")) << s.table;
-  // The mesh is written and measured, but no F-score is asserted: the monocular map's depths
-  // and its translations disagree (metrics.json map_scale.depth_vs_trajectory, below), so
-  // the keyframes' depths do not meet in the TSDF (F-score 0.02 here; rgbd 0.6).
+  // The mesh is written and measured, but no F-score is asserted: on this short clip (3 dense
+  // keyframes) the monocular map's depths and its translations still disagree by 8 %
+  // (metrics.json map_scale.depth_vs_trajectory, below), and the keyframes' depths do not
+  // meet in the TSDF (F-score 0.01 here; rgbd 0.6).
   EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply"));
   EXPECT_TRUE(m.at("mesh").contains("fscore"));
   // The map's scale per keyframe (ground truth / map-point depth) and its spread are reported
-  // (the ~10 % inconsistency above; issue 26's target is a spread <= 3 %).
+  // (issue 26's target is a spread <= 3 %).
   const Json& scale = m.at("map_scale");
   EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
   EXPECT_GT(scale.at("median").get<double>(), 0.0);
@@ -239,10 +240,10 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_GE(scale.at("range").get<double>(), scale.at("spread").get<double>());
   std::printf("mono map scale: median %.3f, spread %.3f, range %.3f, depth vs trajectory %.3f\n", scale.at("median").get<double>(),
               scale.at("spread").get<double>(), scale.at("range").get<double>(), scale.at("depth_vs_trajectory").get<double>());
-  // Per keyframe the map's scale is consistent (issue 26's bound: 3 %; 0.3 % here); its
-  // depths against its translations are not (measured here 1.26: the map points' scale 1.09
-  // against the frames' Sim(3) scale 0.86), so that ratio is only checked to be reported
-  // and sane.
+  // Per keyframe the map's scale is consistent (issue 26's bound: 3 %; 0.03 % here); its
+  // depths against its translations less so on this clip (measured 2026-12-22: 0.92, the map
+  // points' scale 1.07 against the frames' Sim(3) scale 1.17; 1.00 on the 200-frame clip
+  // below), so that ratio is only checked to be reported and sane.
   EXPECT_LE(scale.at("spread").get<double>(), 0.03);
   EXPECT_GT(scale.at("depth_vs_trajectory").get<double>(), 0.5);
   EXPECT_LT(scale.at("depth_vs_trajectory").get<double>(), 2.0);

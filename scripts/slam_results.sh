@@ -10,7 +10,8 @@
 # monocular map's scale spread and its depth scale against its trajectory's. Runs that
 # finished are kept.
 # Usage: bash scripts/slam_results.sh [OUT=out/slam_results] [MODEL=out/demo/export/model.onnx]
-# (SLAM_ARGS="--set slam.optimizer.marginalize=false" adds options to every run.)
+# (SLAM_ARGS="--set slam.optimizer.marginalize=false" adds options to every run; one OUT per
+# SLAM_ARGS, since finished runs are kept.)
 # (≈ 3 min on 2 cores after `bbc demo`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -20,6 +21,13 @@ bbc="${BBC:-./build/tools/bbc} --quiet"
 slam="${BBC_SLAM:-./build/tools/bbc-slam} --quiet"
 [ -f "$model" ] || { echo "slam_results: $model: no such file (run bbc demo first, or pass MODEL)" >&2; exit 1; }
 mkdir -p "$out/runs"
+# Finished runs are kept, so a folder holds the runs of one set of SLAM_ARGS only.
+stamp="$out/runs/slam_args.txt"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" != "${SLAM_ARGS:-}" ]; then
+  echo "slam_results: $out holds runs made with SLAM_ARGS='$(cat "$stamp")'; use another OUT for '${SLAM_ARGS:-}'" >&2
+  exit 1
+fi
+printf '%s' "${SLAM_ARGS:-}" > "$stamp"
 [ -d "$out/training_world" ] || $bbc synth --config configs/demo.yaml --format tum --scenes 3 --frames 90 --seed 101 \
   --out "$out/training_world"
 [ -d "$out/unseen_world" ] || $bbc synth --world unseen --format tum --scenes 3 --frames 90 --seed 201 \
