@@ -134,7 +134,7 @@ TEST_F(OdometryTest, RgbdPosesMatchTheGroundTruth) {
               estimate.size(), se3.path_length, 1e3 * se3.rmse, 1e3 * se3.max, sim3.alignment.scale,
               odometry.keyframes().size(), odometry.points().size());
   EXPECT_GT(se3.path_length, 0.3);  // the camera really moved
-  EXPECT_LT(se3.rmse, 0.012);  // 8.2 mm with the re-tracking (realign_px), 12.4 mm without
+  EXPECT_LT(se3.rmse, 0.012);  // 6.7 mm with the re-tracking (realign_px), 12.4 mm without
   EXPECT_NEAR(sim3.alignment.scale, 1.0, 0.03);  // metric scale from the sensor depth
   EXPECT_EQ(odometry.lost_count(), 0);
   EXPECT_EQ(odometry.segments(), 1);
