@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <unordered_set>
+#include <utility>
 
 #include "frontend/odometry_state.h"
 #include "slam/point_factors.h"
@@ -98,12 +99,6 @@ void Odometry::Impl::LocalBundleAdjust(size_t held) {
   for (int64_t id : unlinked) point_of_track.erase(id);
 }
 
-}  // namespace bbc
-
-namespace bbc {
-
-using namespace frontend_internal;
-
 void Odometry::Impl::RefineInitialization() {
   if (keyframes.size() < 2) return;
   const int64_t reference = keyframes[keyframes.size() - 2], current = keyframes.back();
@@ -117,8 +112,7 @@ void Odometry::Impl::RefineInitialization() {
     if (z > 0) depths.push_back(z);
   }
   if (depths.empty()) return;
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  const double scale = options.mono_scene_depth / depths[depths.size() / 2];
+  const double scale = options.mono_scene_depth / Median(std::move(depths));
   if (!(scale > 0) || !std::isfinite(scale)) return;
   const Pose ref_to_world = T_ref.Inverse();
   for (FrontendPoint& p : points) {

@@ -116,10 +116,7 @@ bool Odometry::Impl::InitializeMono(int64_t index) {
   reference_uv.clear();
   reference_pyramid.clear();
   RefineInitialization();
-  keyframe_pose = keyframe_poses.at(index);
-  keyframe_frame = index;
-  keyframe_tracked = TrackedPoints();
-  RememberKeyframeImage();
+  BecomeLastKeyframe(index);
   return true;
 }
 

@@ -152,13 +152,13 @@ void Odometry::Impl::MakeKeyframe(int64_t index, const Pose& T_cam_world, const 
     }
   }
   LocalBundleAdjust();
+  BecomeLastKeyframe(index);
+}
+
+void Odometry::Impl::BecomeLastKeyframe(int64_t index) {
   keyframe_pose = keyframe_poses.at(index);
   keyframe_frame = index;
   keyframe_tracked = TrackedPoints();
-  RememberKeyframeImage();
-}
-
-void Odometry::Impl::RememberKeyframeImage() {
   keyframe_pyramid = tracker.pyramid();
   keyframe_uv.clear();
   for (const Track& t : tracker.tracks()) keyframe_uv[t.id] = t.uv;

@@ -103,7 +103,8 @@ struct Odometry::Impl {
   // The last keyframe's KLT pyramid and its tracks' pixels there (FeatureTracker::Realign).
   std::vector<cv::Mat> keyframe_pyramid;
   std::unordered_map<int64_t, Eigen::Vector2d> keyframe_uv;
-  void RememberKeyframeImage();
+  // Keyframe `index`, its map work done, becomes the last keyframe above.
+  void BecomeLastKeyframe(int64_t index);
 
   Impl(const FrontendOptions& o, const PinholeCamera& c) : options(o), mode(o.Mode()), camera(c), tracker(o.tracker) {}
 
