@@ -41,10 +41,10 @@ double AgreeingShare(const PinholeCamera& camera, const cv::Mat& depth, const cv
     for (int u = 0; u < depth.cols; u += 4) {
       const float z = depth.at<float>(v, u);
       if (!(z > 0)) continue;
-      const Eigen::Vector3d p = T_prev_cur * Eigen::Vector3d((u - camera.cx()) / camera.fx() * z, (v - camera.cy()) / camera.fy() * z, z);
+      const Eigen::Vector3d p = T_prev_cur * camera.Unproject(Eigen::Vector2d(u, v), z);
       if (!(p.z() > 0)) continue;
-      const int pu = static_cast<int>(std::lround(camera.fx() * p.x() / p.z() + camera.cx()));
-      const int pv = static_cast<int>(std::lround(camera.fy() * p.y() / p.z() + camera.cy()));
+      const Eigen::Vector2d uv = camera.Project(p);
+      const int pu = static_cast<int>(std::lround(uv.x())), pv = static_cast<int>(std::lround(uv.y()));
       if (pu < 0 || pv < 0 || pu >= previous.cols || pv >= previous.rows) continue;
       const float zp = previous.at<float>(pv, pu);
       if (!(zp > 0)) continue;
