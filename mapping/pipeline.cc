@@ -164,6 +164,9 @@ class SlamSession {
   void AddKeyframe(size_t index, const Frame& frame, const FrameResult& result);
   // The front end's map points and keyframe pose as the host's latest estimate.
   std::vector<HostMapPoint> HostPoints() const;
+  // Hands the mapper the front end's latest map points and the pose of every keyframe that is
+  // not final yet (its local BA moves them in mono after they were added).
+  void HandOverHostEstimate();
   // Stage metrics and per-keyframe outputs of a final keyframe.
   void OnFinal(const FinalKeyframe& kf);
   // After the sequence: the outputs (metrics, trajectory, mesh, report).
@@ -226,16 +229,23 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
   DenseMapper::Callbacks callbacks;
   // Before a keyframe is fitted: the front end's latest points and pose (its local BA refines
   // them in mono), as a host hands over its estimate.
-  callbacks.before_fit = [this](int64_t id) {
-    mapper_->SetMapPoints(HostPoints());
-    mapper_->SetPose(id, odometry_.KeyframePose(id));
-  };
+  callbacks.before_fit = [this](int64_t) { HandOverHostEstimate(); };
   callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
   DenseMapperOptions mapper_options = options;
   if (mono_) mapper_options.optimizer.point_prior_sigma = options.mono_point_prior_sigma;
   mapper_options.fit = run.fit;
   mapper_ = std::make_unique<DenseMapper>(mapper_options, camera_, run.network_size, run.predict, std::move(callbacks));
   strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
+}
+
+void SlamSession::HandOverHostEstimate() {
+  mapper_->SetMapPoints(HostPoints());
+  for (const auto& [id, truth] : truth_) {
+    const KeyframeState state = mapper_->State(id);
+    if (state == KeyframeState::kWaitingForNetwork || state == KeyframeState::kInWindow) {
+      mapper_->SetPose(id, odometry_.KeyframePose(id));
+    }
+  }
 }
 
 std::vector<HostMapPoint> SlamSession::HostPoints() const {
@@ -384,7 +394,7 @@ SlamSummary SlamSession::Run() {
   }
   // gt-pose: the poses are the ground truth, and GBA would only move them (it solves poses).
   const bool run_gba = options_.global_ba && mode_ != FrontendMode::kGtPose;
-  mapper_->SetMapPoints(HostPoints());
+  HandOverHostEstimate();
   const SolveSummary gba = mapper_->Finish(run_gba);
   if (run_gba && !gba.ok) LogWarning("GBA: " + gba.message + " (keeping the LBA estimate)");
   return WriteOutputs(gba, run_gba, total);

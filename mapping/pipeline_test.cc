@@ -285,6 +285,16 @@ TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {
   EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
   EXPECT_LE(scale.at("spread").get<double>(), 0.03);
   EXPECT_LT(m.at("ape").at("frames").at("rmse").get<double>(), 0.05 * m.at("ape").at("frames").at("path_length").get<double>());
+  // Without GBA every keyframe leaves the mapper at the front end's latest pose: the session
+  // hands over the poses its local BA moved after the keyframe's fit (HandOverHostEstimate;
+  // before, the mapper kept each keyframe's pose as it was at the fit: 1.14–1.39 × the front
+  // end's keyframe APE on the unseen world's mono sequences).
+  options.global_ba = false;
+  const SlamSummary no_gba = RunSlam(MakeRun(*sequence, TempDir("mono_long_no_gba") + "/out", dir), options);
+  const Json& a = no_gba.metrics.at("ape");
+  EXPECT_NEAR(a.at("keyframes_final").at("rmse").get<double>(), a.at("keyframes_front_end").at("rmse").get<double>(), 1e-9)
+      << "final " << a.at("keyframes_final") << ", front end " << a.at("keyframes_front_end");
+  EXPECT_GT(no_gba.metrics.at("marginalized").get<int>(), 0);
 }
 
 // A sequence of constant grey frames with depth: nothing to track.
