@@ -225,6 +225,36 @@ TEST_F(OdometryTest, MonoTrajectoryMatchesTheGroundTruthUpToScale) {
                               "front end: frame " + std::to_string(kf.back() + 1) + " is not a keyframe"));
 }
 
+// The local BA drops every observation whose point it moved out of [min_depth, max_depth]
+// (an ill-conditioned point once ran off to 170 m and made a keyframe's sparse depth PNG
+// unwritable). With max_depth 2.7 (just over mono_scene_depth, the initial points' median
+// depth) the adjustment pushes points past it: without the cull the deepest observation is
+// at 3.77 here, with it 2.70.
+TEST_F(OdometryTest, MonoLocalBaKeepsEveryObservationWithinTheDepthRange) {
+  const Clip& clip = *long_a_;
+  FrontendOptions options = Small("mono");
+  options.max_depth = 2.7;
+  Odometry odometry(options, clip.camera);
+  const cv::Mat no_depth;
+  for (size_t i = 0; i < clip.gray.size(); ++i) odometry.Process(clip.gray[i], no_depth, std::nullopt, i / 30.0);
+  ASSERT_GT(odometry.keyframes().size(), 3u);
+  size_t observations = 0;
+  double deepest = 0;
+  for (const FrontendPoint& p : odometry.points()) {
+    for (const auto& [frame, uv] : p.observations) {
+      const double z = (odometry.KeyframePose(frame) * p.position).z();
+      deepest = std::max(deepest, z);
+      ++observations;
+      EXPECT_GE(z, options.min_depth) << "point at " << p.position.transpose() << ", keyframe " << frame;
+      EXPECT_LE(z, options.max_depth) << "point at " << p.position.transpose() << ", keyframe " << frame;
+    }
+  }
+  std::printf("mono with max_depth %.1f: %zu keyframes, %zu points, %zu observations, deepest %.3f\n", options.max_depth,
+              odometry.keyframes().size(), odometry.points().size(), observations, deepest);
+  EXPECT_GT(observations, 100u);
+  EXPECT_GT(deepest, 0.8 * options.max_depth);  // the range binds
+}
+
 TEST_F(OdometryTest, GtPoseTriangulatesPointsOnTheSurface) {
   const Clip& clip = *room_a_;
   FrontendOptions options = Small("gt-pose");
