@@ -47,6 +47,7 @@ slam:
     scale_anchor_sigma: 0.0 # GBA scale anchor (0 = off)
     scale_anchor_keyframes: 2
     point_prior_sigma: 0.05 # GBA prior on each map point's front-end position, m
+    sensor_depth_sigma: 0.0015 # rgbd: GBA sensor depth factor per map-point view, sigma at 1 m (x depth^2, a Kinect's axial noise), m (0 = none)
     max_iterations: 10      # per solve
     num_threads: 1          # Ceres threads
     function_tolerance: 1.0e-6

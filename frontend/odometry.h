@@ -135,6 +135,13 @@ struct FrontendOptions {
   FrontendMode Mode() const;
 };
 
+// The sensor depth at `uv` (CV_32F metres) as the rgbd front end uses it for a map point:
+// that of the nearest pixel, 0 unless inside [min_depth, max_depth] and off depth edges
+// (depth_edge_ratio). `bilinear`: off an edge, interpolated at the sub-pixel position instead
+// (a grazing floor changes depth by centimetres a pixel): the SLAM session's depth of each
+// view of a map point for GBA's sensor depth factors (docs/design.md "SLAM integration").
+double UsableSensorDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const FrontendOptions& options, bool bilinear = false);
+
 struct FrontendPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   // (keyframe frame index, observed pixel), one per keyframe that observed the point.

@@ -132,9 +132,6 @@ struct Odometry::Impl {
   int DropOutlierTracks(const Pose& T_cam_world);
   // The keyframe rules of frontend/odometry.h.
   bool IsKeyframe(int64_t index, const Pose& T_cam_world, int tracked) const;
-  // Whether the sensor depth around (u, v) spans a depth edge (or has holes): corners sit on
-  // silhouettes, where the depth at the rounded pixel may belong to either surface.
-  bool OnDepthEdge(const cv::Mat& depth, int u, int v) const;
   // rgbd: a point from the sensor depth at every track without one (off depth edges).
   void CreateDepthPoints(int64_t index, const Pose& T_cam_world, const cv::Mat& depth);
   // gt-pose: two-view points for the tracks whose baseline to their first keyframe

@@ -11,10 +11,12 @@ namespace bbc {
 
 using namespace frontend_internal;
 
+namespace {
+
 // Whether the sensor depth around (u, v) spans a depth edge (or has holes): corners sit on
 // silhouettes, where the depth at the rounded pixel may belong to either surface.
-bool Odometry::Impl::OnDepthEdge(const cv::Mat& depth, int u, int v) const {
-  if (options.depth_edge_ratio <= 0) return false;
+bool OnDepthEdge(const cv::Mat& depth, int u, int v, double edge_ratio) {
+  if (edge_ratio <= 0) return false;
   float lo = std::numeric_limits<float>::infinity(), hi = 0;
   for (int dv = -1; dv <= 1; ++dv) {
     for (int du = -1; du <= 1; ++du) {
@@ -25,7 +27,25 @@ bool Odometry::Impl::OnDepthEdge(const cv::Mat& depth, int u, int v) const {
       hi = std::max(hi, d);
     }
   }
-  return hi > options.depth_edge_ratio * lo;
+  return hi > edge_ratio * lo;
+}
+
+}  // namespace
+
+double UsableSensorDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const FrontendOptions& options, bool bilinear) {
+  if (depth.empty() || depth.type() != CV_32F || depth.cols < 2 || depth.rows < 2) return 0;
+  const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return 0;
+  const double z = depth.at<float>(v, u);
+  if (!std::isfinite(z) || z < options.min_depth || z > options.max_depth) return 0;
+  if (OnDepthEdge(depth, u, v, options.depth_edge_ratio)) return 0;
+  if (!bilinear || !(options.depth_edge_ratio > 0)) return z;
+  // Off a depth edge the 3x3 pixels around (u, v) are one surface (and hole-free).
+  const int x0 = std::clamp(static_cast<int>(std::floor(uv.x())), 0, depth.cols - 2);
+  const int y0 = std::clamp(static_cast<int>(std::floor(uv.y())), 0, depth.rows - 2);
+  const double ax = std::clamp(uv.x() - x0, 0.0, 1.0), ay = std::clamp(uv.y() - y0, 0.0, 1.0);
+  return (1 - ay) * ((1 - ax) * depth.at<float>(y0, x0) + ax * depth.at<float>(y0, x0 + 1)) +
+         ay * ((1 - ax) * depth.at<float>(y0 + 1, x0) + ax * depth.at<float>(y0 + 1, x0 + 1));
 }
 
 // rgbd: a point from the sensor depth at every track without one (off depth edges).
@@ -33,11 +53,8 @@ void Odometry::Impl::CreateDepthPoints(int64_t index, const Pose& T_cam_world, c
   const Pose T_world_cam = T_cam_world.Inverse();
   for (const Track& t : tracker.tracks()) {
     if (point_of_track.count(t.id)) continue;
-    const int u = static_cast<int>(std::lround(t.uv.x())), v = static_cast<int>(std::lround(t.uv.y()));
-    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
-    const double z = depth.at<float>(v, u);
-    if (!std::isfinite(z) || z < options.min_depth || z > options.max_depth) continue;
-    if (OnDepthEdge(depth, u, v)) continue;
+    const double z = UsableSensorDepth(depth, t.uv, options);
+    if (z == 0) continue;
     FrontendPoint point;
     point.position = T_world_cam * camera.Unproject(t.uv, z);
     point.observations.emplace_back(index, t.uv);

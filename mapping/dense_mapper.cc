@@ -102,19 +102,25 @@ DenseMapper::Point& DenseMapper::PointAt(int64_t id, const Eigen::Vector3d& posi
   auto it = point_index_.find(id);
   if (it == point_index_.end()) {
     it = point_index_.emplace(id, static_cast<int>(points_.size())).first;
-    points_.push_back({id, position, {}});
+    points_.push_back({id, position, {}, {}});
   }
   Point& p = points_[static_cast<size_t>(it->second)];
   p.position = position;
   return p;
 }
 
-void DenseMapper::Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position) {
+void DenseMapper::Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position,
+                          double depth) {
   Point& p = PointAt(point_id, position);
   const auto seen = std::find_if(p.observations.begin(), p.observations.end(),
                                  [&](const auto& o) { return o.first == keyframe_id; });
-  if (seen == p.observations.end()) p.observations.emplace_back(keyframe_id, pixel);
-  else seen->second = pixel;
+  if (seen == p.observations.end()) {
+    p.observations.emplace_back(keyframe_id, pixel);
+    p.depths.push_back(depth);
+  } else {
+    seen->second = pixel;
+    p.depths[static_cast<size_t>(seen - p.observations.begin())] = depth;
+  }
 }
 
 bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
@@ -137,6 +143,9 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
     if (!o.pixel.allFinite() || !o.position.allFinite()) {
       BBC_THROW() << what << ": map point " << o.point_id << " has a non-finite pixel or position";
     }
+    if (!(o.depth >= 0 && std::isfinite(o.depth))) {
+      BBC_THROW() << what << ": map point " << o.point_id << ": sensor depth " << o.depth << " (must be >= 0; 0: none)";
+    }
   }
 
   auto r = std::make_unique<Record>();
@@ -150,7 +159,7 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
   // The sparse input: the depths of the map points this keyframe observes.
   r->sparse = cv::Mat::zeros(net_size_, CV_32F);
   for (const HostObservation& o : keyframe.observations) {
-    Observe(keyframe.id, o.point_id, o.pixel, o.position);
+    Observe(keyframe.id, o.point_id, o.pixel, o.position, o.depth);
     const double z = (keyframe.T_cam_world * o.position).z();
     const Eigen::Vector2d p = ToNetwork(o.pixel);
     const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
@@ -192,10 +201,19 @@ void DenseMapper::SetPose(int64_t id, const Pose& T_cam_world) {
 void DenseMapper::SetMapPoints(const std::vector<HostMapPoint>& points) {
   for (const HostMapPoint& p : points) {
     if (!p.position.allFinite()) BBC_THROW() << "SetMapPoints: map point " << p.id << " is not finite";
+    if (!p.depths.empty() && p.depths.size() != p.observations.size()) {
+      BBC_THROW() << "SetMapPoints: map point " << p.id << ": " << p.depths.size() << " sensor depths for "
+                  << p.observations.size() << " observations";
+    }
+    for (double d : p.depths) {
+      if (!(d >= 0 && std::isfinite(d))) BBC_THROW() << "SetMapPoints: map point " << p.id << ": sensor depth " << d << " (must be >= 0; 0: none)";
+    }
   }
   for (const HostMapPoint& p : points) {
     Point& q = PointAt(p.id, p.position);
-    if (!p.observations.empty()) q.observations = p.observations;
+    if (p.observations.empty()) continue;
+    q.observations = p.observations;
+    q.depths = p.depths.empty() ? std::vector<double>(p.observations.size(), 0.0) : p.depths;
   }
 }
 
@@ -207,6 +225,7 @@ std::vector<MapPoint> DenseMapper::OptimizerPoints() const {
     MapPoint m;
     m.position = p.position;
     for (const auto& [kf, uv] : p.observations) m.observations.emplace_back(kf, ToNetwork(uv));
+    if (std::any_of(p.depths.begin(), p.depths.end(), [](double d) { return d > 0; })) m.depths = p.depths;
     out.push_back(std::move(m));
   }
   return out;

@@ -58,10 +58,13 @@ struct DenseMapperOptions {
   // - relative factors to the 2 most overlapping keyframes only: LBA with marginalization
   //   costs less than with all pairs, with the same depth and trajectory on the measured
   //   sequences (timings: BENCHMARKS.md, "LBA with two neighbours").
+  // - sensor depth σ = 1.5 mm at 1 m (× depth²), a Kinect's axial noise, for the views an
+  //   RGB-D host gives a depth (HostObservation::depth, HostMapPoint::depths).
   DenseMapperOptions() {
     optimizer.relative_sigma = 0.3;
     optimizer.reprojection_sigma_px = 0.25;
     optimizer.max_neighbours = 2;
+    optimizer.sensor_depth_sigma = 0.0015;
   }
   // optimizer.min_confidence also masks every output depth and gates the single-frame fit
   // (the paper's confidence masking; one key for all of them).
@@ -92,6 +95,9 @@ struct HostObservation {
   int64_t point_id = 0;
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  // An RGB-D host's sensor depth at the pixel (metres; 0: none): GBA's sensor depth factor
+  // (optimizer.sensor_depth_sigma).
+  double depth = 0;
 };
 
 struct HostKeyframe {
@@ -109,6 +115,9 @@ struct HostMapPoint {
   int64_t id = 0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;
+  // With observations: an RGB-D host's sensor depth at each (metres, same order; 0: none;
+  // empty: none at all).
+  std::vector<double> depths;
 };
 
 // A keyframe whose estimate is final (it left the window with marginalization, or Finish),
@@ -179,7 +188,8 @@ class DenseMapper {
 
   // The host's estimate after its own optimization. SetPose: a keyframe not yet fitted gets it
   // when it is; one in the window for the next solve; a final one throws. SetMapPoints adds or
-  // updates the listed points (position and, when given, all their observations); others keep theirs.
+  // updates the listed points (position and, when given, all their observations with their
+  // sensor depths); others keep theirs.
   void SetPose(int64_t id, const Pose& T_cam_world);
   void SetMapPoints(const std::vector<HostMapPoint>& points);
 
@@ -223,7 +233,8 @@ class DenseMapper {
   Point& PointAt(int64_t id, const Eigen::Vector3d& position);
   DepthWeightOptimizer::HostBlocks HostBlocksOf(const PoseBlockOf& pose, const PointBlockOf& point) const;
   void Release(Record& r, KeyframeState state);
-  void Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position);
+  void Observe(int64_t keyframe_id, int64_t point_id, const Eigen::Vector2d& pixel, const Eigen::Vector3d& position,
+               double depth);
   std::vector<MapPoint> OptimizerPoints() const;
   void Fit(Record& r);
   void FinalizeLeft();
@@ -246,6 +257,7 @@ class DenseMapper {
     int64_t id = 0;
     Eigen::Vector3d position;
     std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;  // camera pixels
+    std::vector<double> depths;  // the sensor's depth at each observation (0: none)
   };
   std::vector<Point> points_;
   std::map<int64_t, int> point_index_;

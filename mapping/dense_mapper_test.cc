@@ -221,6 +221,94 @@ TEST(DenseMapper, GbaReducesAnInjectedPoseError) {
   EXPECT_LT(others, 0.5 * before);
 }
 
+// An RGB-D host: map points on the surface at a grid of each keyframe, re-observed at their
+// exact projections by later keyframes; the host's positions have 8 % depth noise along the
+// first ray, and each view carries the sensor's (exact) depth when `depths`.
+Host MakeRgbdHost(int keyframes, int step, bool depths, std::vector<Eigen::Vector3d>* truth) {
+  Host host;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise;
+  std::vector<int64_t> ids;
+  for (int k = 0; k < keyframes; ++k) {
+    const Frame f = Sequence().Get(static_cast<size_t>(k * step));
+    HostKeyframe kf;
+    kf.id = k * step;
+    kf.image = f.image;
+    kf.T_cam_world = *f.T_cam_world;
+    for (size_t i = 0; i < ids.size(); ++i) {
+      const Eigen::Vector3d c = kf.T_cam_world * (*truth)[i];
+      if (c.z() < 0.1) continue;
+      const Eigen::Vector2d uv = f.camera.Project(c);
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      if (u < 2 || v < 2 || u >= f.depth.cols - 2 || v >= f.depth.rows - 2 || std::abs(f.depth.at<float>(v, u) - c.z()) > 0.01 * c.z()) continue;
+      HostMapPoint& p = host.points.at(ids[i]);
+      kf.observations.push_back({ids[i], uv, p.position, depths ? c.z() : 0.0});
+      p.observations.emplace_back(kf.id, uv);
+    }
+    for (int v = 20; v < f.depth.rows; v += 40) {
+      for (int u = 20; u < f.depth.cols; u += 40) {
+        const double z = f.depth.at<float>(v, u);
+        if (!(z > 0.1)) continue;
+        const Eigen::Vector2d uv(u, v);
+        const Pose world = kf.T_cam_world.Inverse();
+        const int64_t id = static_cast<int64_t>(ids.size());
+        truth->push_back(world * (z * f.camera.Ray(uv)));
+        ids.push_back(id);
+        const Eigen::Vector3d X = world * (z * (1 + 0.08 * noise(rng)) * f.camera.Ray(uv));
+        host.points[id] = {id, X, {{kf.id, uv}}, {}};
+        kf.observations.push_back({id, uv, X, depths ? z : 0.0});
+      }
+    }
+    host.keyframes.push_back(std::move(kf));
+  }
+  return host;
+}
+
+// GBA's sensor depth factors (optimizer.sensor_depth_sigma, one per view with a depth): the
+// map points of an RGB-D host, given with 8 % depth noise, end near the surface when the views
+// carry the sensor's depth, and stay off by most of their noise when they do not (the
+// reprojections of a few keyframes' short baselines hardly fix a depth). 12 keyframes with a
+// window of 8: the marginalized keyframes' depth factors go into the marginal prior.
+TEST(DenseMapper, SensorDepthsOfTheViewsBringGbaPointsToTheSurface) {
+  const auto run = [](bool depths) {
+    std::vector<Eigen::Vector3d> truth;
+    const Host host = MakeRgbdHost(12, 2, depths, &truth);
+    DenseMapper mapper(Options(), Sequence().Get(0).camera, kNetSize, Network());
+    for (const HostKeyframe& kf : host.keyframes) {
+      EXPECT_TRUE(mapper.AddKeyframe(kf)) << kf.id;
+      mapper.Process();
+    }
+    mapper.Process(/*block=*/true);
+    EXPECT_EQ(mapper.stats().marginalized, 4);
+    const SolveSummary gba = mapper.Finish(/*global_ba=*/true);
+    EXPECT_TRUE(gba.ok) << gba.message;
+    // The points of the last window's keyframes (those GBA solves), against the surface.
+    const std::vector<MapPoint>& points = mapper.optimizer().map_points();
+    EXPECT_EQ(points.size(), truth.size());
+    double error = 0;
+    int n = 0;
+    for (size_t k = 0; k < std::min(points.size(), truth.size()); ++k) {
+      if (points[k].observations.size() < 2 || points[k].observations.front().first < host.keyframes[4].id) continue;
+      error += (points[k].position - truth[k]).norm();
+      ++n;
+    }
+    EXPECT_GT(n, 20);
+    return n ? error / n : 1e9;
+  };
+  const double without = run(false), with = run(true);
+  std::printf("GBA's map points off the surface: %.4f m without the views' sensor depths, %.4f m with them\n", without, with);
+  EXPECT_LT(with, 0.3 * without);
+  EXPECT_LT(with, 0.02);
+  // A sensor depth that is negative or not finite is refused, naming the point.
+  DenseMapper mapper(Options(), Sequence().Get(0).camera, kNetSize, Network());
+  std::vector<Eigen::Vector3d> truth;
+  HostKeyframe bad = MakeRgbdHost(1, 1, true, &truth).keyframes.front();
+  bad.observations.front().depth = -1;
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(bad); }, "sensor depth -1"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.SetMapPoints({{7, Eigen::Vector3d(0, 0, 1), {{0, Eigen::Vector2d(1, 1)}}, {0.5, 0.5}}}); },
+                              "2 sensor depths for 1 observations"));
+}
+
 TEST(DenseMapper, PosesTheHostUpdatesChangeTheFusedMesh) {
   const Host host = MakeHost(6, 3);
   const auto run = [&](bool move) {

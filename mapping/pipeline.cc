@@ -158,15 +158,21 @@ class SlamSession {
     double timestamp = 0;
     std::optional<Pose> T_gt;
     cv::Mat ground_truth;  // at the network's size; empty without depth
+    // rgbd: the sensor depth (camera size) while the keyframe may still be solved, for the
+    // sensor depth of each map point's view in it (GBA's sensor depth factors).
+    cv::Mat sensor_depth;
   };
   // Keyframe input: one frame through the front end, a new keyframe to the mapper.
   void TrackFrame(size_t index, Frame frame);
   void AddKeyframe(size_t index, const Frame& frame, const FrameResult& result);
   // The front end's map points and keyframe pose as the host's latest estimate.
   std::vector<HostMapPoint> HostPoints() const;
-  // Hands the mapper the front end's latest map points and the pose of every keyframe that is
-  // not final yet (its local BA moves them in mono after they were added).
+  // Hands the mapper the front end's latest map points (with the sensor depth of their views
+  // in rgbd) and the pose of every keyframe that is not final yet (its local BA moves them in
+  // mono after they were added).
   void HandOverHostEstimate();
+  // The sensor depth of map point view (keyframe id, pixel) in rgbd; 0 when none.
+  double ViewDepth(int64_t keyframe, const Eigen::Vector2d& uv) const;
   // Stage metrics and per-keyframe outputs of a final keyframe.
   void OnFinal(const FinalKeyframe& kf);
   // After the sequence: the outputs (metrics, trajectory, mesh, report).
@@ -239,13 +245,21 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
 }
 
 void SlamSession::HandOverHostEstimate() {
-  mapper_->SetMapPoints(HostPoints());
-  for (const auto& [id, truth] : truth_) {
+  for (auto& [id, truth] : truth_) {
     const KeyframeState state = mapper_->State(id);
     if (state == KeyframeState::kWaitingForNetwork || state == KeyframeState::kInWindow) {
       mapper_->SetPose(id, odometry_.KeyframePose(id));
+    } else {
+      truth.sensor_depth.release();  // never solved again (final or skipped)
     }
   }
+  mapper_->SetMapPoints(HostPoints());
+}
+
+double SlamSession::ViewDepth(int64_t keyframe, const Eigen::Vector2d& uv) const {
+  const auto it = truth_.find(keyframe);
+  if (it == truth_.end() || it->second.sensor_depth.empty()) return 0;
+  return UsableSensorDepth(it->second.sensor_depth, uv, options_.frontend, /*bilinear=*/true);
 }
 
 std::vector<HostMapPoint> SlamSession::HostPoints() const {
@@ -253,7 +267,11 @@ std::vector<HostMapPoint> SlamSession::HostPoints() const {
   out.reserve(odometry_.points().size());
   for (size_t k = 0; k < odometry_.points().size(); ++k) {
     const FrontendPoint& p = odometry_.points()[k];
-    out.push_back({static_cast<int64_t>(k), p.position, p.observations});
+    HostMapPoint h{static_cast<int64_t>(k), p.position, p.observations, {}};
+    if (mode_ == FrontendMode::kRgbd) {
+      for (const auto& [id, uv] : p.observations) h.depths.push_back(ViewDepth(id, uv));
+    }
+    out.push_back(std::move(h));
   }
   return out;
 }
@@ -265,6 +283,7 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
   truth.timestamp = frame.timestamp;
   truth.T_gt = frame.T_cam_world;
   if (!frame.depth.empty()) cv::resize(frame.depth, truth.ground_truth, net_size, 0, 0, cv::INTER_NEAREST);
+  if (mode_ == FrontendMode::kRgbd) truth.sensor_depth = frame.depth;
   HostKeyframe kf;
   kf.id = static_cast<int64_t>(index);
   kf.image = frame.image;
@@ -273,7 +292,7 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
   for (size_t k = 0; k < odometry_.points().size(); ++k) {
     const FrontendPoint& p = odometry_.points()[k];
     for (const auto& [id, uv] : p.observations) {
-      if (id == kf.id) kf.observations.push_back({static_cast<int64_t>(k), uv, p.position});
+      if (id == kf.id) kf.observations.push_back({static_cast<int64_t>(k), uv, p.position, ViewDepth(id, uv)});
     }
   }
   if (kf.observations.empty()) {

@@ -235,7 +235,8 @@ void CollectFixedPointFactors(const std::vector<StatePtr>& solved, const std::ve
 }
 
 // The sparse depth factors of the map points' observations in `solved` keyframes and, when
-// asked, their reprojection factors; with `only`, just those of that keyframe.
+// asked, their reprojection factors (and sensor depth factors where a view has a sensor
+// depth); with `only`, just those of that keyframe.
 template <class StatePtr>
 void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr only, std::vector<MapPoint>& points, bool reprojection,
                          const OptimizerOptions& options, std::vector<Factor>* out) {
@@ -245,7 +246,8 @@ void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr onl
     if (!only || s == only) by_id[s->keyframe.id] = s;
   }
   for (MapPoint& point : points) {
-    for (const auto& [id, pixel] : point.observations) {
+    for (size_t o = 0; o < point.observations.size(); ++o) {
+      const auto& [id, pixel] = point.observations[o];
       const auto it = by_id.find(id);
       if (it == by_id.end()) continue;
       StatePtr s = it->second;
@@ -264,6 +266,16 @@ void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr onl
         g.blocks = std::vector<double*>{s->pose, point.position.data()};
         g.feasible = PointInFront;
         out->push_back(std::move(g));
+        // With the sensor's depth at this view: an RGB-D observation (SensorDepthFactor).
+        const double depth = o < point.depths.size() ? point.depths[o] : 0.0;
+        if (depth > 0 && options.sensor_depth_sigma > 0) {
+          Factor h;
+          h.cost = std::make_unique<SensorDepthFactor>(depth, options.sensor_depth_sigma);
+          h.blocks = std::vector<double*>{s->pose, point.position.data()};
+          h.robust = true;
+          h.feasible = PointInFront;
+          out->push_back(std::move(h));
+        }
       }
     }
   }

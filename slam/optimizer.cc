@@ -58,6 +58,7 @@ void OptimizerOptions::Visit(OptionsVisitor& v) {
   v.Field("scale_anchor_sigma", scale_anchor_sigma);
   v.Field("scale_anchor_keyframes", scale_anchor_keyframes);
   v.Field("point_prior_sigma", point_prior_sigma);
+  v.Field("sensor_depth_sigma", sensor_depth_sigma);
   v.Field("max_iterations", max_iterations);
   v.Field("num_threads", num_threads);
   v.Field("function_tolerance", function_tolerance);
@@ -79,6 +80,9 @@ std::string OptimizerOptions::Validate() const {
   positive("huber_delta", huber_delta);
   if (s.tellp() == 0 && !(scale_anchor_sigma >= 0)) s << "scale_anchor_sigma = " << scale_anchor_sigma << ": must be >= 0";
   if (s.tellp() == 0 && !(point_prior_sigma >= 0)) s << "point_prior_sigma = " << point_prior_sigma << ": must be >= 0";
+  if (s.tellp() == 0 && !(sensor_depth_sigma >= 0 && std::isfinite(sensor_depth_sigma))) {
+    s << "sensor_depth_sigma = " << sensor_depth_sigma << ": must be >= 0";
+  }
   if (s.tellp() == 0 && !(max_cell_depth_ratio == 0 || max_cell_depth_ratio >= 1)) {
     s << "max_cell_depth_ratio = " << max_cell_depth_ratio << ": must be 0 or >= 1";
   }
@@ -190,7 +194,12 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
 }
 
 void DepthWeightOptimizer::SetMapPoints(std::vector<MapPoint> points) {
-  for (const MapPoint& p : points) BBC_CHECK(p.position.allFinite()) << "SetMapPoints: non-finite point";
+  for (const MapPoint& p : points) {
+    BBC_CHECK(p.position.allFinite()) << "SetMapPoints: non-finite point";
+    BBC_CHECK(p.depths.empty() || p.depths.size() == p.observations.size())
+        << "SetMapPoints: " << p.depths.size() << " sensor depths for " << p.observations.size() << " observations";
+    for (double d : p.depths) BBC_CHECK(d >= 0 && std::isfinite(d)) << "SetMapPoints: sensor depth " << d << ": must be >= 0";
+  }
   int needed = 0;
   for (const PriorBlockRef& ref : prior_refs_) needed = std::max(needed, ref.point + 1);
   BBC_CHECK(static_cast<int>(points.size()) >= needed)
@@ -435,7 +444,7 @@ SolveSummary DepthWeightOptimizer::Solve(Mode mode) {
       }
     }
     for (Factor& f : factors) {
-      if (f.cost->parameter_block_sizes().size() == 2) ++point_views[f.blocks[1]];  // reprojection
+      if (dynamic_cast<const ReprojectionFactor*>(f.cost.get())) ++point_views[f.blocks[1]];
       loss_used = loss_used || (f.robust && loss);
       ceres::CostFunction* cost = f.feasible ? new FeasibilityGuard(std::move(f.cost), f.feasible) : f.cost.release();
       problem.AddResidualBlock(cost, f.robust ? loss.get() : nullptr, f.blocks);

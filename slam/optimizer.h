@@ -104,6 +104,9 @@ struct MapPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   // (keyframe id, observed pixel); observations of unknown keyframes are ignored.
   std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;
+  // The RGB-D sensor's depth (metres) at each observation, in the same order (0: none; empty:
+  // none at all). GBA with points gives each a SensorDepthFactor (sensor_depth_sigma).
+  std::vector<double> depths;
 };
 
 struct OptimizerOptions {
@@ -150,6 +153,11 @@ struct OptimizerOptions {
   // ScaleAnchorFactor). A point's prior is a factor like any other: marginalized with the
   // point when the point leaves with the keyframes that observed it.
   double point_prior_sigma = 0.05;
+  // σ (metres) at 1 m of a map point's depth in a keyframe against the sensor depth at its
+  // observation (MapPoint::depths; σ grows with depth², a structured-light sensor's axial
+  // noise; 0: no such factor). In GBA with points and in the marginalization, beside the
+  // reprojection factor of the same view.
+  double sensor_depth_sigma = 0.0;
   // Iterations per solve (Ceres's, or the dense LBA solver's), and Ceres's thread count.
   int max_iterations = 10;
   int num_threads = 1;

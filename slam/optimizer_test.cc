@@ -728,6 +728,49 @@ TEST(ReprojectionFactor, JacobiansMatchNumericAndBehindIsZero) {
   EXPECT_EQ(J_pose.norm() + J_point.norm(), 0.0);
 }
 
+// ---- SensorDepthFactor ----
+
+TEST(SensorDepthFactor, ResidualScalesWithDepthSquaredAndJacobiansMatchNumeric) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose T(Eigen::Quaterniond(Eigen::AngleAxisd(uniform(rng), Eigen::Vector3d(uniform(rng), 1, uniform(rng)).normalized())),
+                 Eigen::Vector3d(uniform(rng), uniform(rng), uniform(rng)));
+    Eigen::Matrix<double, kPoseSize, 1> pose;
+    PoseToBlock(T, pose.data());
+    if (trial % 2) pose.tail<4>() *= 0.9;  // off the unit sphere too
+    const double z = 2.0 + uniform(rng);
+    Eigen::Vector3d point = T.Inverse() * Eigen::Vector3d(uniform(rng), uniform(rng), z);
+    const double measured = z + 0.01 * uniform(rng);
+    const SensorDepthFactor factor(measured, 0.002);
+    EXPECT_NEAR(factor.sigma(), 0.002 * measured * measured, 1e-15);
+    if (trial % 2 == 0) {
+      double r = 0;
+      const double* params[] = {pose.data(), point.data()};
+      ASSERT_TRUE(factor.Evaluate(params, &r, nullptr));
+      EXPECT_NEAR(r, (z - measured) / factor.sigma(), 1e-9);
+    }
+    testing_support::ExpectJacobiansMatchNumeric(factor, {pose, point}, {}, "sensor depth trial " + std::to_string(trial), 1e-5);
+  }
+  // Behind the camera: zero residual and Jacobians.
+  Eigen::Matrix<double, kPoseSize, 1> pose;
+  PoseToBlock(Pose::Identity(), pose.data());
+  const Eigen::Vector3d point(0.2, 0.1, -1.0);
+  const SensorDepthFactor factor(2.0, 0.0015);
+  double r = 1;
+  Eigen::Matrix<double, 1, kPoseSize> J_pose;
+  Eigen::Matrix<double, 1, 3> J_point;
+  const double* params[] = {pose.data(), point.data()};
+  double* jacobians[] = {J_pose.data(), J_point.data()};
+  ASSERT_TRUE(factor.Evaluate(params, &r, jacobians));
+  EXPECT_EQ(r, 0.0);
+  EXPECT_EQ(J_pose.norm() + J_point.norm(), 0.0);
+  EXPECT_TRUE(ThrowsErrorWith([] { SensorDepthFactor(0.0, 0.0015); }, "SensorDepthFactor: depth = 0"));
+  OptimizerOptions bad;
+  bad.sensor_depth_sigma = -1;
+  EXPECT_NE(bad.Validate().find("sensor_depth_sigma = -1: must be >= 0"), std::string::npos) << bad.Validate();
+}
+
 // ---- ScaleAnchorFactor, PointPriorFactor ----
 
 TEST(ScaleAnchorFactor, JacobiansMatchNumeric) {

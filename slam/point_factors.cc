@@ -4,6 +4,7 @@
 #include "slam/point_factors.h"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include "common/check.h"
@@ -39,6 +40,34 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
   const Eigen::Matrix<double, 2, 3> d_res_d_cam = camera_.ProjectionJacobian(point_in_cam) / sigma_px_;
   if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>>{jacobians[0]} = d_res_d_cam * d_cam_d_pose;
   if (jacobians[1]) Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{jacobians[1]} = d_res_d_cam * d_cam_d_point;
+  return true;
+}
+
+// ---- SensorDepthFactor ----
+
+SensorDepthFactor::SensorDepthFactor(double depth, double sigma_at_1m) : depth_(depth), sigma_(sigma_at_1m * depth * depth) {
+  BBC_CHECK(depth > 0 && std::isfinite(depth)) << "SensorDepthFactor: depth = " << depth << ": must be > 0";
+  BBC_CHECK(sigma_at_1m > 0 && std::isfinite(sigma_at_1m)) << "SensorDepthFactor: sigma = " << sigma_at_1m << ": must be > 0";
+  set_num_residuals(1);
+  *mutable_parameter_block_sizes() = {kPoseSize, 3};
+}
+
+bool SensorDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  Eigen::Matrix<double, 3, kPoseSize> d_cam_d_pose;
+  Eigen::Matrix3d d_cam_d_point;
+  const Eigen::Vector3d point_in_cam =
+      TransformToCamera(parameters[0], Eigen::Map<const Eigen::Vector3d>(parameters[1]), jacobians ? &d_cam_d_pose : nullptr,
+                        jacobians ? &d_cam_d_point : nullptr);
+  if (!point_in_cam.allFinite() || !(point_in_cam.z() >= kMinPointDepth)) {
+    residuals[0] = 0;
+    if (jacobians && jacobians[0]) std::fill(jacobians[0], jacobians[0] + kPoseSize, 0.0);
+    if (jacobians && jacobians[1]) std::fill(jacobians[1], jacobians[1] + 3, 0.0);
+    return true;
+  }
+  residuals[0] = (point_in_cam.z() - depth_) / sigma_;
+  if (!jacobians) return true;
+  if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 1, kPoseSize>>{jacobians[0]} = d_cam_d_pose.row(2) / sigma_;
+  if (jacobians[1]) Eigen::Map<Eigen::Matrix<double, 1, 3>>{jacobians[1]} = d_cam_d_point.row(2) / sigma_;
   return true;
 }
 

@@ -34,6 +34,23 @@ class ReprojectionFactor : public ceres::CostFunction {
   double sigma_px_;
 };
 
+// Sensor depth factor r = (z − d) / σ(d), σ(d) = sigma_at_1m · d²: the depth z of a map point
+// in a keyframe's camera against the depth d an RGB-D sensor measured at its observation (the
+// axial noise of a structured-light sensor grows with d², docs/design.md "SLAM side"). With
+// the reprojection factor of the same view it is an RGB-D observation, as a stereo one is
+// (u, v, u_right); in rgbd it keeps GBA's points and poses on the sensor's metric depth.
+// Blocks: T_cam_world [7], point_in_world [3]. A point closer than kMinPointDepth (or behind
+// the camera) gives residual 0 and zero Jacobians.
+class SensorDepthFactor : public ceres::CostFunction {
+ public:
+  SensorDepthFactor(double depth, double sigma_at_1m);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  double sigma() const { return sigma_; }
+
+ private:
+  double depth_, sigma_;
+};
+
 // Scale anchor r_k = (|c_k − c_0| − d_k) / sigma, k = 1 … K−1, over the camera centres
 // c = −Rᵀt of K ≥ 2 pose blocks [7] (block 0 the reference). GBA's cost is otherwise invariant
 // to scaling translations, points and weights together, and the relative factors of
