@@ -34,7 +34,7 @@ slam:
     window: 8               # keyframes in the LBA window
     relative_sigma: 0.3     # relative depth residual sigma, m (0.05 outweighs the map points: docs/design.md)
     sparse_sigma: 0.05      # sparse depth residual sigma, m
-    reprojection_sigma_px: 0.25 # GBA reprojection sigma, px (1.0: GBA's poses follow the network's depth errors; docs/design.md)
+    reprojection_sigma_px: 0.15 # GBA reprojection sigma, network px (about the re-tracked tracks' error; 1.0: GBA's poses follow the network's depth errors; docs/design.md)
     prior_information: 1.0  # prior on every solved weight block
     robust_loss: huber      # huber, cauchy or none
     huber_delta: 2.0        # robust loss scale, in sigmas

@@ -51,10 +51,11 @@ struct DenseMapperOptions {
   // integration", where each is measured):
   // - relative factors with σ = 0.3 m: with the optimizer's 0.05 m they outweigh the map
   //   points and the weights drift;
-  // - reprojection σ = 0.25 px in GBA: about the KLT tracks' error on the 320×240 sequences;
-  //   with 1 px the thousands of relative rows outweigh the few hundred reprojections and
-  //   GBA's poses follow the network's depth errors (keyframe APE after GBA above the front
-  //   end's in rgbd);
+  // - reprojection σ = 0.15 px (network pixels) in GBA: the front end's tracks, re-tracked
+  //   from the last keyframe, are that accurate; with 1 px the thousands of relative rows
+  //   outweigh the few hundred reprojections and GBA's poses follow the network's depth
+  //   errors, and 0.25 px (before the re-tracking) left mono's GBA worse than its front end
+  //   on 7 of 12 sequences;
   // - relative factors to the 2 most overlapping keyframes only: LBA with marginalization
   //   costs less than with all pairs, with the same depth and trajectory on the measured
   //   sequences (timings: BENCHMARKS.md, "LBA with two neighbours").
@@ -62,7 +63,7 @@ struct DenseMapperOptions {
   //   RGB-D host gives a depth (HostObservation::depth, HostMapPoint::depths).
   DenseMapperOptions() {
     optimizer.relative_sigma = 0.3;
-    optimizer.reprojection_sigma_px = 0.25;
+    optimizer.reprojection_sigma_px = 0.15;
     optimizer.max_neighbours = 2;
     optimizer.sensor_depth_sigma = 0.0015;
   }
