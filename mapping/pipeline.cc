@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
+#include <unordered_map>
 
 #include "common/check.h"
 #include "common/depth_fill.h"
@@ -158,9 +159,10 @@ class SlamSession {
     double timestamp = 0;
     std::optional<Pose> T_gt;
     cv::Mat ground_truth;  // at the network's size; empty without depth
-    // rgbd: the sensor depth (camera size) while the keyframe may still be solved, for the
-    // sensor depth of each map point's view in it (GBA's sensor depth factors).
-    cv::Mat sensor_depth;
+    // rgbd: the sensor depth at each map point's view in this keyframe (by the point's index;
+    // the views of a keyframe are all made with it), while the keyframe may still be solved
+    // (GBA's sensor depth factors).
+    std::unordered_map<int64_t, double> view_depths;
   };
   // Keyframe input: one frame through the front end, a new keyframe to the mapper.
   void TrackFrame(size_t index, Frame frame);
@@ -171,8 +173,8 @@ class SlamSession {
   // in rgbd) and the pose of every keyframe that is not final yet (its local BA moves them in
   // mono after they were added).
   void HandOverHostEstimate();
-  // The sensor depth of map point view (keyframe id, pixel) in rgbd; 0 when none.
-  double ViewDepth(int64_t keyframe, const Eigen::Vector2d& uv) const;
+  // The sensor depth of map point `point`'s view in `keyframe` in rgbd; 0 when none.
+  double ViewDepth(int64_t keyframe, int64_t point) const;
   // Stage metrics and per-keyframe outputs of a final keyframe.
   void OnFinal(const FinalKeyframe& kf);
   // After the sequence: the outputs (metrics, trajectory, mesh, report).
@@ -250,16 +252,17 @@ void SlamSession::HandOverHostEstimate() {
     if (state == KeyframeState::kWaitingForNetwork || state == KeyframeState::kInWindow) {
       mapper_->SetPose(id, odometry_.KeyframePose(id));
     } else {
-      truth.sensor_depth.release();  // never solved again (final or skipped)
+      truth.view_depths.clear();  // never solved again (final or skipped)
     }
   }
   mapper_->SetMapPoints(HostPoints());
 }
 
-double SlamSession::ViewDepth(int64_t keyframe, const Eigen::Vector2d& uv) const {
+double SlamSession::ViewDepth(int64_t keyframe, int64_t point) const {
   const auto it = truth_.find(keyframe);
-  if (it == truth_.end() || it->second.sensor_depth.empty()) return 0;
-  return UsableSensorDepth(it->second.sensor_depth, uv, options_.frontend, /*bilinear=*/true);
+  if (it == truth_.end()) return 0;
+  const auto depth = it->second.view_depths.find(point);
+  return depth == it->second.view_depths.end() ? 0 : depth->second;
 }
 
 std::vector<HostMapPoint> SlamSession::HostPoints() const {
@@ -269,7 +272,7 @@ std::vector<HostMapPoint> SlamSession::HostPoints() const {
     const FrontendPoint& p = odometry_.points()[k];
     HostMapPoint h{static_cast<int64_t>(k), p.position, p.observations, {}};
     if (mode_ == FrontendMode::kRgbd) {
-      for (const auto& [id, uv] : p.observations) h.depths.push_back(ViewDepth(id, uv));
+      for (const auto& [id, uv] : p.observations) h.depths.push_back(ViewDepth(id, static_cast<int64_t>(k)));
     }
     out.push_back(std::move(h));
   }
@@ -283,7 +286,6 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
   truth.timestamp = frame.timestamp;
   truth.T_gt = frame.T_cam_world;
   if (!frame.depth.empty()) cv::resize(frame.depth, truth.ground_truth, net_size, 0, 0, cv::INTER_NEAREST);
-  if (mode_ == FrontendMode::kRgbd) truth.sensor_depth = frame.depth;
   HostKeyframe kf;
   kf.id = static_cast<int64_t>(index);
   kf.image = frame.image;
@@ -292,7 +294,10 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
   for (size_t k = 0; k < odometry_.points().size(); ++k) {
     const FrontendPoint& p = odometry_.points()[k];
     for (const auto& [id, uv] : p.observations) {
-      if (id == kf.id) kf.observations.push_back({static_cast<int64_t>(k), uv, p.position, ViewDepth(id, uv)});
+      if (id != kf.id) continue;
+      const double depth = mode_ == FrontendMode::kRgbd ? UsableSensorDepth(frame.depth, uv, options_.frontend, /*bilinear=*/true) : 0;
+      if (depth > 0) truth.view_depths[static_cast<int64_t>(k)] = depth;
+      kf.observations.push_back({static_cast<int64_t>(k), uv, p.position, depth});
     }
   }
   if (kf.observations.empty()) {
