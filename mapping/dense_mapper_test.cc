@@ -71,16 +71,22 @@ struct Host {
   std::map<int64_t, HostMapPoint> points;
 };
 
+// Frame `f` as the host's keyframe `id`: its image and ground-truth pose, no views yet.
+HostKeyframe Unobserved(const Frame& f, int64_t id) {
+  HostKeyframe kf;
+  kf.id = id;
+  kf.image = f.image;
+  kf.T_cam_world = *f.T_cam_world;
+  return kf;
+}
+
 Host MakeHost(int keyframes, int step) {
   Host host;
   std::mt19937 rng(7);
   std::normal_distribution<double> noise;
   for (int k = 0; k < keyframes; ++k) {
     const Frame f = Sequence().Get(static_cast<size_t>(k * step));
-    HostKeyframe kf;
-    kf.id = k * step;
-    kf.image = f.image;
-    kf.T_cam_world = *f.T_cam_world;
+    HostKeyframe kf = Unobserved(f, k * step);
     for (auto& [id, p] : host.points) {  // older points seen again
       const Eigen::Vector3d c = kf.T_cam_world * p.position;
       if (c.z() < 0.1) continue;
@@ -231,10 +237,7 @@ Host MakeRgbdHost(int keyframes, int step, bool depths, std::vector<Eigen::Vecto
   std::vector<int64_t> ids;
   for (int k = 0; k < keyframes; ++k) {
     const Frame f = Sequence().Get(static_cast<size_t>(k * step));
-    HostKeyframe kf;
-    kf.id = k * step;
-    kf.image = f.image;
-    kf.T_cam_world = *f.T_cam_world;
+    HostKeyframe kf = Unobserved(f, k * step);
     for (size_t i = 0; i < ids.size(); ++i) {
       const Eigen::Vector3d c = kf.T_cam_world * (*truth)[i];
       if (c.z() < 0.1) continue;
