@@ -55,7 +55,7 @@ struct DenseMapperOptions {
   //   from the last keyframe, are that accurate; with 1 px the thousands of relative rows
   //   outweigh the few hundred reprojections and GBA's poses follow the network's depth
   //   errors, and 0.25 px (before the re-tracking) left mono's GBA worse than its front end
-  //   on 7 of 12 sequences;
+  //   on 7 of 12 sequences (with 0.15 px and the robust loss on the reprojections: 2 of 12);
   // - relative factors to the 2 most overlapping keyframes only: LBA with marginalization
   //   costs less than with all pairs, with the same depth and trajectory on the measured
   //   sequences (timings: BENCHMARKS.md, "LBA with two neighbours").

@@ -265,6 +265,9 @@ void CollectPointFactors(const std::vector<StatePtr>& solved, const StatePtr onl
         g.cost = std::make_unique<ReprojectionFactor>(s->keyframe.camera, pixel, options.reprojection_sigma_px);
         g.blocks = std::vector<double*>{s->pose, point.position.data()};
         g.feasible = PointInFront;
+        // Robust like the depth factors: a track that slid off its corner by a pixel is 7σ at
+        // σ = 0.15 px, and the quadratic pulled GBA's poses (docs/design.md "SLAM integration").
+        g.robust = true;
         out->push_back(std::move(g));
         // With the sensor's depth at this view: an RGB-D observation (SensorDepthFactor).
         const double depth = o < point.depths.size() ? point.depths[o] : 0.0;
