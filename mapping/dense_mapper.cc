@@ -40,6 +40,18 @@ cv::Mat ConfidentDepth(const cv::Mat& depth, const cv::Mat& confident) {
   return out;
 }
 
+namespace {
+
+// Throws, naming `what` (the keyframe or call) and the map point, unless `depth` is a sensor
+// depth a host may hand over: finite and >= 0 (0: none).
+void CheckSensorDepth(const std::string& what, int64_t point_id, double depth) {
+  if (!(depth >= 0 && std::isfinite(depth))) {
+    BBC_THROW() << what << ": map point " << point_id << ": sensor depth " << depth << " (must be >= 0; 0: none)";
+  }
+}
+
+}  // namespace
+
 struct DenseMapper::Record {
   int64_t id = 0;
   KeyframeState state = KeyframeState::kUnknown;
@@ -143,9 +155,7 @@ bool DenseMapper::AddKeyframe(const HostKeyframe& keyframe) {
     if (!o.pixel.allFinite() || !o.position.allFinite()) {
       BBC_THROW() << what << ": map point " << o.point_id << " has a non-finite pixel or position";
     }
-    if (!(o.depth >= 0 && std::isfinite(o.depth))) {
-      BBC_THROW() << what << ": map point " << o.point_id << ": sensor depth " << o.depth << " (must be >= 0; 0: none)";
-    }
+    CheckSensorDepth(what, o.point_id, o.depth);
   }
 
   auto r = std::make_unique<Record>();
@@ -205,9 +215,7 @@ void DenseMapper::SetMapPoints(const std::vector<HostMapPoint>& points) {
       BBC_THROW() << "SetMapPoints: map point " << p.id << ": " << p.depths.size() << " sensor depths for "
                   << p.observations.size() << " observations";
     }
-    for (double d : p.depths) {
-      if (!(d >= 0 && std::isfinite(d))) BBC_THROW() << "SetMapPoints: map point " << p.id << ": sensor depth " << d << " (must be >= 0; 0: none)";
-    }
+    for (double d : p.depths) CheckSensorDepth("SetMapPoints", p.id, d);
   }
   for (const HostMapPoint& p : points) {
     Point& q = PointAt(p.id, p.position);

@@ -310,6 +310,8 @@ TEST(DenseMapper, SensorDepthsOfTheViewsBringGbaPointsToTheSurface) {
   EXPECT_TRUE(ThrowsErrorWith([&] { mapper.AddKeyframe(bad); }, "sensor depth -1"));
   EXPECT_TRUE(ThrowsErrorWith([&] { mapper.SetMapPoints({{7, Eigen::Vector3d(0, 0, 1), {{0, Eigen::Vector2d(1, 1)}}, {0.5, 0.5}}}); },
                               "2 sensor depths for 1 observations"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { mapper.SetMapPoints({{7, Eigen::Vector3d(0, 0, 1), {{0, Eigen::Vector2d(1, 1)}}, {-1.0}}}); },
+                              "SetMapPoints: map point 7: sensor depth -1 (must be >= 0; 0: none)"));
 }
 
 TEST(DenseMapper, PosesTheHostUpdatesChangeTheFusedMesh) {
