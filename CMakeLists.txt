@@ -78,6 +78,7 @@ if(BBC_BUILD_TESTS)
 endif()
 
 add_subdirectory(common)
+add_subdirectory(imageio)
 add_subdirectory(synth)
 add_subdirectory(unseen)
 add_subdirectory(data)
@@ -88,8 +89,10 @@ add_subdirectory(export)
 add_subdirectory(runtime)
 add_subdirectory(slam)
 add_subdirectory(frontend)
+add_subdirectory(fusion)
 add_subdirectory(mesh)
-add_subdirectory(mapping)
+add_subdirectory(plugin)
+add_subdirectory(slam_app)
 add_subdirectory(bench)
 add_subdirectory(tools)
 
@@ -115,3 +118,5 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/BBCNetConfig.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/BBCNet)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/common/version.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bbcnet/common)
+# The shipped configs (configs/slam.yaml holds the plug-in's defaults: docs/design.md, "The plug-in").
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bbcnet/configs FILES_MATCHING PATTERN "*.yaml")

@@ -125,7 +125,7 @@ struct OptimizerBenchmarkOptions {
 // for the rest. Target: marginalized ≥ 3× faster than batch at N = 200.
 Json RunOptimizerBenchmark(const OptimizerBenchmarkOptions& options);
 
-// `bbc bench slam`: the whole SLAM pipeline (mapping/pipeline.h) on a synthetic sequence.
+// `bbc bench slam`: the whole SLAM pipeline (slam_app/pipeline.h) on a synthetic sequence.
 
 struct SlamBenchmarkOptions {
   // Frames of the long sequence (tiny model) and of the paper model's run.

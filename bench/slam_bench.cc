@@ -13,14 +13,14 @@
 #include "common/json_io.h"
 #include "common/process.h"
 #include <opencv2/core/utility.hpp>
-#include "common/timer.h"
 #include "bench/reference.h"
+#include "common/timer.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
 #include "export/export_model.h"
-#include "mapping/pipeline.h"
-#include "mapping/slam_setup.h"
 #include "net/bbcnet.h"
+#include "slam_app/pipeline.h"
+#include "slam_app/slam_setup.h"
 #include "train/project_config.h"
 
 namespace bbc {
@@ -65,7 +65,8 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     const SlamSummary summary = RunSlam(run, options);
     Json row;
     row["frames"] = frames;
-    row["network_input"] = std::to_string(run.network_size.width) + "x" + std::to_string(run.network_size.height);
+    const cv::Size input = run.model->InputSize(size);
+    row["network_input"] = std::to_string(input.width) + "x" + std::to_string(input.height);
     row["frames_per_second"] = summary.metrics.at("frames_per_second");
     row["reference_ms"] = reference_ms;
     // Frames processed in the time of one reference workload: comparable across machines.
@@ -80,7 +81,7 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     // Dense keyframes per second of the whole run, and how often the tracker waited for a full queue.
     row["keyframes_per_second"] = summary.metrics.at("dense_keyframes").get<double>() / total;
     row["inference_queue_full"] = summary.metrics.at("inference_queue_full");
-    row["engine"] = run.model_name;
+    row["engine"] = run.model->spec().name;
     row["peak_rss_mib"] = PeakRssMiB();
     row["rss_mib"] = summary.metrics.at("rss_mib");
     result[name] = row;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -348,6 +349,22 @@ void LoadOptionsSubsetFromText(const std::string& text, const std::string& sourc
     if (known.sections.count(key) || known.fields.count(key)) subset[key] = item.second;
   }
   LoadParsed(subset, {}, source, {}, visit);
+}
+
+std::optional<std::string> ConfigScalar(const std::string& text, const std::string& source, const std::string& key) {
+  YAML::Node node = ParseText(text, source);
+  size_t begin = 0;
+  for (;;) {
+    const size_t dot = key.find('.', begin);
+    const std::string part = key.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
+    if (!node.IsMap()) return std::nullopt;
+    node = node[part];
+    if (!node.IsDefined() || node.IsNull()) return std::nullopt;
+    if (dot == std::string::npos) break;
+    begin = dot + 1;
+  }
+  if (!node.IsScalar()) BBC_THROW() << source << ": " << key << " is not a single value";
+  return node.Scalar();
 }
 
 std::string OptionsToYaml(const VisitFn& visit) {

@@ -8,6 +8,7 @@
 // ("train.learning_rate=1e-4") are applied after the file.
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,11 @@ void LoadOptionsFromText(const std::string& text, const std::string& source,
 // model carries, read by the LibTorch-free SLAM side). Keys inside a known section still
 // must be known.
 void LoadOptionsSubsetFromText(const std::string& text, const std::string& source, const VisitFn& visit);
+// The value at a dotted `key` ("augment.resize_height") of YAML text, std::nullopt when the
+// text has no such key; throws bbc::Error naming `source` on a syntax error or when the key
+// holds a map or list. For one setting of a stored config whose struct a library does not
+// have (the runtime reads the training scale from an exported model's config).
+std::optional<std::string> ConfigScalar(const std::string& text, const std::string& source, const std::string& key);
 // The struct as YAML (what a config file for it holds) and as JSON.
 std::string OptionsToYaml(const VisitFn& visit);
 Json OptionsToJson(const VisitFn& visit);

@@ -1,4 +1,4 @@
-# The SLAM integration demo (bbc slam; mapping/pipeline.h, docs/design.md "SLAM integration").
+# The SLAM integration demo (bbc slam; slam_app/pipeline.h, docs/design.md "SLAM integration").
 # Every key is listed with its meaning; override any with --set slam.section.key=value.
 slam:
   # The bundled front end (frontend/odometry.h).

@@ -4,7 +4,7 @@ bbc_add_library(NAME bbc_data
   HDRS augment.h dataset.h euroc.h formats.h frame.h native.h nyu.h sample.h scannet.h sparse.h fast_cache.h inspect.h
        synth_dataset.h synth_stream.h tum.h
   # The synthetic world: for the writers (data/synth_dataset.h); no reader header includes it.
-  DEPS bbc_synth bbc_common opencv_core
+  DEPS bbc_synth bbc_imageio bbc_common opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_features2d
                ${HDF5_C_LIBRARIES} ZLIB::ZLIB PkgConfig::MATIO yaml-cpp)
 target_include_directories(bbc_data PRIVATE ${HDF5_C_INCLUDE_DIRS})

@@ -72,10 +72,7 @@ double BaseScale(const AugmentOptions& options, int height) {
 
 }  // namespace
 
-cv::Size BaseResizeSize(const AugmentOptions& options, cv::Size image) {
-  const double base = BaseScale(options, image.height);
-  return cv::Size(static_cast<int>(std::lround(image.width * base)), static_cast<int>(std::lround(image.height * base)));
-}
+cv::Size BaseResizeSize(const AugmentOptions& options, cv::Size image) { return BaseResizeSize(image, options.resize_height); }
 
 void Augment(const AugmentOptions& options, uint64_t seed, Frame* frame, std::vector<Corner>* corners) {
   BBC_CHECK(!frame->image.empty());

@@ -14,8 +14,8 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "data/synth_dataset.h"
+#include "imageio/image_io.h"
 
 namespace bbc {
 namespace {

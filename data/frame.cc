@@ -7,15 +7,6 @@
 
 namespace bbc {
 
-cv::Mat ToGray(const cv::Mat& image) {
-  if (!(image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3)))
-    BBC_THROW() << "expected an 8-bit grey or BGR image, got type " << image.type();
-  if (image.channels() == 1) return image;
-  cv::Mat gray;
-  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  return gray;
-}
-
 void ValidateFrame(const Frame& frame, const std::string& source) {
   if (frame.image.empty()) BBC_THROW() << source << ": empty image";
   if (frame.image.depth() != CV_8U || (frame.image.channels() != 1 && frame.image.channels() != 3)) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/camera.h"
+#include "common/network_input.h"  // ToGray, for the readers' users
 #include "common/pose.h"
 
 namespace bbc {
@@ -26,9 +27,6 @@ struct Frame {
   // Unique within the dataset, e.g. "train/kitchen_0001/00012" or "scene0000_00/417".
   std::string id;
 };
-
-// 8-bit grey of an 8-bit BGR or grey image.
-cv::Mat ToGray(const cv::Mat& image);
 
 // Checks a frame's invariants (sizes agree, depth is CV_32F, finite, non-negative); throws
 // bbc::Error naming `source` and the first violation. Readers call it on what they return.

@@ -6,7 +6,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
+#include "imageio/image_io.h"
 
 namespace bbc {
 

@@ -4,8 +4,8 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/json_io.h"
+#include "imageio/image_io.h"
 
 namespace bbc {
 namespace {

@@ -13,9 +13,9 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "data/hdf5_util.h"
 #include "data/synth_dataset.h"
+#include "imageio/image_io.h"
 
 namespace fs = std::filesystem;
 

@@ -10,8 +10,8 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/pose.h"
+#include "imageio/image_io.h"
 #include "synth/render.h"
 #include "synth/trajectory.h"
 

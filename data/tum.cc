@@ -13,10 +13,10 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "data/parse.h"
-#include "synth/mesh.h"
 #include "data/synth_dataset.h"
+#include "imageio/image_io.h"
+#include "synth/mesh.h"
 
 namespace bbc {
 namespace {

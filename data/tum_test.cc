@@ -1,5 +1,5 @@
-#include "data/tum.h"
 #include "data/synth_dataset.h"
+#include "data/tum.h"
 
 #include <gtest/gtest.h>
 
@@ -13,8 +13,8 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/pose.h"
+#include "imageio/image_io.h"
 
 namespace fs = std::filesystem;
 

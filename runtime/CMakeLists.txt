@@ -5,8 +5,8 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS dnn)
 find_package(ONNX REQUIRED)
 bbc_add_library(NAME bbc_runtime
-  SRCS basis_depth.cc inference_worker.cc predictor.cc sparse_text.cc backends.h
-  HDRS basis_depth.h inference_worker.h predictor.h sparse_text.h
+  SRCS basis_depth.cc inference_worker.cc model.cc predictor.cc sparse_text.cc backends.h
+  HDRS basis_depth.h inference_worker.h model.h predictor.h sparse_text.h
   DEPS bbc_common
   PRIVATE_DEPS opencv_dnn opencv_imgproc onnx nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)

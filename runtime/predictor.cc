@@ -1,6 +1,7 @@
 #include "runtime/predictor.h"
 
 #include <atomic>
+#include <cstdlib>
 
 #include <onnx/checker.h>
 #include <onnx/onnx_pb.h>
@@ -45,6 +46,15 @@ void FillModelInfo(ModelInfo* info) {
                               VisitFn([&](OptionsVisitor& v) { v.Section("fit", info->fit); }));
     const std::string invalid = info->fit.Validate();
     if (!invalid.empty()) throw Error(info->path + " (bbc.config): " + InSection("fit", invalid));
+    if (const auto height = ConfigScalar(config->second, info->path + " (bbc.config)", "augment.resize_height")) {
+      char* end = nullptr;
+      const long value = std::strtol(height->c_str(), &end, 10);
+      if (height->empty() || *end != 0 || value < 0 || value > kMaxPredictSide) {
+        throw Error(info->path + " (bbc.config): augment.resize_height = " + *height + ": must be 0 … " +
+                    std::to_string(kMaxPredictSide));
+      }
+      info->resize_height = static_cast<int>(value);
+    }
   }
 }
 

@@ -27,6 +27,9 @@ struct ModelInfo {
   std::string input_fill = "none";
   // Everything the export wrote (bbc.* keys, the resolved config under bbc.config).
   std::map<std::string, std::string> metadata;
+  // The training scale: augment.resize_height of bbc.config, the rows the images were resized
+  // to before cropping (0: kept at their size, or an export without that key).
+  int resize_height = 0;
   // How the model was fitted in training (the `fit` section of bbc.config; the defaults for
   // an export without one): pass it to FitWeights so that the run-time fit is the same.
   FitRule fit;

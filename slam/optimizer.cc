@@ -21,6 +21,7 @@
 
 #include "common/check.h"
 #include "common/timer.h"
+#include "slam/body_pose.h"
 #include "slam/dense_lm_solver.h"
 #include "slam/factor_collection.h"
 #include "slam/optimizer_state.h"
@@ -142,7 +143,8 @@ const DepthWeightOptimizer::State& DepthWeightOptimizer::Find(int64_t id) const 
   return *it->second;
 }
 
-bool DepthWeightOptimizer::PoseFixed(const State& s) const { return s.index == 0; }
+// The gauge: the oldest keyframe held (the first one, unless it was removed).
+bool DepthWeightOptimizer::PoseFixed(const State& s) const { return !keyframes_.empty() && &s == keyframes_.front().get(); }
 
 void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
   BBC_CHECK(by_id_.count(keyframe.id) == 0) << "AddKeyframe: duplicate keyframe id " << keyframe.id;
@@ -293,12 +295,148 @@ void DepthWeightOptimizer::SetPose(int64_t id, const Pose& T_cam_world) {
   PoseToBlock(T_cam_world, s.pose);
 }
 
+void DepthWeightOptimizer::Correct(const std::map<int64_t, Pose>& poses, const std::map<int, Eigen::Vector3d>& points) {
+  for (const auto& [id, T] : poses) {
+    Find(id);
+    BBC_CHECK(T.IsFinite()) << "Correct: keyframe " << id << ": non-finite pose";
+  }
+  for (const auto& [index, X] : points) BBC_CHECK(X.allFinite()) << "Correct: map point " << index << " is not finite";
+  // The estimate before, per block.
+  std::map<int64_t, Pose> old_poses;
+  for (const auto& [id, T] : poses) old_poses[id] = Find(id).keyframe.T_cam_world;
+  std::map<int, Eigen::Vector3d> old_points;
+  for (const auto& [index, X] : points) {
+    if (index >= 0 && index < static_cast<int>(points_.size())) old_points[index] = points_[static_cast<size_t>(index)].position;
+  }
+  if (prior_) {
+    // 1. The prior in the corrected world: S, the world transform of the oldest corrected window
+    // keyframe (T_new = T_old · S⁻¹), applied to it exactly (to its own first order): a pose
+    // block's x₀ becomes x₀ · S⁻¹ and its Jacobian [J_t, J_φ] becomes [J_t, J_φ − 2 J_t [c]×],
+    // c = R₀ R_Sᵀ t_S (x_old ⊟ x₀ = [δt − 2 [c]× δφ, δφ] for δ = x_new ⊟ x₀': Ceres's
+    // quaternion tangent δφ is half the rotation vector); a point's x₀ becomes S x₀ and its
+    // Jacobian J R_Sᵀ; weights are unchanged.
+    std::optional<Pose> S;
+    for (size_t k = window_begin_; k < keyframes_.size() && !S; ++k) {
+      const auto it = poses.find(keyframes_[k]->keyframe.id);
+      if (it != poses.end()) S = it->second.Inverse() * old_poses.at(it->first);
+    }
+    if (S) {
+      const Eigen::Matrix3d R_s = S->R();
+      const Eigen::Vector3d t_s = S->translation();
+      for (size_t j = 0, offset = 0; j < prior_->blocks.size(); offset += static_cast<size_t>(prior_->blocks[j].tangent_size()), ++j) {
+        PriorBlock& block = prior_->blocks[j];
+        const PriorBlockRef& ref = prior_refs_[j];
+        const Eigen::Index o = static_cast<Eigen::Index>(offset);
+        if (ref.point >= 0) {
+          block.x0 = R_s * block.x0 + t_s;
+          prior_->J0.middleCols(o, 3) = (prior_->J0.middleCols(o, 3) * R_s.transpose()).eval();
+        } else if (ref.pose) {
+          const Pose T0 = PoseFromBlock(block.x0.data());
+          const Pose T0_new = T0 * S->Inverse();
+          PoseToBlock(T0_new, block.x0.data());
+          const Eigen::Vector3d c = T0_new.R() * t_s;
+          Eigen::Matrix3d skew;
+          skew << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+          prior_->J0.middleCols(o + 3, 3) -= (2.0 * prior_->J0.middleCols(o, 3) * skew).eval();
+        }
+      }
+      // What is left of each block's correction is what S does not explain.
+      for (auto& [id, T] : old_poses) T = T * S->Inverse();
+      for (auto& [index, X] : old_points) X = *S * X;
+    }
+  }
+  for (const auto& [id, T] : poses) {
+    State& s = Find(id);
+    SetPose(id, T);
+    if (!prior_) continue;
+    double old_block[kPoseSize];
+    PoseToBlock(old_poses.at(id), old_block);
+    for (size_t j = 0; j < prior_refs_.size(); ++j) {
+      if (prior_refs_[j].point >= 0 || !prior_refs_[j].pose || prior_refs_[j].keyframe_id != id) continue;
+      // 2. The rest block by block: t₀ + t_new − t_old, q₀ q_old⁻¹ q_new, so that
+      // x_new ⊟ x₀' = x_old ⊟ x₀ (PoseMinus).
+      Eigen::VectorXd& x0 = prior_->blocks[j].x0;
+      for (int k = 0; k < 3; ++k) x0[k] += s.pose[k] - old_block[k];
+      const Eigen::Quaterniond q0(x0[6], x0[3], x0[4], x0[5]);
+      const Eigen::Quaterniond q_old(old_block[6], old_block[3], old_block[4], old_block[5]);
+      const Eigen::Quaterniond q_new(s.pose[6], s.pose[3], s.pose[4], s.pose[5]);
+      const Eigen::Quaterniond q = (q0 * q_old.conjugate() * q_new).normalized();
+      x0[3] = q.x(), x0[4] = q.y(), x0[5] = q.z(), x0[6] = q.w();
+    }
+  }
+  for (const auto& [index, X] : points) {
+    if (index < 0 || index >= static_cast<int>(points_.size())) continue;
+    const Eigen::Vector3d shift = X - old_points.at(index);
+    points_[static_cast<size_t>(index)].position = X;
+    point_priors_[static_cast<size_t>(index)] = X;
+    if (!prior_) continue;
+    for (size_t j = 0; j < prior_refs_.size(); ++j) {
+      if (prior_refs_[j].point == index) prior_->blocks[j].x0 += shift;
+    }
+  }
+}
+
+void DepthWeightOptimizer::RemoveKeyframe(int64_t id) {
+  State& s = Find(id);
+  size_t k = 0;
+  while (keyframes_[k].get() != &s) ++k;
+  if (k >= window_begin_ && prior_) {
+    // The prior's blocks of this keyframe go first, the others after, in tangent columns.
+    std::vector<int> removed, kept;
+    for (size_t j = 0; j < prior_refs_.size(); ++j) {
+      (prior_refs_[j].point < 0 && prior_refs_[j].keyframe_id == id ? removed : kept).push_back(static_cast<int>(j));
+    }
+    if (!removed.empty()) {
+      std::vector<int> offsets(prior_->blocks.size());
+      for (size_t j = 0, offset = 0; j < prior_->blocks.size(); ++j) {
+        offsets[j] = static_cast<int>(offset);
+        offset += static_cast<size_t>(prior_->blocks[j].tangent_size());
+      }
+      std::vector<int> order = removed;
+      order.insert(order.end(), kept.begin(), kept.end());
+      Eigen::MatrixXd J(prior_->J0.rows(), prior_->J0.cols());
+      int column = 0, marginalized = 0;
+      std::vector<PriorBlock> kept_blocks;
+      std::vector<PriorBlockRef> kept_refs;
+      for (size_t i = 0; i < order.size(); ++i) {
+        const int j = order[i];
+        const int size = prior_->blocks[static_cast<size_t>(j)].tangent_size();
+        J.middleCols(column, size) = prior_->J0.middleCols(offsets[static_cast<size_t>(j)], size);
+        column += size;
+        if (i < removed.size()) {
+          marginalized += size;
+        } else {
+          kept_blocks.push_back(prior_->blocks[static_cast<size_t>(j)]);
+          kept_refs.push_back(prior_refs_[static_cast<size_t>(j)]);
+        }
+      }
+      if (kept_blocks.empty()) {
+        prior_.reset();
+        prior_refs_.clear();
+      } else {
+        // The prior ½|r₀ + J₀ δ|² is a Gaussian in δ: its marginal over the kept blocks.
+        MarginalPrior reduced = Marginalize(J.transpose() * J, J.transpose() * prior_->r0, marginalized, kept_blocks);
+        if (reduced.J0.rows() > 0) {
+          prior_ = std::move(reduced);
+          prior_refs_ = std::move(kept_refs);
+        } else {
+          prior_.reset();
+          prior_refs_.clear();
+        }
+      }
+    }
+  }
+  by_id_.erase(id);
+  keyframes_.erase(keyframes_.begin() + static_cast<std::ptrdiff_t>(k));
+  if (k < window_begin_) --window_begin_;
+}
+
 void DepthWeightOptimizer::ReadHostBlocks(const HostBlocks& host) {
   for (size_t k = window_begin_; k < keyframes_.size(); ++k) {
     State& s = *keyframes_[k];
     const double* block = host.pose ? host.pose(s.keyframe.id) : nullptr;
     if (block == nullptr) continue;
-    SetPose(s.keyframe.id, PoseFromBlock(block));
+    SetPose(s.keyframe.id, host.T_body_cam ? CameraPoseFromBodyBlock(block, *host.T_body_cam) : PoseFromBlock(block));
   }
   for (size_t k = 0; k < points_.size(); ++k) {
     const double* block = host.point ? host.point(static_cast<int>(k)) : nullptr;
@@ -321,14 +459,20 @@ int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const Hos
   CollectRelativeFactors<State*>(solved, nullptr, /*fixed_poses=*/false, options_, loss, &factors);
   CollectPointFactors<State*>(solved, nullptr, points_, /*reprojection=*/false, options_, &factors);
   CollectWeightPriors<State*>(solved, options_, &factors);
-  if (prior_) factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
+  if (prior_ && host.marginal_prior) {
+    factors.push_back(MarginalPriorAsFactor(*prior_, prior_refs_, [&](const PriorBlockRef& ref) { return PriorBlockData(ref); }));
+  }
   // Our blocks → the host's where it has them; ours are added constant.
   std::map<const double*, double*> to_host;
-  std::set<double*> own_poses, own_points;
+  std::set<double*> own_poses, own_points, host_poses;
   for (State* s : solved) {
     double* block = host.pose ? host.pose(s->keyframe.id) : nullptr;
-    if (block) to_host[s->pose] = block;
-    else own_poses.insert(s->pose);
+    if (block) {
+      to_host[s->pose] = block;
+      host_poses.insert(block);
+    } else {
+      own_poses.insert(s->pose);
+    }
   }
   for (size_t k = 0; k < points_.size(); ++k) {
     double* block = host.point ? host.point(static_cast<int>(k)) : nullptr;
@@ -344,8 +488,16 @@ int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const Hos
     }
     std::unique_ptr<ceres::CostFunction> cost = std::move(f.cost);
     if (f.robust && loss) cost = std::make_unique<RobustRows>(std::move(cost), loss);
-    ceres::CostFunction* guarded = f.feasible ? new FeasibilityGuard(std::move(cost), f.feasible) : cost.release();
-    problem->AddResidualBlock(guarded, nullptr, blocks);
+    if (f.feasible) cost = std::make_unique<FeasibilityGuard>(std::move(cost), f.feasible);
+    if (host.T_body_cam) {
+      // The host's pose blocks are body poses: the factor sees the camera's (slam/body_pose.h).
+      std::vector<bool> is_body(blocks.size());
+      for (size_t k = 0; k < blocks.size(); ++k) is_body[k] = host_poses.count(blocks[k]) > 0;
+      if (std::find(is_body.begin(), is_body.end(), true) != is_body.end()) {
+        cost = std::make_unique<BodyPoseCost>(std::move(cost), std::move(is_body), *host.T_body_cam);
+      }
+    }
+    problem->AddResidualBlock(cost.release(), nullptr, blocks);
     ++added;
   }
   for (double* block : own_poses) {

@@ -227,6 +227,22 @@ class DepthWeightOptimizer {
   // A keyframe's pose as a host's own optimization (or front end) left it; the next solve
   // starts from it. Throws bbc::Error for an unknown id or a non-finite pose.
   void SetPose(int64_t id, const Pose& T_cam_world);
+  // A correction of the estimate from outside the window's factors (a loop closure): the
+  // listed keyframes take their poses and the listed map points (by index) their positions
+  // (and those as their priors), and the marginal prior moves with them, so that it does not
+  // pull them back: first into the world the correction puts the window in (the transform S
+  // of its oldest corrected keyframe, T_new = T_old · S⁻¹, applied to the prior's x₀ and J₀
+  // exactly, to the prior's own first order), then block by block for what S leaves,
+  // x₀ ← x_new ⊞ (x₀ ⊟ x_old) (pose_manifold.h's ⊟: t₀ + t_new − t_old, q₀ q_old⁻¹ q_new),
+  // exact at the estimate (docs/design.md, "The plug-in"). Points past the known ones are
+  // ignored. Throws bbc::Error for an unknown keyframe or a non-finite value.
+  void Correct(const std::map<int64_t, Pose>& poses, const std::map<int, Eigen::Vector3d>& points);
+  // Removes a keyframe (a host culled it): its factors are gone from later solves; when it is
+  // in the window and the marginal prior holds its blocks, they are marginalized out of the
+  // prior (the Schur complement of the prior's own Gaussian), so the information the prior
+  // carries about the other blocks stays. The oldest keyframe left holds the gauge (GBA
+  // without marginalization fixes its pose). Throws bbc::Error for an unknown id.
+  void RemoveKeyframe(int64_t id);
 
   // The host's bundle adjustment (the paper's joint optimization in a host SLAM; docs/design.md,
   // "The plug-in"): the host's parameter blocks for the window's poses and the map points.
@@ -238,6 +254,13 @@ class DepthWeightOptimizer {
     // Map point `index`'s position block (3 doubles, world; SetMapPoints' order), or nullptr:
     // the optimizer's own copy, added constant.
     std::function<double*(int index)> point;
+    // Set: the host's pose blocks are [t, q] of T_world_body (its body's pose, a visual-
+    // inertial host's), the camera at T_body_cam on the body; the factors see the camera
+    // pose (T_world_body · T_body_cam)⁻¹ through BodyPoseCost (slam/body_pose.h).
+    std::optional<Pose> T_body_cam;
+    // False: the marginal prior is left out (loose coupling; a host that marginalizes its own
+    // keyframes would count the reprojection information the prior holds twice).
+    bool marginal_prior = true;
   };
   // Adds the window's depth-weight factors to the host's `problem`: the relative depth
   // factors of every overlapping pair, a sparse depth factor per map-point observation (the

@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <random>
 #include <string>
@@ -555,6 +556,123 @@ TEST(DepthWeightOptimizer, MarginalPriorCoversTheWindow) {
   EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues().minCoeff(), -1e-6);
   const SolveSummary s = optimizer.GlobalBundleAdjust(false);
   EXPECT_TRUE(s.ok) << s.message;
+}
+
+// A loop closure's correction moves the window and its points by one world transform S
+// (T_cam_world · S⁻¹, S X). Correct moves the marginal prior with them, so that GBA's solution
+// moves with them too (to second order in how far the window is from the prior's
+// linearization point: docs/design.md, "The plug-in"); moving the estimate alone leaves the
+// prior pulling it back.
+TEST(DepthWeightOptimizer, CorrectMovesTheMarginalPriorWithTheWindow) {
+  const World world = MakeWorld(8, 0.02);
+  const std::vector<MapPoint> points = MakePoints(world, 6, 0.02, true, 0.3, 5);
+  std::vector<Pose> poses;
+  std::mt19937_64 rng(41);
+  for (size_t k = 0; k < world.views.size(); ++k) {
+    poses.push_back(k == 0 ? world.views[k].T_cam_world_gt : Perturb(world.views[k].T_cam_world_gt, rng, 0.01, 0.03));
+  }
+  const Pose S(Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d(0.3, 1, 0.2).normalized())), Eigen::Vector3d(0.2, -0.1, 0.15));
+  const auto run = [&](int how) {  // 0: as is, 1: corrected, 2: moved without the prior
+    OptimizerOptions options = TestOptions(4, true);
+    options.function_tolerance = 1e-12;  // both converged: the comparison is of minima
+    auto optimizer = std::make_unique<DepthWeightOptimizer>(options);
+    optimizer->SetMapPoints(points);
+    for (int k = 0; k < static_cast<int>(world.views.size()); ++k) {
+      optimizer->AddKeyframe(MakeKeyframe(world, k, poses[k]));
+      EXPECT_TRUE(optimizer->FitWeightsToPoints(k).ok);
+    }
+    EXPECT_TRUE(optimizer->marginal_prior().has_value());
+    if (how > 0) {
+      std::map<int64_t, Pose> moved;
+      for (int64_t id : optimizer->window_ids()) moved[id] = optimizer->keyframe(id).T_cam_world * S.Inverse();
+      std::map<int, Eigen::Vector3d> moved_points;
+      std::vector<MapPoint> shifted = optimizer->map_points();
+      for (size_t i = 0; i < shifted.size(); ++i) {
+        shifted[i].position = S * shifted[i].position;
+        moved_points[static_cast<int>(i)] = shifted[i].position;
+      }
+      if (how == 1) {
+        optimizer->Correct(moved, moved_points);
+      } else {
+        for (const auto& [id, T] : moved) optimizer->SetPose(id, T);
+        optimizer->SetMapPoints(shifted);
+      }
+    }
+    const SolveSummary s = optimizer->GlobalBundleAdjust(true);
+    EXPECT_TRUE(s.ok) << s.message;
+    return optimizer;
+  };
+  const auto plain = run(0), corrected = run(1), moved = run(2);
+  double corrected_error = 0, moved_error = 0;
+  for (int64_t id : plain->window_ids()) {
+    // Where the uncorrected solution lands, seen in the corrected world: camera centres S c.
+    const Eigen::Vector3d expected = S * plain->keyframe(id).T_cam_world.Inverse().translation();
+    corrected_error = std::max(corrected_error, (corrected->keyframe(id).T_cam_world.Inverse().translation() - expected).norm());
+    moved_error = std::max(moved_error, (moved->keyframe(id).T_cam_world.Inverse().translation() - expected).norm());
+    EXPECT_LT((corrected->keyframe(id).weights - plain->keyframe(id).weights).norm(), 0.05 * plain->keyframe(id).weights.norm());
+  }
+  std::printf("GBA after a world transform of the window: camera centres off the transformed solution by %.5f m with "
+              "Correct, %.5f m moving the estimate alone\n",
+              corrected_error, moved_error);
+  EXPECT_LT(corrected_error, 1e-3);
+  EXPECT_LT(corrected_error, 0.2 * moved_error);
+  EXPECT_TRUE(ThrowsErrorWith([&] { plain->Correct({{77, Pose()}}, {}); }, "no keyframe 77"));
+}
+
+// RemoveKeyframe of a window keyframe the prior holds: its blocks are marginalized out of the
+// prior (the Schur complement of the prior's own information), the others keep theirs; GBA
+// still runs, and the keyframe is gone from the window and the solves.
+TEST(DepthWeightOptimizer, RemoveKeyframeMarginalizesItOutOfThePrior) {
+  const World world = MakeWorld(6);
+  DepthWeightOptimizer optimizer(TestOptions(4, true));
+  optimizer.SetMapPoints(MakePoints(world, 6, 0.0, true, 0.0, 6));
+  for (int k = 0; k < 6; ++k) {  // each fitted to its points: weights that tell the keyframes apart
+    optimizer.AddKeyframe(MakeKeyframe(world, k, world.views[k].T_cam_world_gt));
+    ASSERT_TRUE(optimizer.FitWeightsToPoints(k).ok);
+  }
+  ASSERT_TRUE(optimizer.marginal_prior().has_value());
+  const MarginalPrior before = *optimizer.marginal_prior();
+  // The blocks of keyframe 3 in the prior: its pose and weights, known by their values x₀.
+  const Keyframe& removed = optimizer.keyframe(3);
+  double pose[kPoseSize];
+  PoseToBlock(removed.T_cam_world, pose);
+  std::vector<int> removed_columns, kept_columns;
+  std::vector<const PriorBlock*> kept_blocks;
+  for (size_t j = 0, column = 0; j < before.blocks.size(); ++j) {
+    const PriorBlock& b = before.blocks[j];
+    const bool is_pose = b.kind == PriorBlock::Kind::kPose && (b.x0 - Eigen::Map<const Eigen::VectorXd>(pose, kPoseSize)).norm() < 1e-12;
+    const bool is_weights = b.kind == PriorBlock::Kind::kEuclidean && b.ambient_size() == 4 && (b.x0 - removed.weights).norm() < 1e-12;
+    for (int c = 0; c < b.tangent_size(); ++c) (is_pose || is_weights ? removed_columns : kept_columns).push_back(static_cast<int>(column) + c);
+    if (!is_pose && !is_weights) kept_blocks.push_back(&b);
+    column += static_cast<size_t>(b.tangent_size());
+  }
+  ASSERT_EQ(removed_columns.size(), static_cast<size_t>(kPoseTangentSize + 4));
+  optimizer.RemoveKeyframe(3);
+  EXPECT_EQ(optimizer.window_ids(), (std::vector<int64_t>{2, 4, 5}));
+  ASSERT_TRUE(optimizer.marginal_prior().has_value());
+  const MarginalPrior& after = *optimizer.marginal_prior();
+  ASSERT_EQ(after.blocks.size(), kept_blocks.size());
+  for (size_t j = 0; j < kept_blocks.size(); ++j) EXPECT_LT((after.blocks[j].x0 - kept_blocks[j]->x0).norm(), 1e-12);
+  // Its information is the Schur complement of the old one's.
+  const Eigen::MatrixXd H = before.J0.transpose() * before.J0;
+  const auto take = [&](const std::vector<int>& rows, const std::vector<int>& cols) {
+    Eigen::MatrixXd out(rows.size(), cols.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+      for (size_t j = 0; j < cols.size(); ++j) out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = H(rows[i], cols[j]);
+    }
+    return out;
+  };
+  const Eigen::MatrixXd H_mm = take(removed_columns, removed_columns), H_km = take(kept_columns, removed_columns);
+  const Eigen::MatrixXd schur = take(kept_columns, kept_columns) - H_km * H_mm.completeOrthogonalDecomposition().pseudoInverse() * H_km.transpose();
+  const Eigen::MatrixXd H_after = after.J0.transpose() * after.J0;
+  EXPECT_LT((H_after - schur).norm(), 1e-6 * std::max(1.0, schur.norm())) << (H_after - schur).norm();
+  EXPECT_TRUE(optimizer.GlobalBundleAdjust(true).ok);
+  EXPECT_TRUE(ThrowsErrorWith([&] { optimizer.keyframe(3); }, "no keyframe 3"));
+  // A keyframe that left the window is removed without touching the prior.
+  const Eigen::MatrixXd J_after = after.J0;
+  optimizer.RemoveKeyframe(0);
+  EXPECT_EQ(optimizer.marginal_prior()->J0, J_after);
+  EXPECT_EQ(optimizer.keyframes().size(), 4u);
 }
 
 // ---- degenerate cases ----

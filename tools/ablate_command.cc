@@ -13,13 +13,13 @@
 #include "common/file_util.h"
 #include "common/logging.h"
 #include "common/progress.h"
-#include "tools/cli_support.h"
-#include "tools/net_tools.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
-#include "mapping/ablation.h"
-#include "mapping/pipeline.h"
-#include "mapping/slam_setup.h"
+#include "slam_app/ablation.h"
+#include "slam_app/pipeline.h"
+#include "slam_app/slam_setup.h"
+#include "tools/cli_support.h"
+#include "tools/net_tools.h"
 #include "train/project_config.h"
 
 namespace bbc {

@@ -5,15 +5,15 @@
 #include "common/check.h"
 #include "common/config.h"
 #include <filesystem>
+#include "common/file_util.h"
 #include "common/progress.h"
+#include "export/export_model.h"
+#include "imageio/image_io.h"
 #include "net/bbcnet.h"
 #include "train/checkpoint.h"
 #include "train/eval_suite.h"
 #include "train/evaluator.h"
 #include "train/trainer.h"
-#include "common/file_util.h"
-#include "common/image_io.h"
-#include "export/export_model.h"
 
 namespace bbc {
 

@@ -9,8 +9,8 @@
 #include "common/config.h"
 #include "common/file_util.h"
 #include "data/dataset.h"
-#include "mapping/pipeline.h"
-#include "mapping/slam_setup.h"
+#include "slam_app/pipeline.h"
+#include "slam_app/slam_setup.h"
 #include "tools/cli_support.h"
 
 namespace bbc {

@@ -1,6 +1,6 @@
 #pragma once
 
-// `bbc slam` / `bbc-slam slam`: the SLAM integration demo on one sequence (mapping/pipeline.h).
+// `bbc slam` / `bbc-slam slam`: the SLAM integration demo on one sequence (slam_app/pipeline.h).
 // LibTorch-free: bbc-slam is built from it without LibTorch.
 
 #include <functional>

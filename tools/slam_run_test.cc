@@ -10,8 +10,8 @@
 #include <sstream>
 
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/json_io.h"
+#include "imageio/image_io.h"
 #include "tools/cli_test_support.h"
 
 namespace fs = std::filesystem;

@@ -9,18 +9,18 @@
 #include <sstream>
 
 #include "common/check.h"
-#include "common/table.h"
-#include "common/logging.h"
+#include "common/config.h"
 #include "common/depth_fill.h"
-#include "common/image_io.h"
-#include "data/sample.h"
+#include "common/logging.h"
 #include "common/random.h"
+#include "common/table.h"
+#include "data/sample.h"
+#include "imageio/image_io.h"
 #include "losses/losses.h"
 #include "net/least_squares_fit.h"
+#include "runtime/predictor.h"
 #include "train/batch.h"
 #include "train/checkpoint.h"
-#include "common/config.h"
-#include "runtime/predictor.h"
 #ifdef BBC_RUNTIME_TORCHSCRIPT
 #include "runtime/torchscript.h"
 #endif

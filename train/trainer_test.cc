@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/support/test_support.h"
 #include "tests/support/micro_config.h"
+#include "tests/support/test_support.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -13,8 +13,8 @@
 #include "common/check.h"
 #include "common/config.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "data/synth_dataset.h"
+#include "imageio/image_io.h"
 #include "train/checkpoint.h"
 #include "train/evaluator.h"
 

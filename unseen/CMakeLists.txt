@@ -5,7 +5,7 @@ bbc_add_library(NAME bbc_unseen
   SRCS triangle_scene.cc unseen_world.cc
   HDRS triangle_scene.h unseen_world.h
   DEPS bbc_common opencv_core
-  PRIVATE_DEPS bbc_synth opencv_imgproc)
+  PRIVATE_DEPS bbc_synth bbc_imageio opencv_imgproc)
 
 # Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
 if(BBC_BUILD_TESTS)

@@ -9,7 +9,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
+#include "imageio/image_io.h"
 #include "synth/mesh.h"
 
 namespace bbc::unseen {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "mapping/pipeline.h"
+#include "slam_app/pipeline.h"
 
 namespace bbc {
 
@@ -17,10 +17,9 @@ namespace bbc {
 // Throws bbc::Error naming the file and key.
 SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::string>& overrides);
 
-// The network side of a run: the exported model (ONNX or TorchScript) on the worker thread,
-// at its training scale — the base resize of the `augment` section of the config it carries,
-// as training and evaluation apply it — for images of `image_size`, on the runtime's
-// `engine` (Predictor::Open).
+// The network side of a run: the exported model (ONNX or TorchScript; Model::Open on the
+// runtime's `engine`), at its training scale — the base resize of the config it carries, as
+// training and evaluation apply it; checked for images of `image_size`.
 SlamRun NetworkRun(const std::string& model, cv::Size image_size, const std::string& engine = "auto");
 
 }  // namespace bbc

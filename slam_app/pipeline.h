@@ -13,18 +13,19 @@
 // "network fit", "after LBA" (each keyframe's weights when LBA last touched it), "after GBA",
 // and their bound "best fit of the bases" (Stage::kBestFit).
 //
-// The dense back end is the plug-in class a host SLAM uses (mapping/dense_mapper.h): RunSlam is
+// The dense back end is the plug-in class a host SLAM uses (plugin/dense_mapper.h): RunSlam is
 // our front end driving it, as a host would.
 
 #include <cstdint>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <string>
 
 #include "common/json_io.h"
 #include "common/options.h"
 #include "frontend/odometry.h"
-#include "mapping/dense_mapper.h"
-#include "runtime/inference_worker.h"
+#include "plugin/dense_mapper.h"
+#include "runtime/model.h"
 
 namespace bbc {
 
@@ -72,21 +73,16 @@ const char* StageName(Stage stage);
 struct SlamRun {
   // The sequence, in order; frames need depth in rgbd and a ground-truth pose in gt-pose.
   const Dataset* sequence = nullptr;
-  // Bases and confidence of keyframe `id` (its frame index) from the grey image and the
-  // sparse depth, both at `network_size` (see Predictor::Predict). Runs on the worker thread.
-  InferenceWorker::PredictFunction predict;
-  // The network's input size; the images are resized to it (empty: the image size).
-  cv::Size network_size;
+  // The network with its input size and fit rule (runtime/model.h): bases and confidence of
+  // keyframe `id` (its frame index) from the grey image and the sparse depth. Runs on the
+  // mapper's worker thread.
+  std::optional<Model> model;
   // Ground-truth mesh for the mesh metrics ("" = none).
   std::string ground_truth_mesh;
   // Written through a staging folder: on an error nothing is left and an existing `out` is
   // untouched; an existing `out` is replaced only with `overwrite`.
   std::string out;
   bool overwrite = false;
-  // Shown in the report (e.g. the model's path).
-  std::string model_name;
-  // The model's fit rule (ModelInfo::fit): the keyframes' single-frame fit follows it.
-  FitRule fit;
 };
 
 struct SlamSummary {

@@ -1,4 +1,4 @@
-#include "mapping/report.h"
+#include "slam_app/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/plot.h"
+#include "imageio/image_io.h"
 
 namespace bbc {
 

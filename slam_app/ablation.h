@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "mapping/pipeline.h"
+#include "slam_app/pipeline.h"
 #include "synth/world.h"
 
 namespace bbc {

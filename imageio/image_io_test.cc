@@ -1,4 +1,4 @@
-#include "common/image_io.h"
+#include "imageio/image_io.h"
 
 #include <gtest/gtest.h>
 #include <zlib.h>

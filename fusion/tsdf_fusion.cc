@@ -1,4 +1,4 @@
-// TSDF fusion (mesh/mesh.h; docs/design.md, "Fusion"): a projective truncated signed distance
+// TSDF fusion (fusion/fusion.h; docs/design.md, "Fusion"): a projective truncated signed distance
 // in voxel blocks allocated around the fused depths, 7 bytes a voxel (distance and weight as
 // 16-bit fixed point, colour RGB8), with a weight per pixel; the mesh by marching cubes with Open3D's
 // tables.
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "common/check.h"
-#include "mesh/mesh.h"
+#include "fusion/fusion.h"
 
 namespace bbc {
 
@@ -64,6 +64,21 @@ TsdfFusion::~TsdfFusion() { delete volume_; }
 
 void TsdfFusion::Integrate(const cv::Mat& image, const cv::Mat& depth, const PinholeCamera& camera, const Pose& T_cam_world,
                            const cv::Mat& weight) {
+  Update(image, depth, camera, T_cam_world, weight, /*sign=*/1);
+  ++integrated_;
+}
+
+void TsdfFusion::Deintegrate(const cv::Mat& image, const cv::Mat& depth, const PinholeCamera& camera, const Pose& T_cam_world,
+                             const cv::Mat& weight) {
+  Update(image, depth, camera, T_cam_world, weight, /*sign=*/-1);
+  --integrated_;
+}
+
+// Integrate (sign +1) or take the same observation back out (sign −1): the running averages
+// with weight w_old ± w; a voxel whose weight falls to zero is unobserved again. Blocks are
+// allocated only when integrating.
+void TsdfFusion::Update(const cv::Mat& image, const cv::Mat& depth, const PinholeCamera& camera, const Pose& T_cam_world,
+                        const cv::Mat& weight, int sign) {
   if (depth.type() != CV_32FC1 || depth.empty()) {
     BBC_THROW() << "TsdfFusion::Integrate: depth must be a non-empty CV_32F image";
   }
@@ -91,6 +106,10 @@ void TsdfFusion::Integrate(const cv::Mat& image, const cv::Mat& depth, const Pin
 
   // The blocks the truncation band of every fused pixel passes through.
   const Pose T_world_cam = T_cam_world.Inverse();
+  // Taking observations back out leaves the weights' 16-bit rounding (±1/512 each time): a
+  // voxel below half the least weight a pixel is fused with (FusionOptions::min_weight, or a
+  // rounding step) has no observation left.
+  const float reset_below = std::max(0.5f * static_cast<float>(options_.min_weight), 1.0f / Volume::kWeightScale);
   std::vector<int> touched;
   const double step = std::min(trunc, block_side / 2);
   for (int v = 0; v < depth.rows; ++v) {
@@ -104,6 +123,12 @@ void TsdfFusion::Integrate(const cv::Mat& image, const cv::Mat& depth, const Pin
           const Eigen::Vector3d x = T_world_cam * (s * ray);
           const BlockKey key{static_cast<int>(std::floor(x.x() / block_side)), static_cast<int>(std::floor(x.y() / block_side)),
                              static_cast<int>(std::floor(x.z() / block_side))};
+          if (sign < 0) {
+            const auto found = volume_->index.find(key);
+            if (found != volume_->index.end() && (touched.empty() || touched.back() != found->second)) touched.push_back(found->second);
+            if (s >= d + trunc) break;
+            continue;
+          }
           const auto [it, inserted] = volume_->index.emplace(key, static_cast<int>(volume_->blocks.size()));
           if (inserted) {
             auto block = std::make_unique<Volume::Block>();
@@ -143,8 +168,15 @@ void TsdfFusion::Integrate(const cv::Mat& image, const cv::Mat& depth, const Pin
             if (sdf < -trunc) continue;
             const float tsdf = static_cast<float>(std::min(sdf, trunc) / trunc);
             const size_t i = static_cast<size_t>(x + res * (y + res * z));
-            const float w_old = block.Weight(i), w_new = w_old + w;
-            block.tsdf[i] = static_cast<int16_t>(std::lround((block.Tsdf(i) * w_old + tsdf * w) / w_new * Volume::kTsdfScale));
+            const float w_old = block.Weight(i), w_new = w_old + sign * w;
+            if (sign < 0 && w_new < reset_below) {  // no observation left
+              block.tsdf[i] = 0;
+              block.weight[i] = 0;
+              for (int k = 0; k < 3; ++k) block.color[3 * i + static_cast<size_t>(k)] = 0;
+              continue;
+            }
+            block.tsdf[i] = static_cast<int16_t>(std::lround(
+                std::clamp((block.Tsdf(i) * w_old + sign * tsdf * w) / w_new, -1.f, 1.f) * Volume::kTsdfScale));
             block.weight[i] = static_cast<uint16_t>(std::min(65535L, std::lround(w_new * Volume::kWeightScale)));
             uint8_t bgr[3];
             if (image.channels() == 3) {
@@ -155,14 +187,13 @@ void TsdfFusion::Integrate(const cv::Mat& image, const cv::Mat& depth, const Pin
             }
             for (int k = 0; k < 3; ++k) {
               uint8_t& value = block.color[3 * i + static_cast<size_t>(k)];
-              value = static_cast<uint8_t>(std::lround((value * w_old + bgr[2 - k] * w) / w_new));
+              value = static_cast<uint8_t>(std::lround(std::clamp((value * w_old + sign * bgr[2 - k] * w) / w_new, 0.f, 255.f)));
             }
           }
         }
       }
     }
   });
-  ++integrated_;
 }
 
 size_t TsdfFusion::bytes() const {

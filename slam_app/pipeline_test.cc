@@ -1,10 +1,10 @@
-// The SLAM pipeline (mapping/pipeline.h) end to end on a short synthetic TUM sequence, with
+// The SLAM pipeline (slam_app/pipeline.h) end to end on a short synthetic TUM sequence, with
 // bases built from the ground-truth depth with a low-frequency error per keyframe (as
 // slam/optimizer_test.cc does) in place of a network: every output exists, the
 // optimization beats the single-frame fit, the mesh matches the ground truth; and bad input
 // gives one error line and leaves nothing behind.
 
-#include "mapping/pipeline.h"
+#include "slam_app/pipeline.h"
 
 #include <gtest/gtest.h>
 
@@ -16,12 +16,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
+#include "common/config.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/json_io.h"
 #include "common/pose.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
+#include "imageio/image_io.h"
+#include "slam_app/slam_setup.h"
 #include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 
@@ -78,21 +80,40 @@ BasisDepth GroundTruthBases(const Dataset& sequence, int64_t id, cv::Size size) 
   return b;
 }
 
+// A network given as a function, at a fixed 160×120 input.
+Model FixedModel(Model::PredictFunction predict) {
+  ModelSpec spec;
+  spec.name = "ground-truth bases with a low-frequency error";
+  spec.input_size = cv::Size(160, 120);
+  return Model(std::move(predict), spec);
+}
+
 SlamRun MakeRun(const Dataset& sequence, const std::string& out, const std::string& sequence_dir = SequenceDir()) {
   SlamRun run;
   run.sequence = &sequence;
-  run.network_size = cv::Size(160, 120);
-  run.predict = [&sequence](int64_t id, const cv::Mat& gray, const cv::Mat&) {
+  run.model = FixedModel([&sequence](int64_t id, const cv::Mat& gray, const cv::Mat&) {
     return GroundTruthBases(sequence, id, gray.size());
-  };
+  });
   run.ground_truth_mesh = sequence_dir + "/mesh.ply";
   run.out = out;
-  run.model_name = "ground-truth bases with a low-frequency error";
   return run;
 }
 
 double StageRmse(const Json& metrics, const std::string& stage) {
   return metrics.at("depth").at(stage).at("all").at("rmse_m").get<double>();
+}
+
+// One set of values: the built-in defaults of every slam key, the plug-in's
+// (DenseMapperOptions) among them, are the shipped configs/slam.yaml's, so that a host that
+// constructs DenseMapperOptions() maps as `bbc slam` does, and a run without the file is the
+// run with it.
+TEST(SlamOptions, TheDefaultsAreTheShippedConfig) {
+  SlamOptions defaults;
+  SlamOptions shipped = LoadSlamOptions(std::string(BBC_SOURCE_DIR) + "/configs/slam.yaml", {});
+  const Json a = OptionsToJson(defaults), b = OptionsToJson(shipped);
+  EXPECT_EQ(a.dump(2), b.dump(2));
+  DenseMapperOptions plugin;
+  EXPECT_EQ(OptionsToJson(plugin).dump(), OptionsToJson(static_cast<DenseMapperOptions&>(shipped)).dump());
 }
 
 TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
@@ -324,11 +345,11 @@ TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
   SlamOptions options;
   const auto run_on = [&](const Dataset& d, const std::string& name) {
     SlamRun run = MakeRun(d, root + "/" + name);
-    run.predict = [](int64_t, const cv::Mat& gray, const cv::Mat&) {
+    run.model = FixedModel([](int64_t, const cv::Mat& gray, const cv::Mat&) {
       BasisDepth b;
       for (int i = 0; i < 4; ++i) b.bases.emplace_back(gray.size(), CV_32FC1, cv::Scalar(1.0f + i));
       return b;
-    };
+    });
     RunSlam(run, options);
   };
   // Textureless: tracking never starts.
@@ -359,11 +380,11 @@ TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
   // A network output of the wrong size.
   const auto sequence = OpenSequence(SequenceDir());
   SlamRun run = MakeRun(*sequence, root + "/wrongsize");
-  run.predict = [](int64_t, const cv::Mat&, const cv::Mat&) {
+  run.model = FixedModel([](int64_t, const cv::Mat&, const cv::Mat&) {
     BasisDepth b;
     for (int i = 0; i < 4; ++i) b.bases.emplace_back(cv::Size(16, 16), CV_32FC1, cv::Scalar(1.0f));
     return b;
-  };
+  });
   e = ErrorOf([&] { RunSlam(run, options); });
   EXPECT_NE(e.find("bases for a 160x120 input"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(root + "/wrongsize"));

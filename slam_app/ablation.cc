@@ -1,4 +1,4 @@
-#include "mapping/ablation.h"
+#include "slam_app/ablation.h"
 
 #include <limits>
 #include <map>
@@ -7,7 +7,7 @@
 #include "common/table.h"
 #include "data/dataset.h"
 #include "data/synth_dataset.h"
-#include "mapping/slam_setup.h"
+#include "slam_app/slam_setup.h"
 
 namespace bbc {
 

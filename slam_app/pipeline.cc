@@ -1,4 +1,4 @@
-#include "mapping/pipeline.h"
+#include "slam_app/pipeline.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -15,7 +15,6 @@
 #include "common/depth_fill.h"
 #include "common/depth_metrics.h"
 #include "common/file_util.h"
-#include "common/image_io.h"
 #include "common/logging.h"
 #include "common/process.h"
 #include "common/progress.h"
@@ -23,7 +22,9 @@
 #include "common/timer.h"
 #include "common/trajectory_metrics.h"
 #include "data/dataset.h"
-#include "mapping/report.h"
+#include "imageio/image_io.h"
+#include "mesh/mesh.h"
+#include "slam_app/report.h"
 
 namespace bbc {
 
@@ -241,8 +242,9 @@ SlamSession::SlamSession(const SlamRun& run, const SlamOptions& options)
   callbacks.on_final = [this](const FinalKeyframe& kf) { OnFinal(kf); };
   DenseMapperOptions mapper_options = options;
   if (mono_) mapper_options.optimizer.point_prior_sigma = options.mono_point_prior_sigma;
-  mapper_options.fit = run.fit;
-  mapper_ = std::make_unique<DenseMapper>(mapper_options, camera_, run.network_size, run.predict, std::move(callbacks));
+  // `bbc slam` never corrects a final keyframe's pose: it keeps no copy of what it fused.
+  mapper_options.refusable = false;
+  mapper_ = std::make_unique<DenseMapper>(mapper_options, camera_, *run.model, std::move(callbacks));
   strip_step_ = options.report_keyframes > 0 ? std::max<int64_t>(1, frames_ / options.report_keyframes) : 0;
 }
 
@@ -289,7 +291,7 @@ void SlamSession::AddKeyframe(size_t index, const Frame& frame, const FrameResul
   HostKeyframe kf;
   kf.id = static_cast<int64_t>(index);
   kf.image = frame.image;
-  kf.T_cam_world = result.T_cam_world;
+  kf.pose = result.T_cam_world;
   // The map points this keyframe observes, in the front end's order.
   for (size_t k = 0; k < odometry_.points().size(); ++k) {
     const FrontendPoint& p = odometry_.points()[k];
@@ -649,7 +651,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
 
   const cv::Size net_size = mapper_->network_size();
   report.title = "bbc slam — " + mode;
-  report.facts = {"model: " + run_.model_name, "frames: " + std::to_string(frames_) + ", keyframes: " +
+  report.facts = {"model: " + run_.model->spec().name, "frames: " + std::to_string(frames_) + ", keyframes: " +
                   std::to_string(keyframes_) + " (" + std::to_string(stats.dense) + " with dense depth)",
                   "network input: " + std::to_string(net_size.width) + "×" + std::to_string(net_size.height) +
                       ", confidence threshold " + Fixed(min_conf, 2) + " (" + Fixed(100 * confident_share, 1) +
@@ -685,7 +687,7 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options) {
   const std::string invalid = options.Validate();
   if (!invalid.empty()) throw Error(InSection("slam", invalid));
   if (!(run.sequence != nullptr)) BBC_THROW() << "slam: no sequence";
-  if (!(run.predict != nullptr)) BBC_THROW() << "slam: no network";
+  if (!run.model) BBC_THROW() << "slam: no network";
   size_t frames = run.sequence->size();
   if (options.max_frames > 0) frames = std::min(frames, static_cast<size_t>(options.max_frames));
   if (frames < 2) {
@@ -697,7 +699,13 @@ SlamSummary RunSlam(const SlamRun& run, const SlamOptions& options) {
                run.sequence->kind() + ": no depth image associated with them); metrics.json counts them");
   }
   SlamSession session(run, options);
-  return session.Run();
+  try {
+    return session.Run();
+  } catch (const KeyframeDropped& e) {
+    // The plug-in goes on without a keyframe it could not fit; `bbc slam` measures a model,
+    // and one that fails on a keyframe ends the run (nothing written: the staging folder goes).
+    BBC_THROW() << "keyframe " << e.dropped().front().first << ": " << e.dropped().front().second;
+  }
 }
 
 }  // namespace bbc
