@@ -73,13 +73,18 @@ Json RunNetBenchmark(const NetBenchmarkOptions& options);
 struct TrainBenchmarkOptions {
   std::vector<std::string> configs;
   std::vector<int> threads = {1, 2};
-  // Timed optimizer steps per configuration (after one warm-up step).
+  // Timed optimizer steps per configuration (after one warm-up step). A stream config is timed
+  // over at least one pool of its render-ahead (synth.stream_pool × stream_reuse frames).
   int steps = 4;
   int batch_size = 8;
+  // Stream configs: each measured with every synth.stream_reuse listed (empty: the config's).
+  std::vector<int> reuse;
   std::string scratch = "out/bench/train_scratch";
 };
-// Training samples/s and the share of time the model waits for data, on a synthetic NYUv2
-// h5 tree (640×480, the configs' augmentation and sparse settings).
+// Training samples/s and the share of time the model waits for data: a config that trains on
+// the stream (data.kind synth-stream, the demo's) on that stream, as configured (its batch,
+// augmentation, sparse points; synth.stream_reuse as listed); any other config on a synthetic
+// NYUv2 h5 tree (640×480, the configs' augmentation and sparse settings, batch_size).
 Json RunTrainBenchmark(const TrainBenchmarkOptions& options);
 
 struct RuntimeBenchmarkOptions {

@@ -70,36 +70,58 @@ Json RunTrainBenchmark(const TrainBenchmarkOptions& options) {
   synth.scenes = 2;
   synth.frames = 40;
   synth.val_every = 2;
-  synth::WriteSynthFormat("nyu-h5", synth, options.scratch + "/nyu", false);
+  bool tree = false;
   Json rows = Json::array();
   for (const std::string& path : options.configs) {
-    for (int threads : options.threads) {
-      ProjectConfig config;
-      LoadOptions(path, {}, config);
-      config.data.kind = "nyu-h5";
-      config.data.path = options.scratch + "/nyu";
-      config.train.batch_size = options.batch_size;
-      config.train.epochs = 1000;  // the step limit ends the run, not the epochs
-      config.train.samples_per_epoch = options.batch_size * (options.steps + 1);
-      config.train.val_samples = 1;
-      config.train.sample_pictures = 0;
-      config.augment.resize_height = 250;  // sparse-to-dense on 640×480
-      config.augment.crop_width = 304;
-      config.augment.crop_height = 228;
-      torch::set_num_threads(threads);
-      TrainRun run;
-      run.out = options.scratch + "/run";
-      run.max_steps = 1;  // warm-up
-      Train(config, run);
-      fs::remove_all(run.out);
-      run.max_steps = options.steps;
-      const TrainSummary s = Train(config, run);
-      fs::remove_all(run.out);
-      rows.push_back({{"config", path}, {"threads", threads}, {"batch", options.batch_size},
-                      {"steps", options.steps}, {"seconds", s.seconds},
-                      {"samples_per_s", options.steps * options.batch_size / s.seconds},
-                      {"data_wait_share", s.data_wait_seconds / s.seconds},
-                      {"workers", config.train.workers}});
+    ProjectConfig loaded;
+    LoadOptions(path, {}, loaded);
+    const bool stream = loaded.data.kind == "synth-stream";
+    std::vector<int> reuses = {stream ? loaded.synth.stream_reuse : 1};
+    if (stream && !options.reuse.empty()) reuses = options.reuse;
+    if (!stream && !tree) {
+      synth::WriteSynthFormat("nyu-h5", synth, options.scratch + "/nyu", false);
+      tree = true;
+    }
+    for (int reuse : reuses) {
+      for (int threads : options.threads) {
+        ProjectConfig config = loaded;
+        int steps = options.steps;
+        if (stream) {
+          // As the config trains: its stream, batch and crops; past one whole pool of views.
+          config.synth.stream_reuse = reuse;
+          const int pool_frames = config.synth.stream_pool * reuse;
+          steps = std::max(steps, (pool_frames + config.train.batch_size - 1) / config.train.batch_size);
+        } else {
+          config.data.kind = "nyu-h5";
+          config.data.path = options.scratch + "/nyu";
+          config.train.batch_size = options.batch_size;
+          config.augment.resize_height = 250;  // sparse-to-dense on 640×480
+          config.augment.crop_width = 304;
+          config.augment.crop_height = 228;
+        }
+        const int batch = config.train.batch_size;
+        config.train.epochs = 1000;  // the step limit ends the run, not the epochs
+        config.train.samples_per_epoch = batch * (steps + 1);
+        config.train.val_samples = 1;
+        config.train.sample_pictures = 0;
+        torch::set_num_threads(threads);
+        TrainRun run;
+        run.out = options.scratch + "/run";
+        run.max_steps = 1;  // warm-up
+        Train(config, run);
+        fs::remove_all(run.out);
+        run.max_steps = steps;
+        const TrainSummary s = Train(config, run);
+        fs::remove_all(run.out);
+        Json row = {{"config", path}, {"threads", threads}, {"batch", batch}, {"steps", steps}, {"seconds", s.seconds},
+                    {"samples_per_s", steps * batch / s.seconds}, {"data_wait_share", s.data_wait_seconds / s.seconds},
+                    {"workers", config.train.workers}, {"data", stream ? "synth-stream" : "nyu-h5 tree"}};
+        if (stream) {
+          row["stream_reuse"] = reuse;
+          row["stream_pool"] = config.synth.stream_pool;
+        }
+        rows.push_back(row);
+      }
     }
   }
   fs::remove_all(options.scratch);

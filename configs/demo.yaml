@@ -27,6 +27,8 @@ synth:
   val_every: 4           # real-format writers: every 4th scene is held out
   stream_test_frames: 120     # synth-stream: held-out frames (test split) of rooms never trained on
   stream_views_per_room: 2    # synth-stream: frames drawn from each streamed room
+  stream_reuse: 1             # synth-stream: uses of each rendered view (render ahead; 1 = every frame a new view)
+  stream_pool: 128            # synth-stream: views rendered ahead per pool (a view's uses are this many frames apart)
   # Domain randomization (synth/domain.h): every room, camera and sensor drawn from wide ranges.
   domain:
     enabled: true                  # false = the classic world (box rooms, one camera, exact depth)

@@ -21,6 +21,9 @@ class SynthStream : public Dataset {
     const std::string invalid = world.Validate();
     if (!invalid.empty()) throw Error(InSection("synth", invalid));
     size_ = split_ == "test" ? static_cast<size_t>(world.stream_test_frames) : kStreamBound;
+    // The held-out frames are each a view of their own.
+    reuse_ = split_ == "test" ? 1 : static_cast<size_t>(world.stream_reuse);
+    pool_ = static_cast<size_t>(world.stream_pool);
   }
 
   size_t size() const override { return size_; }
@@ -29,27 +32,24 @@ class SynthStream : public Dataset {
 
   std::string FrameId(size_t index) const override {
     BBC_CHECK_LT(index, size_);
-    const size_t views = world_.stream_views_per_room;
-    return "stream/" + split_ + "/room_" + std::to_string(index / views) + "/view_" + std::to_string(index % views);
+    const size_t view = ViewOf(index), views = world_.stream_views_per_room;
+    return "stream/" + split_ + "/room_" + std::to_string(view / views) + "/view_" + std::to_string(view % views);
   }
 
   Frame Get(size_t index) const override {
     BBC_CHECK_LT(index, size_);
-    const size_t views = world_.stream_views_per_room;
-    const std::shared_ptr<const Room> room = RoomAt(index / views);
-    const uint64_t key = HashCombine(room->seed, index % views);
-    // A point of the path drawn from the key: the path is a closed loop that repeats, and ten
-    // minutes of it cover the whole loop many times.
-    const double time = 600.0 * (static_cast<double>(key >> 11) / 9007199254740992.0);
-    const synth::RenderedFrame rendered = room->sequence->Render(room->camera, time, key);
-    Frame frame;
-    frame.image = rendered.bgr;
-    frame.depth = rendered.depth;
-    frame.camera = room->camera;
-    frame.T_cam_world = room->sequence->path().PoseAt(time);
-    frame.timestamp = time;
-    frame.id = FrameId(index);
-    ValidateFrame(frame, "synth-stream " + frame.id);
+    const size_t view = ViewOf(index);
+    if (reuse_ == 1) return Render(view);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& [v, frame] : views_) {
+        if (v == view) return Copy(frame);
+      }
+    }
+    Frame frame = Render(view);
+    std::lock_guard<std::mutex> lock(mutex_);
+    views_.emplace_front(view, Copy(frame));
+    if (views_.size() > pool_ + kRoomCache) views_.pop_back();
     return frame;
   }
 
@@ -63,6 +63,42 @@ class SynthStream : public Dataset {
     PinholeCamera camera;
     std::unique_ptr<synth::SynthSequence> sequence;
   };
+
+  // The rendered view frame `index` shows: with reuse K and pool P, frames gP K … (g + 1)P K − 1
+  // show views gP … (g + 1)P − 1, each K times, P frames apart.
+  size_t ViewOf(size_t index) const {
+    if (reuse_ == 1) return index;
+    const size_t block = pool_ * reuse_;
+    return (index / block) * pool_ + (index % block) % pool_;
+  }
+
+  static Frame Copy(const Frame& f) {
+    Frame out = f;
+    out.image = f.image.clone();
+    out.depth = f.depth.clone();
+    return out;
+  }
+
+  // View `view` (room view / V, its view view mod V): a function of (synth options, split,
+  // view) only.
+  Frame Render(size_t view) const {
+    const size_t views = world_.stream_views_per_room;
+    const std::shared_ptr<const Room> room = RoomAt(view / views);
+    const uint64_t key = HashCombine(room->seed, view % views);
+    // A point of the path drawn from the key: the path is a closed loop that repeats, and ten
+    // minutes of it cover the whole loop many times.
+    const double time = 600.0 * (static_cast<double>(key >> 11) / 9007199254740992.0);
+    const synth::RenderedFrame rendered = room->sequence->Render(room->camera, time, key);
+    Frame frame;
+    frame.image = rendered.bgr;
+    frame.depth = rendered.depth;
+    frame.camera = room->camera;
+    frame.T_cam_world = room->sequence->path().PoseAt(time);
+    frame.timestamp = time;
+    frame.id = "stream/" + split_ + "/room_" + std::to_string(view / views) + "/view_" + std::to_string(view % views);
+    ValidateFrame(frame, "synth-stream " + frame.id);
+    return frame;
+  }
 
   std::shared_ptr<const Room> RoomAt(size_t index) const {
     {
@@ -95,9 +131,11 @@ class SynthStream : public Dataset {
 
   const synth::SynthOptions world_;
   const std::string split_;
-  size_t size_ = 0;
+  size_t size_ = 0, reuse_ = 1, pool_ = 1;
   mutable std::mutex mutex_;
   mutable std::list<std::shared_ptr<const Room>> cache_;
+  // Rendered views for their next uses (reuse > 1), newest first.
+  mutable std::list<std::pair<size_t, Frame>> views_;
 };
 
 }  // namespace

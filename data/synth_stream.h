@@ -9,7 +9,12 @@
 //   test      synth.stream_test_frames                      held out: room r of the test key
 //   all       as train
 //
-// Frame i is view (i mod V) of room (i div V), V = synth.stream_views_per_room: a point of the
+// Rendering ahead (synth.stream_reuse K > 1, training split): frame i shows view v(i) =
+// (i div PK)·P + (i mod PK) mod P, P = synth.stream_pool: each view is rendered once and used
+// K times, P frames apart (the trainer gives each use its own augmentation and sparse points),
+// and the last P + 8 views are kept rendered. K = 1: v(i) = i.
+//
+// View v is view (v mod V) of room (v div V), V = synth.stream_views_per_room: a point of the
 // room's camera path at a time drawn from (seed, split, i), seen by a camera whose intrinsics
 // are drawn from synth.domain.focal_scale and principal_jitter (the classic world: the fixed
 // synth camera). Every frame is a function of (synth options, split, i) only: the stream is

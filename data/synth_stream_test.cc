@@ -66,6 +66,47 @@ TEST(SynthStream, FramesAreAFunctionOfTheSeedAndIndexOnly) {
   EXPECT_GT(cv::countNonZero(a5.depth > 0), 64 * 48 / 2);
 }
 
+// Rendering ahead (synth.stream_reuse): each view is used stream_reuse times, stream_pool
+// frames apart, then the next pool; the uses are the very frame rendered once, in any order
+// and from any instance; the test split is not reused.
+TEST(SynthStream, ReusedViewsArePoolFramesApartAndTheSame) {
+  synth::SynthOptions world = World();
+  world.stream_reuse = 3;
+  world.stream_pool = 5;
+  const synth::SynthOptions plain = World();
+  const auto stream = OpenDataset(Stream("train"), &world);
+  const auto fresh = OpenDataset(Stream("train"), &plain);
+  // Pool 0: frames 0 … 14 show views 0 … 4 three times; pool 1 starts at frame 15 with view 5.
+  for (size_t i = 0; i < 15; ++i) EXPECT_EQ(stream->FrameId(i), fresh->FrameId(i % 5)) << i;
+  EXPECT_EQ(stream->FrameId(15), fresh->FrameId(5));
+  EXPECT_EQ(stream->FrameId(22), fresh->FrameId(7));
+  const Frame first = stream->Get(2), again = stream->Get(7), third = stream->Get(12);
+  EXPECT_EQ(Difference(first, again), 0.0);
+  EXPECT_EQ(Difference(first, third), 0.0);
+  // The same frame as the stream without reuse renders for that view.
+  EXPECT_EQ(Difference(first, fresh->Get(2)), 0.0);
+  EXPECT_GT(Difference(stream->Get(15), first), 0.0);
+  // Another instance, asked backwards from two threads, gives the same frames.
+  const auto other = OpenDataset(Stream("train"), &world);
+  std::vector<Frame> frames(20);
+  std::thread a([&] {
+    for (int i = 19; i >= 0; i -= 2) frames[static_cast<size_t>(i)] = other->Get(static_cast<size_t>(i));
+  });
+  for (int i = 18; i >= 0; i -= 2) frames[static_cast<size_t>(i)] = other->Get(static_cast<size_t>(i));
+  a.join();
+  for (size_t i = 0; i < 20; ++i) EXPECT_EQ(Difference(frames[i], stream->Get(i)), 0.0) << i;
+  // A use is a copy: changing it changes no later use.
+  Frame mine = stream->Get(3);
+  mine.image.setTo(0);
+  EXPECT_GT(cv::norm(stream->Get(8).image, cv::NORM_L1), 0.0);
+  // The held-out frames are views of their own.
+  const auto test = OpenDataset(Stream("test"), &world), test_fresh = OpenDataset(Stream("test"), &plain);
+  for (size_t i = 0; i < test->size(); ++i) EXPECT_EQ(test->FrameId(i), test_fresh->FrameId(i));
+  synth::SynthOptions bad = world;
+  bad.stream_reuse = 0;
+  EXPECT_TRUE(ThrowsErrorWith([&] { OpenDataset(Stream("train"), &bad); }, "stream_reuse = 0"));
+}
+
 TEST(SynthStream, TestRoomsAreHeldOutAndFinite) {
   const synth::SynthOptions world = World();
   const auto train = OpenDataset(Stream("train"), &world);

@@ -41,6 +41,15 @@ using testing_support::ThrowsErrorWith;
 
 const cv::Size kNetSize(160, 120);
 
+#if defined(__SANITIZE_THREAD__)
+// Under the thread sanitizer OpenCV runs on the calling threads: its TBB pool synchronizes in
+// uninstrumented code the sanitizer cannot see (docs/reliability.md, "Sanitizers").
+const bool kOpenCvOnTheCallingThreads = [] {
+  cv::setNumThreads(0);
+  return true;
+}();
+#endif
+
 // One synthetic TUM sequence (320×240, 30 frames), written once for the suite.
 const std::string& SequenceFolder() {
   static const std::string folder = testing_support::WriteSyntheticTumSequence("bbc_dense_mapper_test", 30);
@@ -974,6 +983,11 @@ TEST(DenseMapperContract, DestructionWithoutFinishSaysHowManyWereDropped) {
 // the host's next AddKeyframe has returned, which would deadlock if AddKeyframe waited for it.
 // Runs under TSan (docs/reliability.md).
 TEST(DenseMapperContract, AHostThreadAddsKeyframesWhileAMappingThreadProcesses) {
+  // OpenCV's own thread pool (TBB: the renderer, the TSDF) synchronizes in uninstrumented code
+  // that the thread sanitizer cannot see: OpenCV runs on the calling threads here, which are
+  // the host's and the mapping thread under test.
+  const int opencv_threads = cv::getNumThreads();
+  cv::setNumThreads(0);
   const Host host = MakeHost(14, 2);
   std::mutex m;
   std::condition_variable changed;
@@ -1018,6 +1032,7 @@ TEST(DenseMapperContract, AHostThreadAddsKeyframesWhileAMappingThreadProcesses) 
   }
   done = true;
   mapping.join();
+  cv::setNumThreads(opencv_threads);
   EXPECT_EQ(finals.load(), 14);
   EXPECT_EQ(mapper.stats().finalized, 14);
   EXPECT_FALSE(mapper.ExtractMesh().empty());

@@ -32,6 +32,8 @@ void SynthOptions::Visit(OptionsVisitor& v) {
   v.Field("val_every", val_every);
   v.Field("stream_test_frames", stream_test_frames);
   v.Field("stream_views_per_room", stream_views_per_room);
+  v.Field("stream_reuse", stream_reuse);
+  v.Field("stream_pool", stream_pool);
   v.Section("domain", domain);
 }
 
@@ -59,6 +61,8 @@ std::string SynthOptions::Validate() const {
       .InRange("val_every", val_every, 0, 1000)
       .InRange("stream_test_frames", stream_test_frames, 1, 100000)
       .InRange("stream_views_per_room", stream_views_per_room, 1, 1000)
+      .InRange("stream_reuse", stream_reuse, 1, 64)
+      .InRange("stream_pool", stream_pool, 1, 4096)
       .Section("domain", domain.Validate())
       .message();
 }

@@ -63,6 +63,13 @@ struct SynthOptions {
   // split (rooms no training frame comes from), and frames drawn from each streamed room.
   int stream_test_frames = 120;
   int stream_views_per_room = 2;
+  // Render ahead (training split only): each rendered view is used stream_reuse times, in a
+  // pool of stream_pool views that the stream walks stream_reuse times over before the next
+  // pool, so that a view's uses are stream_pool frames apart; each use gets its own
+  // augmentation and sparse points (the trainer's seed is the frame's index). 1: every frame
+  // a new view, as before.
+  int stream_reuse = 1;
+  int stream_pool = 128;
   // Domain randomization (synth/domain.h; section synth.domain). Off: the classic world.
   DomainOptions domain;
 

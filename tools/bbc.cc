@@ -471,6 +471,9 @@ void AddBenchTrainCommand(CLI::App& bench, std::function<void()>& run) {
   cmd->add_option("--configs", o->options.configs, "Configs to measure")->capture_default_str();
   cmd->add_option("--threads-list", o->options.threads, "Thread counts")->capture_default_str();
   cmd->add_option("--steps", o->options.steps, "Timed steps")->capture_default_str()->check(Positive());
+  cmd->add_option("--reuse", o->options.reuse,
+                  "Stream configs: synth.stream_reuse values to measure, e.g. --reuse 1 4 (default: the config's)")
+      ->check(CLI::Range(1, 64));
   AddBench("train", run, o, cmd, RunTrainBenchmark, PrintJson);
 }
 
