@@ -8,7 +8,10 @@
 #include <atomic>
 #include <chrono>
 #include <cerrno>
+#include <algorithm>
+#include <cstdio>
 #include <cstring>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -215,8 +218,49 @@ void CheckOutputApartFromInputs(const std::string& out_name, const std::string& 
   }
 }
 
+OutputLock::OutputLock(const std::string& output) {
+  std::error_code ec;
+  fs::path out = fs::weakly_canonical(fs::absolute(output, ec), ec);
+  if (ec) out = fs::absolute(output).lexically_normal();
+  std::string key = out.string();
+  while (key.size() > 1 && key.back() == '/') key.pop_back();
+  // In the machine's temporary folder, by the output's resolved path: nothing beside the output.
+  const fs::path folder = fs::temp_directory_path() / "bbc-output-locks";
+  fs::create_directories(folder, ec);
+  ::chmod(folder.c_str(), 01777);  // every user's runs (a sticky folder, as /tmp)
+  char name[32];
+  std::snprintf(name, sizeof(name), "%016zx.lock", std::hash<std::string>()(key));
+  const fs::path lock = folder / name;
+  fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd_ < 0) BBC_THROW() << key << ": cannot create its lock " << lock.string() << ": " << std::strerror(errno);
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    BBC_THROW() << key << ": another bbc run is writing this output now; wait for it to end or choose another folder";
+  }
+}
+
+OutputLock::~OutputLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+namespace {
+
+// Every path below `folder`, relative to it, sorted.
+std::vector<std::string> Listing(const fs::path& folder) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(folder, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    out.push_back(fs::relative(it->path(), folder, ec).string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
 StagingDir::StagingDir(const std::string& final_path, bool replace)
-    : final_path_(fs::path(final_path).lexically_normal().string()), replace_(replace) {
+    : final_path_(fs::path(final_path).lexically_normal().string()), lock_(final_path_), replace_(replace) {
   while (final_path_.size() > 1 && final_path_.back() == '/') final_path_.pop_back();
   std::error_code ec;
   if (fs::exists(final_path_, ec) && !replace_) {
@@ -261,6 +305,8 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
   }
   staging_path_ = final_path_ + ".partial-" + UniqueSuffix();
   staging_ = HeldPath(staging_path_, /*folder=*/true);
+  existed_ = fs::is_directory(final_path_, ec);
+  if (existed_) before_ = Listing(final_path_);
 }
 
 StagingDir::~StagingDir() {
@@ -277,7 +323,26 @@ void StagingDir::Commit() {
   std::string old_path;
   HeldPath old_held;  // the old output while it is moved aside
   if (fs::exists(final_path_, ec)) {
-    BBC_CHECK(replace_) << final_path_;
+    // The rule holds at the moment of the move, not only at the start: the user may have
+    // made the folder, or written into it, while the run ran.
+    if (!existed_ || !replace_) {
+      BBC_THROW() << final_path_ << ": the output folder appeared while this run was running; it is left as it is and "
+                  << "this run's output is not written (choose another output folder)";
+    }
+    const std::vector<std::string> now = Listing(final_path_);
+    std::string added;
+    for (const std::string& p : now) {
+      if (!std::binary_search(before_.begin(), before_.end(), p)) {
+        added = p;
+        break;
+      }
+    }
+    const bool had_marker = std::binary_search(before_.begin(), before_.end(), std::string(kOutputMarker));
+    if ((had_marker && !fs::exists(fs::path(final_path_) / kOutputMarker, ec)) || !added.empty()) {
+      BBC_THROW() << final_path_ << ": the output folder changed while this run was running ("
+                  << (added.empty() ? std::string("its ") + kOutputMarker + " is gone" : "'" + added + "' appeared")
+                  << "); it is left as it is and this run's output is not written";
+    }
     old_path = final_path_ + ".old-" + UniqueSuffix();
     old_held = HeldPath::Existing(final_path_);
     fs::rename(final_path_, old_path, ec);

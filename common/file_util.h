@@ -51,6 +51,22 @@ class HeldPath {
   int fd_ = -1;
 };
 
+// One run at a time per output (docs/reliability.md, "Outputs"): an exclusive advisory lock
+// (flock) on a file named by a hash of the output's resolved path in the machine's temporary
+// folder (<tmp>/bbc-output-locks/, nothing beside the output), held for this object's life;
+// the kernel drops it when the process dies. Throws bbc::Error naming the output when another
+// live run holds it.
+class OutputLock {
+ public:
+  explicit OutputLock(const std::string& output);
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // Removes the entries of `folder` named `prefix` + "<pid>-<n>" that no process holds (what
 // WriteFileAtomic, StagingDir and the checkpoint writer leave when killed); returns how many.
 // They all call it.
@@ -76,7 +92,10 @@ inline constexpr const char* kOutputMarker = ".bbc-output";
 // destructor removes the partial folder and whatever stood at the final path before is left
 // untouched. With `replace` an existing final folder is swapped out only at Commit(), and only
 // when it is an output of this project (it holds kOutputMarker); anything else is refused,
-// naming what it holds.
+// naming what it holds. Commit() checks again: a final folder that appeared during the run,
+// lost its marker, or gained an entry it did not hold when the run started (the user wrote
+// into it meanwhile) is not replaced: Commit() throws and the new output goes. The object
+// holds the output's OutputLock: a second run into the same output is refused at once.
 class StagingDir {
  public:
   // Throws bbc::Error when the final path exists and `replace` is false, or when the staging
@@ -95,8 +114,12 @@ class StagingDir {
  private:
   std::string final_path_;
   std::string staging_path_;
+  OutputLock lock_;
   // Held while this object lives: a live run's staging folder is never taken for a leftover.
   HeldPath staging_;
+  // What the final folder held when the run started (paths relative to it), when it existed.
+  std::vector<std::string> before_;
+  bool existed_ = false;
   bool replace_ = false;
   bool committed_ = false;
 };

@@ -75,7 +75,9 @@ TEST(Leftovers, UnheldOnesAreRemovedOrRestoredWhateverThePidInTheirName) {
   std::ofstream(out + ".old-1-4/" + kOutputMarker) << "";  // it was an output of ours
   {
     StagingDir other(out, /*replace=*/true);  // a live run into the same place
-    StagingDir staging(out, /*replace=*/true);
+    // A second run into it is refused while the first lives (OutputLock).
+    EXPECT_TRUE(testing_support::ThrowsErrorWith([&] { StagingDir staging(out, /*replace=*/true); },
+                                                 "another bbc run is writing this output now"));
     EXPECT_FALSE(fs::exists(out + ".partial-1-3"));
     EXPECT_FALSE(fs::exists(out + ".old-1-4"));
     EXPECT_TRUE(fs::is_directory(other.path())) << "a live staging folder was taken for a leftover";
@@ -245,6 +247,60 @@ TEST(OutputApartFromInputs, EqualInsideAndAboveAreRefused) {
                                              "choose another --out)", 0),
             0u);
   EXPECT_EQ(testing_support::ErrorOf([&] { CheckOutputApartFromInputs("--out", root, {{"--camera", ""}}); }), "");
+}
+
+// The overwrite rule holds at the moment of the move: a folder the user made at the output's
+// place, or wrote into, while the run ran is left as it is (the new output is not written).
+TEST(StagingDir, TheOverwriteRuleHoldsAtTheMomentOfTheMove) {
+  const std::string parent = Fresh("moment");
+  CreateDirectories(parent);
+  // A new output: the user makes the folder and a note in it meanwhile.
+  {
+    StagingDir staging(parent + "/new", /*replace=*/true);
+    WriteFileAtomic(staging.path() + "/result.txt", "ours");
+    CreateDirectories(parent + "/new");
+    std::ofstream(parent + "/new/notes.txt") << "mine";
+    EXPECT_TRUE(ThrowsErrorWith([&] { staging.Commit(); }, "new: the output folder appeared while this run was running"));
+  }
+  EXPECT_EQ(ReadFile(parent + "/new/notes.txt"), "mine");
+  EXPECT_FALSE(fs::exists(parent + "/new/result.txt"));
+  // An output of ours that the user writes into meanwhile.
+  {
+    StagingDir first(parent + "/old", false);
+    WriteFileAtomic(first.path() + "/result.txt", "first");
+    first.Commit();
+  }
+  {
+    StagingDir staging(parent + "/old", /*replace=*/true);
+    WriteFileAtomic(staging.path() + "/result.txt", "second");
+    std::ofstream(parent + "/old/notes.txt") << "mine";
+    EXPECT_TRUE(ThrowsErrorWith([&] { staging.Commit(); }, "the output folder changed while this run was running ('notes.txt' appeared)"));
+  }
+  EXPECT_EQ(ReadFile(parent + "/old/result.txt"), "first");
+  EXPECT_EQ(ReadFile(parent + "/old/notes.txt"), "mine");
+  // Untouched, it is replaced as before; nothing is left beside the outputs.
+  fs::remove(parent + "/old/notes.txt");
+  {
+    StagingDir staging(parent + "/old", /*replace=*/true);
+    WriteFileAtomic(staging.path() + "/result.txt", "third");
+    staging.Commit();
+  }
+  EXPECT_EQ(ReadFile(parent + "/old/result.txt"), "third");
+  EXPECT_EQ(testing_support::CountEntries(parent), 2u);
+}
+
+// One run at a time per output, whichever way its path is spelled; the lock goes with the run.
+TEST(OutputLock, OneRunAtATimePerOutput) {
+  const std::string parent = Fresh("locks");
+  CreateDirectories(parent);
+  {
+    const OutputLock run(parent + "/out");
+    EXPECT_TRUE(ThrowsErrorWith([&] { OutputLock again(parent + "/out"); }, "another bbc run is writing this output now"));
+    EXPECT_TRUE(ThrowsErrorWith([&] { OutputLock again(parent + "/./out/"); }, "another bbc run is writing this output now"));
+    EXPECT_NO_THROW(OutputLock other(parent + "/other"));
+  }
+  EXPECT_NO_THROW(OutputLock again(parent + "/out"));
+  EXPECT_EQ(testing_support::CountEntries(parent), 0u) << "nothing beside the outputs";
 }
 
 TEST(StagingDir, CommitReplacesOnlyWhenAllowed) {

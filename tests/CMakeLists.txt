@@ -43,6 +43,7 @@ add_test(NAME package/example_host_test
     "-DRUN_2=host_slam;${host_work}/seq/rgbd_dataset_freiburg3_synth_0000;${host_work}/model/model.onnx;${host_work}/out_failures;--check-failures"
     "-DFORBIDDEN_LIBRARIES=libtorch|libc10|libcaffe2|libOpen3D|libvtk|libgdal|libopencv_imgcodecs"
     -DEXPECT_INSTALLED=share/bbcnet/configs/slam.yaml
+    "-DINSTALLED_RUN=bin/bbc-slam;--quiet;slam;--sequence;${host_work}/seq/rgbd_dataset_freiburg3_synth_0000;--model;${host_work}/model/model.onnx;--set;slam.max_frames=32;--set;slam.optimizer.min_confidence=0;--set;slam.pixels.min_confidence=0;--out;${host_work}/installed_slam"
     -DMAX_LIBRARIES=60
     -DMAX_RESIDENT_MB=40
     -DRERUN_KEEPS=${host_work}/out/mesh.ply

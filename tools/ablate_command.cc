@@ -62,6 +62,7 @@ std::array<std::string, 3> TrainAblationModels(const AblateCommandOptions& o, co
 
 void RunAblateCommand(const AblateCommandOptions& input) {
   AblateCommandOptions o = input;
+  for (std::string* config : {&o.config, &o.train_config, &o.synth_config}) *config = ShippedConfigPath(*config);
   CheckOutputApartFromInputs("--out", o.out, {{"--model-qu", o.model_qu}, {"--model-b", o.model_b}, {"--model-bc", o.model_bc},
                                               {"--train-config", o.train_config}, {"--synth-config", o.synth_config},
                                               {"--config", o.config}});

@@ -58,7 +58,7 @@ struct ConfigFlags {
     std::vector<std::string> all = overrides;
     all.insert(all.end(), extra.begin(), extra.end());
     ProjectConfig config;
-    LoadOptions(path, all, config);
+    LoadOptions(ShippedConfigPath(path), all, config);
     const std::string invalid = config.Validate();
     if (!invalid.empty()) {
       BBC_THROW() << (path.empty() ? std::string("config") : path) << ": " << invalid;
@@ -410,6 +410,10 @@ void AddBench(const char* name, std::function<void()>& run, std::shared_ptr<Benc
   cmd->add_option("--out", o->out, "Result file")->capture_default_str();
   cmd->callback([&run, o, name, measure, print] {
     run = [o, name, measure, print] {
+      if constexpr (std::is_same_v<Options, NetBenchmarkOptions> || std::is_same_v<Options, TrainBenchmarkOptions> ||
+                    std::is_same_v<Options, RuntimeBenchmarkOptions>) {
+        for (std::string& c : o->options.configs) c = ShippedConfigPath(c);
+      }
       CheckOutputApartFromInputs("--out", o->out, BenchInputs(o->options));
       CheckBenchmarkFileReplaceable(o->out, name);
       const Json result = measure(o->options);

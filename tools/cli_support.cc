@@ -1,6 +1,7 @@
 #include "tools/cli_support.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <opencv2/core/utility.hpp>
 #include <sstream>
@@ -12,6 +13,19 @@
 #include "common/version.h"
 
 namespace bbc {
+
+std::string ShippedConfigPath(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.empty() || path.rfind("configs/", 0) != 0 || fs::exists(path, ec)) return path;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return path;
+  const fs::path bin = exe.parent_path();
+  for (const fs::path& candidate : {bin / ".." / "share" / "bbcnet" / path, bin / ".." / ".." / path}) {
+    if (fs::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
+  }
+  return path;
+}
 
 CLI::Validator InRange(double lower, double upper, bool open) {
   const auto text = [](double v) {

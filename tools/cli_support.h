@@ -25,6 +25,13 @@ void AddOverrideOption(CLI::App* cmd, const std::string& name, std::vector<std::
 // --engine: the runtime's engine for ONNX models (Predictor::Open): auto, xnnpack or opencv-dnn.
 void AddEngineOption(CLI::App* cmd, std::string& target);
 
+// A shipped config named relative to the repository ("configs/slam.yaml", every command's
+// default --config) that is not there from the working directory: the one installed beside
+// the executable (<prefix>/share/bbcnet/configs/, the install's) or in the source tree of a
+// build tree's executable (<build>/tools/ → <source>/configs/). Any other path, and one that
+// exists as given, is returned as it is (a missing file is then the loader's one-line error).
+std::string ShippedConfigPath(const std::string& path);
+
 // An executable's command line: --threads, --quiet, --log-level and --version, subcommands
 // registered on app() whose callbacks set run(); Run() parses, names an unknown command,
 // sets the thread counts (OpenCV, and `set_threads` when given) and runs. Errors are one line

@@ -5,6 +5,7 @@
 #include "common/check.h"
 #include "common/config.h"
 #include <filesystem>
+#include <optional>
 #include "common/file_util.h"
 #include "common/progress.h"
 #include "export/export_model.h"
@@ -47,6 +48,9 @@ void RunTrainCommand(const ProjectConfig& config, const std::string& out, const 
   run.resume = resume;
   run.max_steps = max_steps;
   run.distributed = DistributedFromEnvironment();
+  // One run at a time writes a training folder (the other ranks of a distributed run only read it).
+  std::optional<OutputLock> lock;
+  if (run.distributed.rank == 0) lock.emplace(out);
   const TrainSummary s = Train(config, run);
   if (run.distributed.rank != 0) return;
   std::printf("train: %lld steps (%lld skipped as non-finite, %lld images replaced), best validation RMSE %.4f m, "

@@ -21,6 +21,13 @@ namespace {
 
 using namespace cli_test;
 
+// A small classic-world folder in the native layout (dir/world) for the training tests.
+std::string synth_world(const std::string& dir, const std::string& source) {
+  return "synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=12 "
+         "--set synth.width=64 --set synth.height=48 --out " + dir + "/world";
+}
+
+
 TEST(Cli, InfoPrintsTheNetwork) {
   const std::string source = BBC_SOURCE_DIR;
   const Result paper = RunBbc("info --config " + source + "/configs/bbcnet_nyu.yaml");
@@ -102,8 +109,7 @@ double EvalRmse(const std::string& csv_path) {
 TEST(Cli, ExportedModelsEvaluateLikeTheCheckpoint) {
   const std::string dir = Fresh("eval_exported");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=12 "
-                   "--set synth.width=64 --set synth.height=48 --out " + dir + "/world").code, 0);
+  ASSERT_EQ(RunBbc(synth_world(dir, source)).code, 0);
   const std::string data = " --set data.kind=native --set data.path=" + dir + "/world";
   const Result train = RunBbc("--quiet train --config " + source + "/configs/tiny.yaml" + data +
                               " --set train.batch_size=2 --max-steps 3 --out " + dir + "/train");
@@ -195,8 +201,7 @@ std::map<std::string, std::string> StepLosses(const std::string& csv) {
 TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
   const std::string dir = Fresh("killed");
   const std::string source = BBC_SOURCE_DIR;
-  ASSERT_EQ(RunBbc("synth --config " + source + "/configs/demo.yaml --set synth.domain.enabled=false --set synth.scenes=1 --set synth.frames=12 "
-                   "--set synth.width=64 --set synth.height=48 --out " + dir + "/world").code, 0);
+  ASSERT_EQ(RunBbc(synth_world(dir, source)).code, 0);
   const std::string train = "--threads 1 --quiet train --config " + source + "/configs/tiny.yaml --set data.kind=native "
                             "--set data.path=" + dir + "/world --set train.batch_size=2 --set train.samples_per_epoch=2 "
                             "--set train.keep_last=2 --max-steps 16 ";
@@ -211,13 +216,22 @@ TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
     }
     return best;
   };
+  // Kill moments by progress, not by the clock: two more steps logged than before the run,
+  // and (every third run) while a checkpoint is being written (its temporary file exists).
+  const std::string log = out + "/train_log.csv";
   int killed = 0;
-  for (const char* seconds : {"1.0", "1.3", "1.6", "1.9", "2.2", "2.5", "2.8", "3.1", "3.4"}) {
+  for (int k = 0; k < 12; ++k) {
     const std::string resume = newest();
+    const int lines = FileLines(log);
+    const std::function<bool()> moment = k % 3 == 2 ? std::function<bool()>([&] { return AnyEntryNamed(out + "/checkpoints", ".tmp-"); })
+                                                    : std::function<bool()>([&, lines] { return FileLines(log) >= lines + 2; });
     // Killed before its first checkpoint: a fresh run into the folder starts it afresh.
-    const Result r = RunBbc(train + (resume.empty() ? "" : "--resume " + resume + " ") + "--out " + out, seconds);
-    killed += r.code != 0;
-    if (r.code == 0) break;
+    const KilledResult r = RunBbcKilledWhen(train + (resume.empty() ? "" : "--resume " + resume + " ") + "--out " + out, moment);
+    killed += r.killed;
+    if (!r.killed) {
+      ASSERT_EQ(r.code, 0) << r.err;
+      break;
+    }
   }
   std::printf("killed %d times\n", killed);
   EXPECT_GE(killed, 3);
@@ -234,6 +248,34 @@ TEST(Cli, TrainingKilledAtAnyMomentResumesExactly) {
   }
 }
 
+// Two runs into one output: while one run holds the output (its OutputLock, held here as a
+// live run holds it), a second export or training into it is refused at once with one line and
+// writes nothing; once it is free the same command runs.
+TEST(Cli, ASecondRunIntoTheSameOutputIsRefused) {
+  const std::string dir = Fresh("two_runs");
+  const std::string source = BBC_SOURCE_DIR;
+  const std::string exporting = "--quiet --threads 1 export --config " + source + "/configs/tiny.yaml --out " + dir + "/m";
+  ASSERT_EQ(RunBbc(synth_world(dir, source)).code, 0);
+  const std::string train = "--threads 1 --quiet train --config " + source + "/configs/tiny.yaml --set data.kind=native "
+                            "--set data.path=" + dir + "/world --set train.batch_size=2 --set train.samples_per_epoch=2 "
+                            "--max-steps 2 --out " + dir + "/run";
+  {
+    const OutputLock live_export(dir + "/m"), live_training(dir + "/run");
+    for (const std::string& command : {exporting, exporting + " --overwrite", train}) {
+      const Result r = RunBbc(command);
+      EXPECT_NE(r.code, 0) << command;
+      EXPECT_EQ(Lines(r.err), 1) << r.err;
+      EXPECT_NE(r.err.find("another bbc run is writing this output now"), std::string::npos) << r.err;
+    }
+    EXPECT_FALSE(fs::exists(dir + "/m"));
+    EXPECT_FALSE(fs::exists(dir + "/run"));
+    EXPECT_FALSE(AnyEntryNamed(dir, ".partial-"));
+  }
+  EXPECT_EQ(RunBbc(exporting).code, 0);
+  EXPECT_EQ(RunBbc(train).code, 0);
+  EXPECT_EQ(StepLosses(dir + "/run/train_log.csv").size(), 2u);
+}
+
 // `bbc export` killed with SIGKILL at any moment leaves the previous pair of model files or
 // the new one, never model.onnx of one export beside model.pt of another, never a temporary
 // file in the folder; the next run removes what the killed one staged.
@@ -248,17 +290,32 @@ TEST(Cli, ExportKilledAtAnyMomentLeavesTheOldPairOrTheNew) {
   };
   const std::string old_pair = pair(dir + "/m"), new_pair = pair(dir + "/new");
   ASSERT_NE(old_pair, new_pair);
+  // Kill moments by progress: the staging folder made, its model.onnx written, its model.pt
+  // written, the old pair moved aside for the new one.
+  const auto staged = [&](const std::string& file) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.find("m.partial-") != std::string::npos && fs::exists(e.path() / file, ec)) return true;
+    }
+    return false;
+  };
+  const std::vector<std::pair<std::string, std::function<bool()>>> moments = {
+      {"the staging folder made", [&] { return AnyEntryNamed(dir, "m.partial-"); }},
+      {"model.onnx staged", [&] { return staged("model.onnx"); }},
+      {"model.pt staged", [&] { return staged("model.pt"); }},
+      {"the old pair moved aside", [&] { return AnyEntryNamed(dir, ".old-"); }}};
   int killed = 0;
-  for (const char* seconds : {"0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9", "1.1"}) {
-    const Result r = RunBbc(base + "--set train.seed=2 --overwrite --out " + dir + "/m", seconds);
-    killed += r.code != 0;
+  for (const auto& [when, moment] : moments) {
+    const KilledResult r = RunBbcKilledWhen(base + "--set train.seed=2 --overwrite --out " + dir + "/m", moment);
+    killed += r.killed;
     const std::string now = pair(dir + "/m");
-    EXPECT_TRUE(now == old_pair || now == new_pair) << "after a kill at " << seconds << " s";
+    EXPECT_TRUE(now == old_pair || now == new_pair) << "after a kill when " << when;
     for (const auto& e : fs::directory_iterator(dir + "/m")) {
       const std::string name = e.path().filename().string();
       EXPECT_TRUE(name == "model.onnx" || name == "model.pt" || name == ".bbc-output") << name;
     }
-    if (r.code == 0) break;
+    if (!r.killed) break;
   }
   std::printf("killed %d times\n", killed);
   EXPECT_GE(killed, 2);

@@ -15,7 +15,9 @@
 
 namespace bbc {
 
-void RunSlamCommand(const SlamCommandOptions& o) {
+void RunSlamCommand(const SlamCommandOptions& given) {
+  SlamCommandOptions o = given;
+  o.config = ShippedConfigPath(o.config);  // configs/slam.yaml from any working directory
   CheckOutputApartFromInputs("--out", o.out, {{"--sequence", o.sequence}, {"--model", o.model}, {"--config", o.config},
                                               {"--camera", o.camera}});
   std::vector<std::string> overrides = o.overrides;

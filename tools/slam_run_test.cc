@@ -54,6 +54,15 @@ TEST(Cli, BbcSlamLinksNoLibTorchAndWritesWhatBbcSlamWrites) {
     b.erase(key);
   }
   EXPECT_EQ(a.dump(1), b.dump(1));
+  // From any working directory the default --config is the shipped configs/slam.yaml (here the
+  // build tree's source tree; installed: <prefix>/share/bbcnet/configs, package/example_host_test).
+  const std::string elsewhere = testing_support::FreshDir("cli_bbc_slam_elsewhere", true);
+  const Result away = RunTool("cd " + elsewhere + " && " + std::string(BBC_SLAM_TOOL_PATH),
+                              "--quiet --threads 2 slam --sequence " + seq + " --mode rgbd --model " + dir + "/model/model.onnx --out " +
+                                  dir + "/away");
+  ASSERT_EQ(away.code, 0) << away.err;
+  EXPECT_EQ(ReadFile(dir + "/away/trajectory.txt"), ReadFile(dir + "/lite/trajectory.txt"));
+  EXPECT_EQ(fs::is_empty(elsewhere), true) << "nothing is written into the working directory";
   // A TorchScript export is named as such; infer runs too.
   const Result pt = RunTool(BBC_SLAM_TOOL_PATH, slam + "--model " + dir + "/model/model.pt --out " + dir + "/pt");
   EXPECT_NE(pt.code, 0);
@@ -124,14 +133,21 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
   }
   EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html")) << "an existing output is kept";
 
-  // kill -9 during a run: no output folder (it is built under a staging name), and the next
-  // run into the same place removes the dead run's staging folder.
-  const Result killed = RunBbc(base + "--sequence " + seq + " --mode rgbd --out " + dir + "/killed", "0.7");
-  if (killed.code != 0) {
-    EXPECT_FALSE(fs::exists(dir + "/killed"));
-  } else {
-    EXPECT_TRUE(fs::is_regular_file(dir + "/killed/report.html"));  // it finished in time
-  }
+  // kill -9 during a run (the moment its staging folder holds a keyframe's depth): no output
+  // folder (it is built under a staging name), and the next run into the same place removes
+  // the dead run's staging folder.
+  const auto staged_depth = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      if (e.path().filename().string().find("killed.partial-") != std::string::npos && AnyEntryNamed(e.path().string(), ".png", true)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  const KilledResult killed = RunBbcKilledWhen(base + "--sequence " + seq + " --mode rgbd --out " + dir + "/killed", staged_depth);
+  EXPECT_TRUE(killed.killed) << killed.err;
+  EXPECT_FALSE(fs::exists(dir + "/killed"));
   ASSERT_EQ(RunBbc(base + "--sequence " + seq + " --mode rgbd --overwrite --out " + dir + "/killed").code, 0);
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().filename().string().find("killed.partial-"), std::string::npos) << e.path();

@@ -53,6 +53,18 @@ if(MAX_LIBRARIES OR MAX_RESIDENT_MB)
   endif()
   message(STATUS "${exe} before its first call: ${libraries} shared libraries, ${resident} MB (at most ${MAX_LIBRARIES}, ${MAX_RESIDENT_MB} MB)")
 endif()
+# INSTALLED_RUN: an installed executable (relative to the prefix) and its arguments, run from
+# a new, empty working directory (the shipped configs must be found without the source tree).
+if(INSTALLED_RUN)
+  list(POP_FRONT INSTALLED_RUN installed_exe)
+  file(MAKE_DIRECTORY ${WORK_DIR}/elsewhere)
+  execute_process(COMMAND ${prefix}/${installed_exe} ${INSTALLED_RUN} WORKING_DIRECTORY ${WORK_DIR}/elsewhere
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE installed_out ERROR_VARIABLE installed_err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "the installed ${installed_exe} failed from an empty folder (${rc}):\n${installed_out}\n${installed_err}")
+  endif()
+  message(STATUS "the installed ${installed_exe} ran from an empty folder")
+endif()
 # RUN_2: a second run of the executable (';'-list: name and arguments) that must succeed.
 if(RUN_2)
   list(POP_FRONT RUN_2 exe_2)
