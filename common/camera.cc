@@ -1,6 +1,7 @@
 #include "common/camera.h"
 
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -89,7 +90,8 @@ CameraFile ReadCameraFile(const std::string& path) {
   struct Fields {
     double fx = 0, fy = 0, cx = 0, cy = 0;
     int width = 0, height = 0;
-    double depth_scale = 0;
+    // NaN: absent (a 0 or negative value written in the file is refused, not taken for absent).
+    double depth_scale = std::numeric_limits<double>::quiet_NaN();
   } f;
   LoadOptions(path, {}, VisitFn([&](OptionsVisitor& v) {
                 v.Field("fx", f.fx);
@@ -104,7 +106,19 @@ CameraFile ReadCameraFile(const std::string& path) {
                                    {"width", f.width}, {"height", f.height}}) {
     if (!(value > 0)) BBC_THROW() << path << ": " << key << " missing or not > 0";
   }
-  if (f.depth_scale < 0) BBC_THROW() << path << ": depth_scale " << f.depth_scale << ": must be > 0 (or absent)";
+  // Bounded, so that nothing downstream divides by or allocates from an absurd value.
+  if (f.width > 16384 || f.height > 16384) {
+    BBC_THROW() << path << ": width x height " << f.width << "x" << f.height << ": each must be 1 … 16384";
+  }
+  if (!(f.fx < 1e6 && f.fy < 1e6)) BBC_THROW() << path << ": fx = " << f.fx << ", fy = " << f.fy << ": must be in (0, 1e6) pixels";
+  if (!(f.cx <= f.width - 0.5 && f.cy <= f.height - 0.5)) {
+    BBC_THROW() << path << ": principal point (cx, cy) = (" << f.cx << ", " << f.cy << ") must lie inside the " << f.width << "x"
+                << f.height << " image";
+  }
+  if (!std::isnan(f.depth_scale) && !(f.depth_scale > 0 && f.depth_scale <= 1e6)) {
+    BBC_THROW() << path << ": depth_scale = " << f.depth_scale << ": must be in (0, 1e6] PNG units per metre (or absent)";
+  }
+  if (std::isnan(f.depth_scale)) f.depth_scale = 0;
   CameraFile file;
   try {
     file.camera = PinholeCamera(f.fx, f.fy, f.cx, f.cy, f.width, f.height);

@@ -5,6 +5,8 @@
 #include <unistd.h>  // environ
 
 #include <cerrno>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "common/check.h"
@@ -64,5 +66,39 @@ int RunProcess(const std::vector<std::string>& args) {
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
+
+StderrCapture::StderrCapture() {
+  std::fflush(stderr);
+  char name[] = "/tmp/bbc-stderr-XXXXXX";
+  file_ = ::mkstemp(name);
+  if (file_ < 0) return;
+  ::unlink(name);
+  saved_ = ::dup(2);
+  if (saved_ < 0 || ::dup2(file_, 2) < 0) {
+    if (saved_ >= 0) ::close(saved_);
+    ::close(file_);
+    saved_ = file_ = -1;
+  }
+}
+
+std::string StderrCapture::text() {
+  if (done_ || file_ < 0) return "";
+  done_ = true;
+  std::fflush(stderr);
+  ::dup2(saved_, 2);
+  ::close(saved_);
+  std::string out;
+  char buffer[4096];
+  ::lseek(file_, 0, SEEK_SET);
+  for (ssize_t n; (n = ::read(file_, buffer, sizeof(buffer))) > 0 && out.size() < 4096;) out.append(buffer, static_cast<size_t>(n));
+  ::close(file_);
+  for (char& c : out) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+StderrCapture::~StderrCapture() { text(); }
 
 }  // namespace bbc

@@ -30,4 +30,25 @@ std::string ExecutablePath();
 // Linux carries the parent's high-water mark into a spawned child's ru_maxrss over exec.)
 int RunProcess(const std::vector<std::string>& args);
 
+// While it lives, what the process writes to its standard error (file descriptor 2) goes to a
+// temporary file instead; text() returns it (and ends the capture). For a library call that
+// prints its own complaints to stderr (RPly, inside Open3D's PLY reader): what it said comes
+// back only through our one error line. Process-wide: meant for calls made while no other
+// thread of ours writes to stderr.
+class StderrCapture {
+ public:
+  StderrCapture();
+  ~StderrCapture();
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  // Restores stderr and returns what was written meanwhile (one line, its control characters
+  // replaced: fit for an error message).
+  std::string text();
+
+ private:
+  int saved_ = -1;
+  int file_ = -1;
+  bool done_ = false;
+};
+
 }  // namespace bbc

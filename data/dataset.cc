@@ -39,7 +39,10 @@ std::string IntrinsicsProblem(const std::vector<double>& k) {
   for (double x : k) {
     if (!std::isfinite(x)) return "every number must be finite ([fx, fy, cx, cy])";
   }
-  if (!(k[0] > 0 && k[1] > 0)) return "fx and fy must be > 0 ([fx, fy, cx, cy])";
+  if (!(k[0] > 0 && k[1] > 0 && k[0] < 1e6 && k[1] < 1e6)) return "fx and fy must be in (0, 1e6) pixels ([fx, fy, cx, cy])";
+  if (!(k[2] >= -0.5 && k[3] >= -0.5 && k[2] <= 16384 && k[3] <= 16384)) {
+    return "cx and cy must lie inside an image (0 … 16384 pixels; [fx, fy, cx, cy])";
+  }
   return "";
 }
 

@@ -23,13 +23,13 @@ void TrackerOptions::Visit(OptionsVisitor& v) {
 
 std::string TrackerOptions::Validate() const {
   return Validator("")
-      .Positive("max_features", max_features)
-      .AtLeast("min_distance", min_distance, 0.0)
+      .InRange("max_features", max_features, 1, 100000)
+      .InRange("min_distance", min_distance, 0.0, 1e4)
       .InRange("fast_threshold", fast_threshold, 1, 255)
-      .Require(klt_window >= 3 && klt_window % 2 == 1, "klt_window", klt_window, "must be odd and >= 3")
+      .Require(klt_window >= 3 && klt_window <= 101 && klt_window % 2 == 1, "klt_window", klt_window, "must be odd and in [3, 101]")
       .InRange("klt_levels", klt_levels, 0, 8)
-      .Positive("max_forward_backward_px", max_forward_backward_px)
-      .AtLeast("border", border, 0)
+      .InRange("max_forward_backward_px", max_forward_backward_px, 1e-3, 1e3)
+      .InRange("border", border, 0, 4096)
       .message();
 }
 

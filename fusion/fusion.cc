@@ -118,15 +118,15 @@ FusionOptions::Weighting FusionOptions::WeightingMode() const {
 
 std::string FusionOptions::Validate() const {
   return Validator("")
-      .Positive("voxel_size", voxel_size)
-      .Positive("truncation", truncation)
-      .Positive("max_depth", max_depth)
-      .Require(truncation >= voxel_size, "truncation", truncation, "must be >= voxel_size")
+      .InRange("voxel_size", voxel_size, 1e-3, 1.0)
+      .Require(truncation >= voxel_size && truncation <= 32 * voxel_size, "truncation", truncation,
+               "must be in [voxel_size, 32 voxel_size]")
+      .InRange("max_depth", max_depth, 1e-3, 1e3)
       .Require(block_voxels == 4 || block_voxels == 8 || block_voxels == 16 || block_voxels == 32, "block_voxels",
                block_voxels, "must be 4, 8, 16 or 32")
       .Require(FindName(kWeightingNames, weighting) != nullptr, "weighting", "'" + weighting + "'",
                "must be one of " + NameList(kWeightingNames))
-      .Positive("support_px", support_px)
+      .InRange("support_px", support_px, 1e-3, 1e4)
       .Require(min_weight > 0 && min_weight <= 1, "min_weight", min_weight, "must be in (0, 1]")
       .message();
 }

@@ -14,6 +14,7 @@
 
 #include "common/check.h"
 #include "common/enum_names.h"
+#include "common/process.h"
 
 namespace fs = std::filesystem;
 
@@ -46,11 +47,18 @@ Mesh ReadMesh(const std::string& path) {
   }
   open3d::geometry::TriangleMesh o3d_mesh;
   bool ok = false;
+  std::string said;
   {
+    // RPly prints its own complaint (a truncated file, a bad element) to stderr: it reaches
+    // the user only inside our error line.
     QuietOpen3d quiet;
+    StderrCapture capture;
     ok = open3d::io::ReadTriangleMeshFromPLY(path, o3d_mesh, {});
+    said = capture.text();
   }
-  if (!ok) BBC_THROW() << path << ": cannot read a triangle mesh (missing or corrupt PLY)";
+  if (!ok) {
+    BBC_THROW() << path << ": cannot read a triangle mesh (missing or corrupt PLY" << (said.empty() ? "" : ": " + said) << ")";
+  }
   if (o3d_mesh.triangles_.empty()) BBC_THROW() << path << ": the PLY holds no triangle";
   Mesh mesh;
   mesh.vertices = o3d_mesh.vertices_;

@@ -6,6 +6,7 @@
 #include <onnx/checker.h>
 #include <onnx/onnx_pb.h>
 
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -134,12 +135,25 @@ ModelInfo ParseOnnx(const std::string& path, const std::string& bytes, onnx::Mod
   return info;
 }
 
+// OpenCV's own log lines stay off the terminal while OpenCV DNN loads or runs a model: its ONNX
+// importer logs an [ERROR] line per node it cannot take before the exception that becomes our
+// one line (docs/reliability.md).
+class QuietOpenCv {
+ public:
+  QuietOpenCv() : level_(cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT)) {}
+  ~QuietOpenCv() { cv::utils::logging::setLogLevel(level_); }
+
+ private:
+  cv::utils::logging::LogLevel level_;
+};
+
 class OnnxPredictor : public Predictor {
  public:
   OnnxPredictor(const ModelInfo& info, const std::string& bytes) {
     info_ = info;
     info_.engine = "opencv-dnn";
     const std::string& path = info_.path;
+    const QuietOpenCv quiet;
     try {
       net_ = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
     } catch (const cv::Exception& e) {
@@ -156,6 +170,7 @@ class OnnxPredictor : public Predictor {
   void Run(const cv::Mat& image, const cv::Mat& sparse, const cv::Mat& fill, BasisDepth* out) override {
     const int shape[] = {1, 1, image.rows, image.cols};
     std::vector<cv::Mat> results;
+    const QuietOpenCv quiet;
     try {
       net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<uchar*>(image.data)), "image");
       net_.setInput(cv::Mat(4, shape, CV_32F, const_cast<uchar*>(sparse.data)), "sparse_depth");

@@ -68,52 +68,33 @@ void OptimizerOptions::Visit(OptionsVisitor& v) {
   v.Field("max_prior_points", max_prior_points);
 }
 
+// Every number has a range that keeps a solve's memory and time bounded (docs/reliability.md).
 std::string OptimizerOptions::Validate() const {
-  std::ostringstream s;
-  const auto positive = [&](const char* name, double v) {
-    if (s.tellp() == 0 && !(v > 0 && std::isfinite(v))) s << name << " = " << v << ": must be > 0";
-  };
-  if (window < 2) s << "window = " << window << ": must be >= 2";
-  positive("relative_sigma", relative_sigma);
-  positive("sparse_sigma", sparse_sigma);
-  positive("reprojection_sigma_px", reprojection_sigma_px);
-  positive("prior_information", prior_information);
-  positive("huber_delta", huber_delta);
-  if (s.tellp() == 0 && !(scale_anchor_sigma >= 0)) s << "scale_anchor_sigma = " << scale_anchor_sigma << ": must be >= 0";
-  if (s.tellp() == 0 && !(point_prior_sigma >= 0)) s << "point_prior_sigma = " << point_prior_sigma << ": must be >= 0";
-  if (s.tellp() == 0 && !(sensor_depth_sigma >= 0 && std::isfinite(sensor_depth_sigma))) {
-    s << "sensor_depth_sigma = " << sensor_depth_sigma << ": must be >= 0";
-  }
-  if (s.tellp() == 0 && !(max_cell_depth_ratio == 0 || max_cell_depth_ratio >= 1)) {
-    s << "max_cell_depth_ratio = " << max_cell_depth_ratio << ": must be 0 or >= 1";
-  }
-  if (s.tellp() != 0) return s.str();
-  if (robust_loss != "huber" && robust_loss != "cauchy" && robust_loss != "none") {
-    s << "robust_loss = \"" << robust_loss << "\": must be huber, cauchy or none";
-  } else if (!(min_confidence >= 0)) {
-    s << "min_confidence = " << min_confidence << ": must be >= 0";
-  } else if (!(min_overlap >= 0 && min_overlap <= 1)) {
-    s << "min_overlap = " << min_overlap << ": must be in [0, 1]";
-  } else if (!(relative_gate >= 0)) {
-    s << "relative_gate = " << relative_gate << ": must be >= 0";
-  } else if (max_prior_points < 0) {
-    s << "max_prior_points = " << max_prior_points << ": must be >= 0";
-  } else if (max_neighbours < 0) {
-    s << "max_neighbours = " << max_neighbours << ": must be >= 0";
-  } else if (scale_anchor_keyframes < 1) {
-    s << "scale_anchor_keyframes = " << scale_anchor_keyframes << ": must be >= 1";
-  } else if (overlap_probes < 1) {
-    s << "overlap_probes = " << overlap_probes << ": must be >= 1";
-  } else if (max_iterations < 1) {
-    s << "max_iterations = " << max_iterations << ": must be >= 1";
-  } else if (!(function_tolerance >= 0 && function_tolerance < 1)) {
-    s << "function_tolerance = " << function_tolerance << ": must be in [0, 1)";
-  } else if (num_threads < 1) {
-    s << "num_threads = " << num_threads << ": must be >= 1";
-  } else if (lba_solver != "dense" && lba_solver != "ceres") {
-    s << "lba_solver = \"" << lba_solver << "\": must be dense or ceres";
-  }
-  return s.str();
+  return Validator("")
+      .InRange("window", window, 2, 64)
+      .InRange("relative_sigma", relative_sigma, 1e-6, 1e3)
+      .InRange("sparse_sigma", sparse_sigma, 1e-6, 1e3)
+      .InRange("reprojection_sigma_px", reprojection_sigma_px, 1e-4, 1e3)
+      .InRange("prior_information", prior_information, 1e-12, 1e12)
+      .InRange("huber_delta", huber_delta, 1e-3, 1e3)
+      .InRange("scale_anchor_sigma", scale_anchor_sigma, 0.0, 1e3)
+      .InRange("point_prior_sigma", point_prior_sigma, 0.0, 1e3)
+      .InRange("sensor_depth_sigma", sensor_depth_sigma, 0.0, 1.0)
+      .Require(max_cell_depth_ratio == 0 || (max_cell_depth_ratio >= 1 && max_cell_depth_ratio <= 100), "max_cell_depth_ratio",
+               max_cell_depth_ratio, "must be 0 or in [1, 100]")
+      .OneOf("robust_loss", robust_loss, {"huber", "cauchy", "none"})
+      .InRange("min_confidence", min_confidence, 0.0, 1e6)
+      .InRange("min_overlap", min_overlap, 0.0, 1.0)
+      .InRange("relative_gate", relative_gate, 0.0, 1e3)
+      .InRange("max_prior_points", max_prior_points, 0, 1000)
+      .InRange("max_neighbours", max_neighbours, 0, 64)
+      .InRange("scale_anchor_keyframes", scale_anchor_keyframes, 1, 64)
+      .InRange("overlap_probes", overlap_probes, 1, 100000)
+      .InRange("max_iterations", max_iterations, 1, 1000)
+      .Require(function_tolerance >= 0 && function_tolerance < 1, "function_tolerance", function_tolerance, "must be in [0, 1)")
+      .InRange("num_threads", num_threads, 1, 64)
+      .OneOf("lba_solver", lba_solver, {"dense", "ceres"})
+      .message();
 }
 
 // ---- DepthWeightOptimizer ----

@@ -249,19 +249,16 @@ void PixelSelectionOptions::Visit(OptionsVisitor& v) {
 }
 
 std::string PixelSelectionOptions::Validate() const {
-  std::ostringstream s;
-  if (target_count <= 0) s << "target_count = " << target_count << ": must be > 0";
-  else if (block_size <= 0) s << "block_size = " << block_size << ": must be > 0";
-  else if (!(threshold_offset >= 0) || !std::isfinite(threshold_offset))
-    s << "threshold_offset = " << threshold_offset << ": must be finite and >= 0";
-  else if (pyramid_levels < 1 || pyramid_levels > kMaxPyramidLevels)
-    s << "pyramid_levels = " << pyramid_levels << ": must be in [1, " << kMaxPyramidLevels << "]";
-  else if (!(level_threshold_factor > 0 && level_threshold_factor <= 1))
-    s << "level_threshold_factor = " << level_threshold_factor << ": must be in (0, 1]";
-  else if (border < 0) s << "border = " << border << ": must be >= 0";
-  else if (!(min_confidence >= 0) || !std::isfinite(min_confidence))
-    s << "min_confidence = " << min_confidence << ": must be finite and >= 0";
-  return s.str();
+  return Validator("")
+      .InRange("target_count", target_count, 1, 1000000)
+      .InRange("block_size", block_size, 1, 4096)
+      .InRange("threshold_offset", threshold_offset, 0.0, 1e4)
+      .InRange("pyramid_levels", pyramid_levels, 1, kMaxPyramidLevels)
+      .Require(level_threshold_factor > 0 && level_threshold_factor <= 1, "level_threshold_factor", level_threshold_factor,
+               "must be in (0, 1]")
+      .InRange("border", border, 0, 4096)
+      .InRange("min_confidence", min_confidence, 0.0, 1e6)
+      .message();
 }
 
 std::vector<Eigen::Vector2i> SelectPixels(const cv::Mat& gray, const PixelSelectionOptions& options,

@@ -43,9 +43,9 @@ std::string SlamOptions::Validate() const {
   return Validator("")
       .Section("frontend", frontend.Validate())
       .Merge(DenseMapperOptions::Validate())
-      .AtLeast("mono_point_prior_sigma", mono_point_prior_sigma, 0.0)
+      .InRange("mono_point_prior_sigma", mono_point_prior_sigma, 0.0, 1e3)
       .Require(max_frames == 0 || max_frames >= 2, "max_frames", max_frames, "must be 0 (every frame) or >= 2")
-      .AtLeast("report_keyframes", report_keyframes, 0)
+      .InRange("report_keyframes", report_keyframes, 0, 1000)
       .Require(mesh_threshold > 0 && mesh_threshold < 10, "mesh_threshold", mesh_threshold, "must be in (0, 10)")
       .InRange("mesh_samples", mesh_samples, 1000, 10000000)
       .message();

@@ -311,6 +311,13 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   }
   fs::create_directories(dir + "/empty");
   std::ofstream(dir + "/far.txt") << "100000 5 1\n";
+  // Camera files with absurd values (the sequence is 320x240).
+  std::ofstream(dir + "/huge_f.yaml") << "fx: 1e308\nfy: 1e308\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\n";
+  std::ofstream(dir + "/far_cx.yaml") << "fx: 270\nfy: 270\ncx: 1e6\ncy: 120\nwidth: 320\nheight: 240\n";
+  std::ofstream(dir + "/zero_scale.yaml") << "fx: 270\nfy: 270\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\ndepth_scale: 0\n";
+  // A sequence whose ground-truth mesh is cut short: RPly's own complaint comes inside our line.
+  fs::copy(seq, dir + "/rgbd_dataset_freiburg3_cut", fs::copy_options::recursive);
+  fs::resize_file(dir + "/rgbd_dataset_freiburg3_cut/mesh.ply", fs::file_size(seq + "/mesh.ply") / 2);
   std::string image;
   for (const auto& e : fs::directory_iterator(seq + "/rgb")) image = e.path().string();
   const std::string slam = "--quiet slam --config " + source + "/configs/slam.yaml --model " + dir + "/model/model.onnx ";
@@ -341,6 +348,21 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
        "data.intrinsics: expected a list of numbers"},
       {"--quiet data show --dataset euroc --path " + euroc + " --out " + dir + "/o",
        "sensor.yaml: resolution [100000, 100000]: must be whole numbers of pixels in [1, 16384]"},
+      // Absurd numbers: refused by name before they allocate, loop or crash.
+      {slam + "--sequence " + seq + " --set slam.pixels.block_size=2147483647 --out " + dir + "/o",
+       "slam.pixels.block_size = 2147483647: must be in [1, 4096]"},
+      {slam + "--sequence " + seq + " --set slam.fusion.truncation=1e300 --out " + dir + "/o",
+       "slam.fusion.truncation = 1e+300: must be in [voxel_size, 32 voxel_size]"},
+      {slam + "--sequence " + seq + " --set slam.frontend.tracker.klt_window=2147483647 --out " + dir + "/o",
+       "slam.frontend.tracker.klt_window = 2147483647: must be odd and in [3, 101]"},
+      {slam + "--sequence " + seq + " --set slam.optimizer.num_threads=2147483647 --out " + dir + "/o",
+       "slam.optimizer.num_threads = 2147483647: must be in [1, 64]"},
+      {slam + "--sequence " + seq + " --camera " + dir + "/huge_f.yaml --out " + dir + "/o", "fx = 1e+308, fy = 1e+308: must be in (0, 1e6)"},
+      {slam + "--sequence " + seq + " --camera " + dir + "/far_cx.yaml --out " + dir + "/o",
+       "principal point (cx, cy) = (1e+06, 120) must lie inside the 320x240 image"},
+      {slam + "--sequence " + seq + " --camera " + dir + "/zero_scale.yaml --out " + dir + "/o", "depth_scale = 0: must be in (0, 1e6]"},
+      {slam + "--sequence " + dir + "/rgbd_dataset_freiburg3_cut --out " + dir + "/o",
+       "mesh.ply: cannot read a triangle mesh (missing or corrupt PLY: "},
   };
   for (const Case& c : cases) {
     const Result r = RunBbc(c.args);
