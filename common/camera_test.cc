@@ -85,7 +85,7 @@ TEST(CameraFile, ReadsTheIntrinsicsAndTheDepthScaleAndNamesWhatIsWrong) {
   const std::string no_cy = write("no_cy.yaml", "fx: 5\nfy: 5\ncx: 1\nwidth: 3\nheight: 3\n");
   EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(no_cy); }, no_cy + ": cy missing or not > 0"));
   const std::string bad_scale = write("scale.yaml", "fx: 5\nfy: 5\ncx: 1\ncy: 1\nwidth: 3\nheight: 3\ndepth_scale: -1\n");
-  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(bad_scale); }, bad_scale + ": depth_scale -1: must be > 0 (or absent)"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(bad_scale); }, bad_scale + ": depth_scale = -1: must be in (0, 1e6] PNG units per metre (or absent)"));
   const std::string unknown = write("unknown.yaml", "fx: 5\nfy: 5\ncx: 1\ncy: 1\nwidth: 3\nheight: 3\nk1: 0.1\n");
   EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(unknown); }, "k1"));
   EXPECT_TRUE(ThrowsErrorWith([&] { ReadCameraFile(dir + "/none.yaml"); }, dir + "/none.yaml: no such file"));

@@ -69,6 +69,8 @@ std::string DatasetOptions::Validate() const {
       .Require(intrinsics_problem.empty(), "intrinsics", IntrinsicsText(intrinsics), intrinsics_problem)
       .Require(intrinsics.empty() || !(kind == "native" || kind == "euroc" || kind == "synth-stream"), "intrinsics",
                IntrinsicsText(intrinsics), "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
+      .Require(path.empty() || kind != "synth-stream", "path", "'" + path + "'",
+               "the synth-stream renders its rooms (it reads no files); leave data.path empty")
       .message();
 }
 

@@ -203,11 +203,11 @@ TEST(FeatureTrackerTest, BadInputsThrow) {
     FeatureTracker t(bad);
     FAIL() << "even window accepted";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "TrackerOptions: klt_window = 20: must be odd and >= 3");
+    EXPECT_EQ(std::string(e.what()), "TrackerOptions: klt_window = 20: must be odd and in [3, 101]");
   }
   bad = TrackerOptions();
   bad.max_features = 0;
-  EXPECT_EQ(bad.Validate(), "max_features = 0: must be > 0");
+  EXPECT_EQ(bad.Validate(), "max_features = 0: must be in [1, 100000]");
   EXPECT_EQ(TrackerOptions().Validate(), "");
 }
 

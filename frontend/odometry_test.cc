@@ -478,23 +478,23 @@ TEST(FrontendOptionsTest, ValidateMessages) {
   EXPECT_EQ(Mode("stereo").Validate(), "mode = 'stereo': must be one of rgbd, gt-pose, mono");
   FrontendOptions o;
   o.max_depth = 0.05;
-  EXPECT_EQ(o.Validate(), "max_depth = 0.05: must be > min_depth");
+  EXPECT_EQ(o.Validate(), "max_depth = 0.05: must be in (min_depth, 1e4]");
   o = FrontendOptions();
   o.tracker.klt_levels = -1;
   EXPECT_EQ(o.Validate(), "tracker.klt_levels = -1: must be in [0, 8]");
   o = FrontendOptions();
   o.min_inliers = 3;
-  EXPECT_EQ(o.Validate(), "min_inliers = 3: must be >= 6");
+  EXPECT_EQ(o.Validate(), "min_inliers = 3: must be in [6, 100000]");
   o = FrontendOptions();
   o.local_ba_window = -1;
-  EXPECT_EQ(o.Validate(), "local_ba_window = -1: must be >= 0");
+  EXPECT_EQ(o.Validate(), "local_ba_window = -1: must be in [0, 64]");
   o = FrontendOptions();
   o.realign_px = -1;
-  EXPECT_EQ(o.Validate(), "realign_px = -1: must be >= 0 (0 = off)");
+  EXPECT_EQ(o.Validate(), "realign_px = -1: must be in [0, 100] (0 = off)");
   o = FrontendOptions();
   o.mono_scene_depth = 0;
   EXPECT_EQ(ErrorOf([&] { Odometry odometry(o, PinholeCamera(100, 100, 79.5, 59.5, 160, 120)); }),
-            "FrontendOptions: mono_scene_depth = 0: must be > 0");
+            "FrontendOptions: mono_scene_depth = 0: must be in [0.001, 1000]");
   EXPECT_EQ(ErrorOf([] { Odometry odometry{FrontendOptions(), PinholeCamera()}; }), "front end: camera of size 0x0");
 }
 

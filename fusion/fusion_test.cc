@@ -191,7 +191,7 @@ TEST(TsdfFusionTest, BadInputsThrow) {
 
   FusionOptions bad;
   bad.voxel_size = 0.0;
-  EXPECT_EQ(ErrorOf([&] { TsdfFusion f(bad); }), "FusionOptions: voxel_size = 0: must be > 0");
+  EXPECT_EQ(ErrorOf([&] { TsdfFusion f(bad); }), "FusionOptions: voxel_size = 0: must be in [0.001, 1]");
 }
 
 // ---------------------------------------------------------------------------------- options
@@ -220,10 +220,10 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   EXPECT_EQ(options.Validate(), "");
 
   options.voxel_size = 0.0;
-  EXPECT_EQ(options.Validate(), "voxel_size = 0: must be > 0");
+  EXPECT_EQ(options.Validate(), "voxel_size = 0: must be in [0.001, 1]");
   options = FusionOptions{};
   options.max_depth = -1.0;
-  EXPECT_EQ(options.Validate(), "max_depth = -1: must be > 0");
+  EXPECT_EQ(options.Validate(), "max_depth = -1: must be in [0.001, 1000]");
   options = FusionOptions{};
   options.truncation = 0.01;
   EXPECT_NE(options.Validate().find("truncation = 0.01"), std::string::npos)
@@ -239,7 +239,7 @@ TEST(FusionOptionsTest, VisitAndValidate) {
   EXPECT_EQ(options.Validate(), "min_weight = 0: must be in (0, 1]");
   options = FusionOptions{};
   options.support_px = -2;
-  EXPECT_EQ(options.Validate(), "support_px = -2: must be > 0");
+  EXPECT_EQ(options.Validate(), "support_px = -2: must be in [0.001, 10000]");
 }
 
 }  // namespace

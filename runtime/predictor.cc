@@ -1,6 +1,7 @@
 #include "runtime/predictor.h"
 
 #include <atomic>
+#include <filesystem>
 #include <cstdlib>
 
 #include <onnx/checker.h>
@@ -225,13 +226,23 @@ std::unique_ptr<Predictor> Predictor::Open(const std::string& path, const std::s
   if (engine != "auto" && engine != "opencv-dnn" && engine != "xnnpack") {
     throw Error("engine = \"" + engine + "\": must be auto, opencv-dnn or xnnpack");
   }
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw Error(path + ": a folder, not a model file (give the export's model.onnx" +
+                (std::filesystem::exists(path + "/model.onnx", ec) ? ", " + path + "/model.onnx" : std::string()) + ")");
+  }
   const std::string bytes = ReadFile(path);
   if (bytes.empty()) throw Error(path + ": empty model file");
+  const bool named_pt = std::filesystem::path(path).extension() == ".pt";
   if (bytes.compare(0, 4, "PK\x03\x04") == 0) {
+    if (engine != "auto") {
+      throw Error(path + ": engine = \"" + engine + "\" runs ONNX models; a TorchScript model (model.pt) runs on LibTorch (leave the engine at auto)");
+    }
     if (const TorchScriptOpener open = torchscript_opener.load()) return open(path);
     throw Error(path + ": a TorchScript model (model.pt), and this program opens ONNX models only (it does not link "
                 "LibTorch); give the export's model.onnx");
   }
+  if (named_pt) throw Error(path + ": not a TorchScript export (a model.pt is a zip archive; this file is not one)");
   onnx::ModelProto model;
   const ModelInfo info = ParseOnnx(path, bytes, &model);
 #ifdef BBC_HAVE_XNNPACK

@@ -36,6 +36,10 @@ std::vector<SparseDepthPoint> ParseSparseText(const std::string& text, const std
     p.depth = values[2];
     if (!(std::isfinite(p.u) && std::isfinite(p.v) && std::isfinite(p.depth) && p.depth > 0))
       BBC_THROW() << source << ":" << number << ": '" << line << "': coordinates must be finite and the depth > 0";
+    // Metres an indoor depth sensor or SLAM map gives: beyond, the fit's numbers lose meaning.
+    if (!(values[2] <= 1e4)) {
+      BBC_THROW() << source << ":" << number << ": '" << line << "': depth " << values[2] << " m: must be at most 10000 m";
+    }
     points.push_back(p);
   }
   return points;

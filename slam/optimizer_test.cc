@@ -775,28 +775,28 @@ TEST(DepthWeightOptimizerDegenerate, BadOptionsAndKeyframesThrow) {
   OptimizerOptions options;
   EXPECT_EQ(options.Validate(), "");
   options.window = 1;
-  EXPECT_EQ(options.Validate(), "window = 1: must be >= 2");
+  EXPECT_EQ(options.Validate(), "window = 1: must be in [2, 64]");
   EXPECT_TRUE(
-      ThrowsErrorWith([&] { DepthWeightOptimizer{options}; }, "DepthWeightOptimizer: window = 1: must be >= 2"));
+      ThrowsErrorWith([&] { DepthWeightOptimizer{options}; }, "DepthWeightOptimizer: window = 1: must be in [2, 64]"));
   options = OptimizerOptions();
   options.robust_loss = "tukey";
   EXPECT_NE(options.Validate().find("robust_loss"), std::string::npos);
   options = OptimizerOptions();
   options.relative_sigma = 0;
-  EXPECT_EQ(options.Validate(), "relative_sigma = 0: must be > 0");
+  EXPECT_EQ(options.Validate(), "relative_sigma = 0: must be in [1e-06, 1000]");
   options = OptimizerOptions();
   EXPECT_EQ(options.lba_solver, "dense");
   options.lba_solver = "sparse";
-  EXPECT_EQ(options.Validate(), "lba_solver = \"sparse\": must be dense or ceres");
+  EXPECT_EQ(options.Validate(), "lba_solver = 'sparse': must be one of dense, ceres");
   options.lba_solver = "ceres";
   EXPECT_EQ(options.Validate(), "");
   options = OptimizerOptions();
   options.max_cell_depth_ratio = 0.5;
-  EXPECT_EQ(options.Validate(), "max_cell_depth_ratio = 0.5: must be 0 or >= 1");
+  EXPECT_EQ(options.Validate(), "max_cell_depth_ratio = 0.5: must be 0 or in [1, 100]");
   options.max_cell_depth_ratio = 0;
   EXPECT_EQ(options.Validate(), "");
   options.max_prior_points = -1;
-  EXPECT_EQ(options.Validate(), "max_prior_points = -1: must be >= 0");
+  EXPECT_EQ(options.Validate(), "max_prior_points = -1: must be in [0, 1000]");
   const World world = MakeWorld(1);
   DepthWeightOptimizer optimizer{OptimizerOptions()};
   Keyframe kf = MakeKeyframe(world, 0, world.views[0].T_cam_world_gt);
@@ -886,7 +886,7 @@ TEST(SensorDepthFactor, ResidualScalesWithDepthSquaredAndJacobiansMatchNumeric) 
   EXPECT_TRUE(ThrowsErrorWith([] { SensorDepthFactor(0.0, 0.0015); }, "SensorDepthFactor: depth = 0"));
   OptimizerOptions bad;
   bad.sensor_depth_sigma = -1;
-  EXPECT_NE(bad.Validate().find("sensor_depth_sigma = -1: must be >= 0"), std::string::npos) << bad.Validate();
+  EXPECT_NE(bad.Validate().find("sensor_depth_sigma = -1: must be in [0, 1]"), std::string::npos) << bad.Validate();
 }
 
 // ---- ScaleAnchorFactor, PointPriorFactor ----

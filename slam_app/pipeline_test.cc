@@ -391,7 +391,7 @@ TEST(SlamPipeline, BadInputIsOneErrorLineAndLeavesNothing) {
   // Invalid options name the key.
   options.optimizer.window = 1;
   e = ErrorOf([&] { RunSlam(MakeRun(*sequence, root + "/options"), options); });
-  EXPECT_EQ(e, "slam.optimizer.window = 1: must be >= 2");
+  EXPECT_EQ(e, "slam.optimizer.window = 1: must be in [2, 64]");
 }
 
 }  // namespace

@@ -126,6 +126,14 @@ void AddSynthCommand(CLI::App& app, std::function<void()>& run) {
       const ProjectConfig config = o->config.Load(FlagOverrides(o->flags));
       if (o->world == "unseen") {
         if (o->format != "tum") BBC_THROW() << "--format " << o->format << ": the unseen world is written as TUM sequences only (--format tum)";
+        // Its generator takes the counts, seed and scale only: nothing else is silently dropped.
+        if (!o->flags[2].value.empty() || !o->flags[3].value.empty()) {
+          BBC_THROW() << "--width / --height: the unseen world is 640x480 x synth.format_scale (use --set synth.format_scale=…)";
+        }
+        if (config.synth.domain.enabled) {
+          BBC_THROW() << "synth.domain.enabled = true: the domain randomization is the training world's; the unseen world is "
+                         "written apart from it (--world training for the randomized world)";
+        }
         Timer timer;
         const std::string first = unseen::WriteUnseenDataset(UnseenFromSynth(config.synth), o->out, o->overwrite);
         std::printf("synth: unseen world, %d sequences of %d frames in %.1f s -> %s\n", config.synth.scenes,
@@ -198,7 +206,7 @@ void AddDataShowCommand(CLI::App& data, std::function<void()>& run) {
   o->data.Add(cmd);
   cmd->add_option("--index", o->index, "Frame index")->capture_default_str()->check(NonNegative());
   cmd->add_option("--protocol", o->data.flags[2].value, "Sparse protocol: fast, random or mixed");
-  cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Sampling seed")->capture_default_str()->check(NonNegative());
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output folder");
   cmd->callback([&run, o] {
@@ -328,6 +336,13 @@ void AddEvalCommand(CLI::App& app, std::function<void()>& run) {
                                                    {"--path", o->transfer ? std::string() : config.data.path},
                                                    {"--unseen", o->unseen}, {"--real-frames", o->real_frames}});
       if (o->transfer) {
+        // The sets of --transfer are fixed (docs/design.md, "Measuring transfer"): a dataset flag would be ignored.
+        for (int k : {0, 1, 5}) {
+          if (!o->flags[static_cast<size_t>(k)].value.empty()) {
+            BBC_THROW() << (k == 0 ? "--dataset" : k == 1 ? "--path" : "--split")
+                        << ": not with --transfer (it evaluates the held-out rooms, --unseen and --real-frames)";
+          }
+        }
         RunTransferEvalCommand(config, o->model, o->unseen, o->real_frames, o->out, o->overwrite);
       } else {
         if (!o->unseen.empty() || !o->real_frames.empty()) BBC_THROW() << "--unseen / --real-frames: only with --transfer";

@@ -315,12 +315,15 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   std::ofstream(dir + "/huge_f.yaml") << "fx: 1e308\nfy: 1e308\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\n";
   std::ofstream(dir + "/far_cx.yaml") << "fx: 270\nfy: 270\ncx: 1e6\ncy: 120\nwidth: 320\nheight: 240\n";
   std::ofstream(dir + "/zero_scale.yaml") << "fx: 270\nfy: 270\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\ndepth_scale: 0\n";
+  std::ofstream(dir + "/deep.txt") << "10 5 1e30\n";
+  std::ofstream(dir + "/noise.pt") << "certainly not a zip archive";
   // A sequence whose ground-truth mesh is cut short: RPly's own complaint comes inside our line.
   fs::copy(seq, dir + "/rgbd_dataset_freiburg3_cut", fs::copy_options::recursive);
   fs::resize_file(dir + "/rgbd_dataset_freiburg3_cut/mesh.ply", fs::file_size(seq + "/mesh.ply") / 2);
   std::string image;
   for (const auto& e : fs::directory_iterator(seq + "/rgb")) image = e.path().string();
-  const std::string slam = "--quiet slam --config " + source + "/configs/slam.yaml --model " + dir + "/model/model.onnx ";
+  const std::string slam_without_model = "--quiet slam --config " + source + "/configs/slam.yaml ";
+  const std::string slam = slam_without_model + "--model " + dir + "/model/model.onnx ";
   struct Case {
     std::string args, needle;
   };
@@ -363,6 +366,21 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
       {slam + "--sequence " + seq + " --camera " + dir + "/zero_scale.yaml --out " + dir + "/o", "depth_scale = 0: must be in (0, 1e6]"},
       {slam + "--sequence " + dir + "/rgbd_dataset_freiburg3_cut --out " + dir + "/o",
        "mesh.ply: cannot read a triangle mesh (missing or corrupt PLY: "},
+      // Values accepted or options dropped before: refused by name.
+      {"--quiet infer --model " + dir + "/model/model.onnx --image " + image + " --sparse " + dir + "/deep.txt --out " + dir + "/o",
+       "deep.txt:1: '10 5 1e30': depth 1e+30 m: must be at most 10000 m"},
+      {"--quiet data show --dataset tum --path " + seq + " --seed -1 --out " + dir + "/o", "--seed"},
+      {slam_without_model + "--sequence " + seq + " --model " + dir + "/model/model.pt --engine xnnpack --out " + dir + "/o",
+       "engine = \"xnnpack\" runs ONNX models; a TorchScript model (model.pt) runs on LibTorch"},
+      {"--quiet eval --model " + dir + "/model/model.pt --transfer --dataset tum --out " + dir + "/o",
+       "--dataset: not with --transfer"},
+      {"--quiet synth --world unseen --format tum --width 100 --out " + dir + "/o", "--width / --height: the unseen world is 640x480"},
+      {"--quiet synth --world unseen --format tum --set synth.domain.enabled=true --out " + dir + "/o",
+       "synth.domain.enabled = true: the domain randomization is the training world's"},
+      {"--quiet train --config " + source + "/configs/demo.yaml --set data.path=" + dir + " --max-steps 1 --out " + dir + "/o",
+       "data.path = '" + dir + "': the synth-stream renders its rooms"},
+      {slam_without_model + "--sequence " + seq + " --model " + dir + "/model --out " + dir + "/o", "model: a folder, not a model file"},
+      {slam_without_model + "--sequence " + seq + " --model " + dir + "/noise.pt --out " + dir + "/o", "noise.pt: not a TorchScript export"},
   };
   for (const Case& c : cases) {
     const Result r = RunBbc(c.args);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include "common/check.h"
@@ -290,6 +291,15 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
   state.config_yaml = OptionsToYaml(config);
   if (!resume.empty()) {
     const CheckpointState loaded = LoadCheckpoint(resume, model, optimizer.get());
+    // A resumed run continues its own weights: a train.init other than the one it started from
+    // would be ignored, so it is refused.
+    if (!o.init.empty()) {
+      const std::optional<std::string> own = ConfigScalar(loaded.config_yaml, resume + " (its config)", "train.init");
+      if (!own || *own != o.init) {
+        BBC_THROW() << "train.init = " << o.init << ": not with --resume of a run that did not start from it (a resumed run "
+                    << "continues its own weights; train.init starts a fresh run from a checkpoint's)";
+      }
+    }
     state.step = loaded.step;
     state.nonfinite = loaded.nonfinite;
     state.best_val_rmse = loaded.best_val_rmse;
