@@ -371,8 +371,7 @@ TEST(Export, BadInputsGiveClearErrors) {
   }
   const BasisDepth ok = p->Predict(gray, TestSparse(48, 64));
   EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(ok, {}); },
-                              "FitWeights: no usable sparse depth point (0 given, 0 outside the image, invalid or "
-                              "below the confidence threshold)"));  // zero sparse points
+                              "FitWeights: no usable sparse depth point (0 given: "));  // zero sparse points
 }
 
 TEST(Export, TorchScriptLoadsInPyTorch) {

@@ -173,9 +173,16 @@ void Odometry::Impl::CheckInitFrames(int64_t index, int usable) {
   std::ostringstream frames;
   frames << (index == init_start ? "frame " + std::to_string(index)
                                  : "frames " + std::to_string(init_start) + "-" + std::to_string(index));
+  if (Rgbd() && best_usable == 0 && tracker.tracks().size() > 0) {
+    BBC_THROW() << frames.str() << ": no corner has a usable sensor depth (" << tracker.tracks().size()
+                << " corners tracked; are the depth images all zero, or every depth outside slam.frontend.min_depth = "
+                << options.min_depth << " … max_depth = " << options.max_depth << " m?)";
+  }
   BBC_THROW() << frames.str() << ": only " << best_usable << (Rgbd() ? " corners with depth" : " corners")
               << ", at least " << options.min_inliers
-              << " needed (slam.frontend.min_inliers); is the sequence textureless?";
+              << " needed (slam.frontend.min_inliers); is the sequence textureless, or do slam.frontend.tracker's settings "
+              << "(max_features " << options.tracker.max_features << ", fast_threshold " << options.tracker.fast_threshold
+              << ") let too few corners through?";
 }
 
 Odometry::Odometry(const FrontendOptions& options, const PinholeCamera& camera) {
@@ -204,8 +211,7 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
   if (!m.initialized && m.Mono()) {
     if (!m.InitializeMono(index)) {
       ++m.frames;
-      result.initialized = false;
-      result.tracks = 0;
+      result.initialized = false;  // result.tracks: the tracks it had (why it did not start)
       return result;
     }
     m.initialized = true;
@@ -229,8 +235,7 @@ FrameResult Odometry::Process(const cv::Mat& gray, const cv::Mat& depth, const s
       m.first_observation.clear();
       m.tracker.Clear();
       ++m.frames;
-      result.initialized = false;
-      result.tracks = 0;
+      result.initialized = false;  // result.tracks: the tracks it had (why it did not start)
       return result;
     }
     m.initialized = true;

@@ -407,17 +407,20 @@ TEST_F(OdometryTest, TexturelessStartThrowsNamingFrameZero) {
   };
   Odometry rgbd(FirstFrameOnly("rgbd"), camera);
   const std::string message = ErrorOf([&] { rgbd.Process(grey, depth, std::nullopt, 0.0); });
-  EXPECT_EQ(message,
-            "frame 0: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
-            "textureless?");
+  EXPECT_EQ(message.rfind("frame 0: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
+                          "textureless, or do slam.frontend.tracker's settings (max_features 300, fast_threshold ", 0),
+            0u)
+      << message;
   Odometry gt(FirstFrameOnly("gt-pose"), camera);
-  EXPECT_EQ(ErrorOf([&] { gt.Process(grey, cv::Mat(), Pose::Identity(), 0.0); }),
-            "frame 0: only 0 corners, at least 20 needed (slam.frontend.min_inliers); is the sequence textureless?");
-  // Texture but no depth anywhere: the same for rgbd.
+  EXPECT_EQ(ErrorOf([&] { gt.Process(grey, cv::Mat(), Pose::Identity(), 0.0); })
+                .rfind("frame 0: only 0 corners, at least 20 needed (slam.frontend.min_inliers); is the sequence textureless", 0),
+            0u);
+  // Texture but no depth anywhere: said so (not "textureless").
   Odometry no_depth(FirstFrameOnly("rgbd"), camera);
   const cv::Mat zeros(camera.height(), camera.width(), CV_32F, cv::Scalar(0.0f));
-  EXPECT_NE(ErrorOf([&] { no_depth.Process(room_a_->gray[0], zeros, std::nullopt, 0.0); }).find("frame 0: only 0 corners with depth"),
-            std::string::npos);
+  const std::string no_depth_message = ErrorOf([&] { no_depth.Process(room_a_->gray[0], zeros, std::nullopt, 0.0); });
+  EXPECT_NE(no_depth_message.find("frame 0: no corner has a usable sensor depth"), std::string::npos) << no_depth_message;
+  EXPECT_EQ(no_depth_message.find("textureless"), std::string::npos) << no_depth_message;
 }
 
 // Tracking starts at the first frame with enough corners: blank frames before it are skipped
@@ -441,9 +444,11 @@ TEST_F(OdometryTest, BlankFramesBeforeTheFirstTexturedOneAreSkipped) {
   Odometry blank(options, clip.camera);
   blank.Process(grey, clip.depth[0], std::nullopt, 0.0);
   blank.Process(grey, clip.depth[0], std::nullopt, 0.1);
-  EXPECT_EQ(ErrorOf([&] { blank.Process(grey, clip.depth[0], std::nullopt, 0.2); }),
-            "frames 0-2: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
-            "textureless?");
+  EXPECT_EQ(ErrorOf([&] { blank.Process(grey, clip.depth[0], std::nullopt, 0.2); })
+                .rfind("frames 0-2: only 0 corners with depth, at least 20 needed (slam.frontend.min_inliers); is the sequence "
+                       "textureless",
+                       0),
+            0u);
 }
 
 TEST_F(OdometryTest, MissingOrWrongInputsThrowNamingTheFrame) {

@@ -620,7 +620,12 @@ void DenseMapper::Fit(Record& r, Outcome& outcome) {
     skip();
     return;
   }
-  if (w.used < std::max(options_.min_sparse_points, num_bases_)) {
+  const int needed = std::max(options_.min_sparse_points, num_bases_);
+  if (w.used < needed) {
+    if (static_cast<int>(r.points.size()) >= needed) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.unconfident;  // enough points; the confidence gate (or the bases) dropped them
+    }
     skip();
     return;
   }

@@ -224,6 +224,7 @@ class DenseMapper {
   struct Stats {
     int keyframes = 0;        // accepted by AddKeyframe
     int skipped = 0;          // too few usable map points, or the fit had too few points
+    int unconfident = 0;      // of those: enough points, too few confident (optimizer.min_confidence)
     int failed = 0;           // prediction or fit failed (dropped, KeyframeDropped)
     int dense = 0;            // fitted and in the optimizer
     int finalized = 0;        // handed to on_final and fused

@@ -137,9 +137,21 @@ WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& 
   std::vector<double> depths;
   WeightFit fit;
   Eigen::VectorXd row(n);
+  // Why points are dropped, so that "none usable" says which: depth, place, bases, confidence.
+  int bad_depth = 0, outside = 0, not_finite = 0, unconfident = 0;
   for (const SparseDepthPoint& p : points) {
-    const bool ok = std::isfinite(p.depth) && p.depth > 0 && bd.Sample(p.u, p.v, row.data()) && row.allFinite() &&
-                    bd.SampleConfidence(p.u, p.v) >= options.min_confidence;
+    bool ok = false;
+    if (!(std::isfinite(p.depth) && p.depth > 0)) {
+      ++bad_depth;
+    } else if (!bd.Sample(p.u, p.v, row.data())) {
+      ++outside;
+    } else if (!row.allFinite()) {
+      ++not_finite;
+    } else if (!(bd.SampleConfidence(p.u, p.v) >= options.min_confidence)) {
+      ++unconfident;
+    } else {
+      ok = true;
+    }
     if (!ok) {
       ++fit.dropped;
       continue;
@@ -148,9 +160,12 @@ WeightFit FitWeights(const BasisDepth& bd, const std::vector<SparseDepthPoint>& 
     depths.push_back(p.depth);
   }
   fit.used = static_cast<int>(rows.size());
-  if (!(fit.used > 0))
-    BBC_THROW() << "FitWeights: no usable sparse depth point (" << points.size() << " given, " << fit.dropped
-                << " outside the image, invalid or below the confidence threshold)";
+  if (!(fit.used > 0)) {
+    BBC_THROW() << "FitWeights: no usable sparse depth point (" << points.size() << " given: " << bad_depth
+                << " with a depth that is not positive and finite, " << outside << " outside the image, " << not_finite
+                << " where the bases are not finite, " << unconfident << " below the confidence threshold "
+                << options.min_confidence << ")";
+  }
   if (options.RefusesUnderdetermined() && fit.used < n)
     BBC_THROW() << "FitWeights: K = " << fit.used << " usable points < N = " << n << " bases (fit.underdetermined = error)";
   // One unweighted solve, then robust_iterations with the previous residuals' Huber weights.

@@ -178,15 +178,19 @@ TEST(BasisDepth, ConfidenceGatingDropsPoints) {
 
 TEST(BasisDepth, DegenerateFitsAreCleanErrorsOrFinite) {
   const BasisDepth bd = MakeBases(32, 24, false);
-  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(bd, {}); },
-                              "FitWeights: no usable sparse depth point (0 given, 0 outside the image, invalid or "
-                              "below the confidence threshold)"));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(bd, {}); }, "FitWeights: no usable sparse depth point (0 given: 0 with a depth"));
   EXPECT_TRUE(ThrowsErrorWith(
       [&] {
         FitWeights(bd, {{-5, 3, 1.0f}, {4, 4, std::nanf("")}, {5, 5, 0.0f}});
       },
-      "FitWeights: no usable sparse depth point (3 given, 3 outside the image, invalid or below the confidence "
-      "threshold)"));
+      "FitWeights: no usable sparse depth point (3 given: 2 with a depth that is not positive and finite, 1 outside the "
+      "image, 0 where the bases are not finite, 0 below the confidence threshold 0)"));
+  // Bases that are not finite (a network's NaN output) are said to be so, not "outside".
+  BasisDepth nan = bd;
+  nan.bases[0] = bd.bases[0].clone();
+  nan.bases[0].setTo(std::nanf(""));
+  EXPECT_TRUE(ThrowsErrorWith([&] { FitWeights(nan, {{10, 10, 2.0f}, {20, 12, 2.5f}}); },
+                              "2 given: 0 with a depth that is not positive and finite, 0 outside the image, 2 where the bases are not finite"));
   // Fewer points than bases: the ridge solution, finite.
   const WeightFit few = FitWeights(bd, {{10, 10, 2.0f}, {20, 12, 2.5f}});
   EXPECT_TRUE(few.weights.allFinite());

@@ -204,6 +204,9 @@ class SlamSession {
   std::vector<StampedPose> trajectory_;
   std::vector<Pose> estimate_with_gt_, gt_poses_;
   int keyframes_ = 0, skipped_without_points_ = 0, lost_frames_ = 0, skipped_frames_ = 0;
+  // Before tracking starts, what says why it does not: the most tracks of a frame, any usable depth.
+  int max_tracks_ = 0;
+  bool any_depth_ = false;
   std::vector<std::pair<int64_t, double>> rss_;
   // Final keyframes in order: id and final pose.
   std::vector<std::pair<int64_t, Pose>> finals_;
@@ -323,6 +326,10 @@ void SlamSession::TrackFrame(size_t i, Frame frame) {
   Timer t;
   const FrameResult r = odometry_.Process(gray, frame.depth, frame.T_cam_world, frame.timestamp);
   clock_.Add("tracking", t.ElapsedSeconds());
+  max_tracks_ = std::max(max_tracks_, r.tracks);
+  if (!any_depth_ && !frame.depth.empty()) {
+    any_depth_ = cv::countNonZero((frame.depth >= options_.frontend.min_depth) & (frame.depth <= options_.frontend.max_depth)) > 0;
+  }
   if (!r.initialized) {
     ++skipped_frames_;
     return;
@@ -409,14 +416,30 @@ SlamSummary SlamSession::Run() {
   }
   mapper_->Process(/*block=*/true);
   if (trajectory_.empty()) {
-    BBC_THROW() << "frames 0-" << frames_ - 1 << ": tracking never started (every frame had fewer than "
-                << "slam.frontend.min_inliers = " << options_.frontend.min_inliers
-                << " usable corners); is the sequence textureless?";
+    // Say which cause it was: no depth at all, too few corners, or (mono) too little motion.
+    const std::string frames = "frames 0-" + std::to_string(frames_ - 1) + ": tracking never started";
+    if (mode_ == FrontendMode::kRgbd && !any_depth_) {
+      BBC_THROW() << frames << ": no depth image holds a usable depth (all zero, or outside slam.frontend.min_depth = "
+                  << options_.frontend.min_depth << " … max_depth = " << options_.frontend.max_depth << " m)";
+    }
+    if (max_tracks_ >= options_.frontend.min_inliers && mono_) {
+      BBC_THROW() << frames << ": the mono initialization found no pair of frames with slam.frontend.mono_init_parallax_deg = "
+                  << options_.frontend.mono_init_parallax_deg << "° of median parallax within slam.frontend.max_init_frames = "
+                  << options_.frontend.max_init_frames << " (up to " << max_tracks_
+                  << " tracks: the camera must move sideways at the start, not only rotate)";
+    }
+    BBC_THROW() << frames << " (at most " << max_tracks_ << " usable corners in a frame, slam.frontend.min_inliers = "
+                << options_.frontend.min_inliers << " needed): is the sequence textureless, or do slam.frontend.tracker's "
+                << "settings (max_features " << options_.frontend.tracker.max_features << ", fast_threshold "
+                << options_.frontend.tracker.fast_threshold << ") let too few corners through?";
   }
   if (mapper_->stats().dense == 0) {
-    BBC_THROW() << "sequence: no keyframe got a dense depth (" << keyframes_ << " keyframes, "
-                << skipped_without_points_ + mapper_->stats().skipped << " with fewer than slam.min_sparse_points = "
-                << options_.min_sparse_points << " map-point depths)";
+    const DenseMapper::Stats s = mapper_->stats();
+    BBC_THROW() << "sequence: no keyframe got a dense depth (" << keyframes_ << " keyframes: "
+                << skipped_without_points_ + s.skipped - s.unconfident << " with fewer than slam.min_sparse_points = "
+                << options_.min_sparse_points << " map-point depths, " << s.unconfident
+                << " whose map points the network is not confident at, below slam.optimizer.min_confidence = "
+                << options_.optimizer.min_confidence << ")";
   }
   // gt-pose: the poses are the ground truth, and GBA would only move them (it solves poses).
   const bool run_gba = options_.global_ba && mode_ != FrontendMode::kGtPose;

@@ -296,7 +296,11 @@ int main(int argc, char** argv) {
                   dropped.size(), refused, after_finish, later);
       const bool ok = dropped.size() == 2 && refused == 1 && after_finish == 3 && later >= 10 && s.failed == 2 &&
                       written == s.dense && s.dense == static_cast<int>(finals.size());
-      if (!ok) std::fprintf(stderr, "host_slam: the failure contract does not hold (see above)\n");
+      if (!ok) {
+        std::fprintf(stderr, "host_slam: the failure contract does not hold (%zu dropped, %d refused, %d after Finish, %d later, "
+                     "%d failed, %d written, %d dense, %zu final)\n",
+                     dropped.size(), refused, after_finish, later, s.failed, written, s.dense, finals.size());
+      }
       return ok ? 0 : 1;
     }
     if (s.dense == 0) {
