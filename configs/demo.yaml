@@ -27,7 +27,7 @@ synth:
   val_every: 4           # real-format writers: every 4th scene is held out
   stream_test_frames: 120     # synth-stream: held-out frames (test split) of rooms never trained on
   stream_views_per_room: 2    # synth-stream: frames drawn from each streamed room
-  stream_reuse: 1             # synth-stream: uses of each rendered view (render ahead; 1 = every frame a new view)
+  stream_reuse: 4             # synth-stream: uses of each rendered view, each with its own augmentation and points (render ahead: 1.86x the samples/s of 1, BENCHMARKS.md; 1 = every frame a new view)
   stream_pool: 128            # synth-stream: views rendered ahead per pool (a view's uses are this many frames apart)
   # Domain randomization (synth/domain.h): every room, camera and sensor drawn from wide ranges.
   domain:
@@ -159,7 +159,7 @@ train:
   step_epochs: 10         # step schedule: epochs between decays
   gamma: 0.5              # step schedule: decay factor
   warmup_epochs: 0.5      # linear warm-up
-  epochs: 25              # 25 epochs of samples_per_epoch fresh stream frames
+  epochs: 45              # 45 epochs of samples_per_epoch stream frames (render ahead: the ~12 minutes 25 epochs took without it; RESULTS.md)
   batch_size: 8
   workers: 2              # data-loading threads
   seed: 0
