@@ -120,3 +120,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/common/version.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bbcnet/common)
 # The shipped configs (configs/slam.yaml holds the plug-in's defaults: docs/design.md, "The plug-in").
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bbcnet/configs FILES_MATCHING PATTERN "*.yaml")
+# The released model and its card (models/README.md), when the repository has them.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/models)
+  install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bbcnet/models)
+endif()

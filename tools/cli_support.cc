@@ -7,6 +7,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/check.h"
 #include "common/logging.h"
 #include "common/process.h"
 #include "common/progress.h"
@@ -17,7 +18,7 @@ namespace bbc {
 std::string ShippedConfigPath(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (path.empty() || path.rfind("configs/", 0) != 0 || fs::exists(path, ec)) return path;
+  if (path.empty() || (path.rfind("configs/", 0) != 0 && path.rfind("models/", 0) != 0) || fs::exists(path, ec)) return path;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) return path;
   const fs::path bin = exe.parent_path();
@@ -25,6 +26,15 @@ std::string ShippedConfigPath(const std::string& path) {
     if (fs::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
   }
   return path;
+}
+
+std::string ReleasedModelPath() {
+  const std::string found = ShippedConfigPath(kReleasedModel);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(found, ec)) return found;
+  BBC_THROW() << "--model not given, and the released model " << kReleasedModel
+              << " is not here (looked in the working directory, the install's share/bbcnet/ and the source tree); "
+              << "give --model model.onnx (bbc export writes one), see models/README.md";
 }
 
 CLI::Validator InRange(double lower, double upper, bool open) {

@@ -32,6 +32,14 @@ void AddEngineOption(CLI::App* cmd, std::string& target);
 // exists as given, is returned as it is (a missing file is then the loader's one-line error).
 std::string ShippedConfigPath(const std::string& path);
 
+// The released model (models/README.md, its card): what `slam`, `infer` use when --model is
+// not given.
+inline constexpr const char* kReleasedModel = "models/bbcnet_randomized.onnx";
+// kReleasedModel found as ShippedConfigPath finds a config (the working directory, the
+// install's share/bbcnet/, the build's source tree); throws one bbc::Error naming where it
+// looked when it is nowhere.
+std::string ReleasedModelPath();
+
 // An executable's command line: --threads, --quiet, --log-level and --version, subcommands
 // registered on app() whose callbacks set run(); Run() parses, names an unknown command,
 // sets the thread counts (OpenCV, and `set_threads` when given) and runs. Errors are one line

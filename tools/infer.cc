@@ -21,7 +21,9 @@
 
 namespace bbc {
 
-void RunInfer(const InferOptions& o) {
+void RunInfer(const InferOptions& given) {
+  InferOptions o = given;
+  if (o.model.empty()) o.model = ReleasedModelPath();
   if (!(o.sparse_txt.empty() != o.depth_png.empty()))
     BBC_THROW() << "bbc infer: give exactly one of --sparse and --depth";
   CheckOutputApartFromInputs("--out", o.out, {{"--model", o.model}, {"--image", o.image}, {"--sparse", o.sparse_txt},
@@ -96,7 +98,7 @@ void AddInferCommand(CLI::App& app, std::function<void()>& run) {
   auto o = std::make_shared<InferCommandOptions>();
   InferOptions& infer = o->infer;
   CLI::App* cmd = app.add_subcommand("infer", "Run an exported model on one image (runtime, no LibTorch)");
-  cmd->add_option("--model", infer.model, "model.onnx or model.pt")->required();
+  cmd->add_option("--model", infer.model, std::string("model.onnx or model.pt; default: the released model ") + kReleasedModel);
   AddEngineOption(cmd, infer.engine);
   cmd->add_option("--image", infer.image, "PNG or JPEG image (converted to grey)")->required();
   cmd->add_option("--sparse", infer.sparse_txt, "Sparse points: text file of 'u v depth' lines");

@@ -18,6 +18,7 @@ namespace bbc {
 void RunSlamCommand(const SlamCommandOptions& given) {
   SlamCommandOptions o = given;
   o.config = ShippedConfigPath(o.config);  // configs/slam.yaml from any working directory
+  if (o.model.empty()) o.model = ReleasedModelPath();
   CheckOutputApartFromInputs("--out", o.out, {{"--sequence", o.sequence}, {"--model", o.model}, {"--config", o.config},
                                               {"--camera", o.camera}});
   std::vector<std::string> overrides = o.overrides;
@@ -68,7 +69,8 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--sequence", options->sequence, "Sequence folder or file")->required();
   cmd->add_option("--format", options->format, "tum, euroc, scannet-sens, scannet-frames or native")
       ->capture_default_str();
-  cmd->add_option("--model", options->model, "Exported model (model.onnx or model.pt)")->required();
+  cmd->add_option("--model", options->model,
+                  std::string("Exported model (model.onnx or model.pt); default: the released model ") + kReleasedModel);
   AddEngineOption(cmd, options->engine);
   cmd->add_option("--mode", options->mode, "mono, rgbd or gt-pose; default: the config's");
   cmd->add_option("--camera", options->camera, "YAML with fx, fy, cx, cy, width, height [, depth_scale (tum: PNG units per metre)]");

@@ -201,5 +201,27 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
             std::string::npos);
 }
 
+// --model omitted: the released model (models/README.md) when the repository has it, else one
+// line naming where it was looked for.
+TEST(Cli, SlamWithoutModelTakesTheReleasedOneOrSaysWhereItLooked) {
+  const std::string dir = Fresh("released_model");
+  const std::string seq = ClassicSequenceAndTinyModel(dir, 16);
+  const bool released = fs::is_regular_file(std::string(BBC_SOURCE_DIR) + "/models/bbcnet_randomized.onnx");
+  const Result r = RunTool(BBC_SLAM_TOOL_PATH, "--quiet slam --sequence " + seq + " --out " + dir + "/out");
+  if (released) {
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html"));
+  } else {
+    EXPECT_NE(r.code, 0);
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("--model not given, and the released model models/bbcnet_randomized.onnx is not here"), std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/out"));
+  }
+  const Result infer = RunTool(BBC_SLAM_TOOL_PATH, "--quiet infer --image " + seq + "/rgb --sparse " + dir + "/none.txt --out " + dir + "/i");
+  EXPECT_NE(infer.code, 0);
+  EXPECT_EQ(Lines(infer.err), 1) << infer.err;
+}
+
 }  // namespace
 }  // namespace bbc
