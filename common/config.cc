@@ -1,6 +1,8 @@
 #include "common/config.h"
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include <yaml-cpp/yaml.h>
 
@@ -307,10 +309,13 @@ void LoadOptions(const std::string& path, const std::vector<std::string>& overri
   YAML::Node root(YAML::NodeType::Map);
   if (!path.empty()) {
     if (std::filesystem::is_directory(path)) BBC_THROW() << path << ": is a folder, not a config file";
+    std::ifstream in(path, std::ios::binary);
+    if (!in) BBC_THROW() << path << ": cannot open config file";
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // A UTF-8 byte-order mark (what some editors write first) is not part of the YAML.
+    if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
     try {
-      root = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-      BBC_THROW() << path << ": cannot open config file";
+      root = YAML::Load(text);
     } catch (const YAML::ParserException& e) {
       BBC_THROW() << path << ":" << e.mark.line + 1 << ": YAML syntax error: " << e.msg;
     }

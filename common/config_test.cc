@@ -69,6 +69,16 @@ TEST(Config, LoadsFileThenOverrides) {
   EXPECT_EQ(root.train.milestones, (std::vector<double>{1, 2, 3}));
 }
 
+// A UTF-8 byte-order mark before the first line (some editors write one) is not YAML: the
+// file reads as without it, its first comment and keys included.
+TEST(Config, AByteOrderMarkIsNotPartOfTheFile) {
+  const std::string path = WriteConfig("bom.yaml", "\xEF\xBB\xBF# a comment first\nseed: 5\ntrain:\n  epochs: 2\n");
+  Root root;
+  LoadOptions(path, {}, root);
+  EXPECT_EQ(root.seed, 5);
+  EXPECT_EQ(root.train.epochs, 2);
+}
+
 TEST(Config, DefaultsWithoutFile) {
   Root root;
   LoadOptions("", {"train.epochs=7"}, root);

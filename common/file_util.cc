@@ -263,6 +263,12 @@ StagingDir::StagingDir(const std::string& final_path, bool replace)
     : final_path_(fs::path(final_path).lexically_normal().string()), lock_(final_path_), replace_(replace) {
   while (final_path_.size() > 1 && final_path_.back() == '/') final_path_.pop_back();
   std::error_code ec;
+  // A symbolic link at the output's place cannot be replaced by a folder (the move at the end
+  // would fail after the whole run): refused now, naming where it points.
+  if (fs::is_symlink(final_path_, ec)) {
+    BBC_THROW() << final_path_ << ": a symbolic link (to " << fs::read_symlink(final_path_, ec).string()
+                << "); give the output folder itself";
+  }
   if (fs::exists(final_path_, ec) && !replace_) {
     BBC_THROW() << final_path_ << ": output folder exists (use --overwrite to replace it)";
   }

@@ -134,7 +134,7 @@ class TumDataset : public Dataset {
       IntrinsicsOverride(options, 640, 480);  // fails early when malformed
     } else if (!freiburg_) {
       BBC_THROW() << root_ << ": no freiburg1/2/3 in the folder name, so the camera is unknown; "
-                  << "set data.intrinsics to [fx, fy, cx, cy]";
+                  << "give it: data.intrinsics = [fx, fy, cx, cy] (bbc train / eval / data), --camera camera.yaml (bbc slam)";
     }
     const std::vector<ListEntry> rgb = ReadList(root_ + "/rgb.txt");
     // Frames are taken in rgb.txt's order: a list out of time order would run a sequence

@@ -257,7 +257,7 @@ TEST(Tum, ErrorsNameTheFileAndLine) {
 
   const std::string unknown = root + "/my_sequence";
   WriteSequence(unknown, "1.0 rgb/a.png\n", "1.0 depth/a.png\n", "");
-  ExpectError([&] { Open(unknown); }, "set data.intrinsics");
+  ExpectError([&] { Open(unknown); }, "give it: data.intrinsics = [fx, fy, cx, cy] (bbc train / eval / data), --camera camera.yaml (bbc slam)");
   EXPECT_EQ(Open(unknown, {50, 50, 5.5, 3.5})->size(), 1u);
   ExpectError([&] { Open(unknown, {50, 50}); }, "data.intrinsics");
 }

@@ -263,8 +263,8 @@ BasisDepth Predictor::Predict(const cv::Mat& gray, const cv::Mat& sparse) {
   if (gray.empty()) BBC_THROW() << "Predict: empty image";
   // OpenCV DNN's int arithmetic overflows far below a 12000×12000 input (3.7 GB of activations).
   if (gray.cols > kMaxPredictSide || gray.rows > kMaxPredictSide) {
-    BBC_THROW() << "Predict: image " << gray.cols << "x" << gray.rows << " is larger than " << kMaxPredictSide
-                << " px on a side; resize it first";
+    BBC_THROW() << info_.path << ": image " << gray.cols << "x" << gray.rows << " is larger than " << kMaxPredictSide
+                << " px on a side, the most this runtime gives a network; resize it first";
   }
   if (!(gray.channels() == 1 && (gray.depth() == CV_8U || gray.depth() == CV_32F)))
     BBC_THROW() << "Predict: the image must be single-channel 8-bit or float grey, got type " << gray.type();

@@ -316,6 +316,7 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   std::ofstream(dir + "/far_cx.yaml") << "fx: 270\nfy: 270\ncx: 1e6\ncy: 120\nwidth: 320\nheight: 240\n";
   std::ofstream(dir + "/zero_scale.yaml") << "fx: 270\nfy: 270\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\ndepth_scale: 0\n";
   std::ofstream(dir + "/deep.txt") << "10 5 1e30\n";
+  fs::create_symlink(dir + "/nowhere", dir + "/dangling");  // an --out that is a link to nothing
   std::ofstream(dir + "/noise.pt") << "certainly not a zip archive";
   // A sequence whose ground-truth mesh is cut short: RPly's own complaint comes inside our line.
   fs::copy(seq, dir + "/rgbd_dataset_freiburg3_cut", fs::copy_options::recursive);
@@ -381,6 +382,7 @@ TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
        "data.path = '" + dir + "': the synth-stream renders its rooms"},
       {slam_without_model + "--sequence " + seq + " --model " + dir + "/model --out " + dir + "/o", "model: a folder, not a model file"},
       {slam_without_model + "--sequence " + seq + " --model " + dir + "/noise.pt --out " + dir + "/o", "noise.pt: not a TorchScript export"},
+      {slam + "--sequence " + seq + " --out " + dir + "/dangling", "dangling: a symbolic link (to " + dir + "/nowhere); give the output folder itself"},
   };
   for (const Case& c : cases) {
     const Result r = RunBbc(c.args);

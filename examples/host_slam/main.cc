@@ -303,8 +303,14 @@ int main(int argc, char** argv) {
       }
       return ok ? 0 : 1;
     }
+    if (keyframes == 0) {
+      std::fprintf(stderr, "host_slam: %s: no frame with a ground-truth pose and a depth image (this host takes its poses from "
+                   "groundtruth.txt and its map points from the depth)\n", argv[1]);
+      return 1;
+    }
     if (s.dense == 0) {
-      std::fprintf(stderr, "host_slam: no keyframe got a dense depth (%d keyframes, %d with too few map points)\n", keyframes, s.skipped);
+      std::fprintf(stderr, "host_slam: no keyframe got a dense depth (%d keyframes: %d with too few map points, %d whose points "
+                   "the network is not confident at, %d failed)\n", keyframes, s.skipped - s.unconfident, s.unconfident, s.failed);
       return 1;
     }
     if (mesh.empty()) {
