@@ -68,6 +68,7 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
 find_package(Torch REQUIRED)
+include(BBCRos)
 
 configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/common/version.h @ONLY)
 
@@ -93,6 +94,7 @@ add_subdirectory(fusion)
 add_subdirectory(mesh)
 add_subdirectory(plugin)
 add_subdirectory(slam_app)
+add_subdirectory(ros)
 add_subdirectory(bench)
 add_subdirectory(tools)
 

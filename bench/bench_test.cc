@@ -50,10 +50,17 @@ TEST(DataBench, EveryReaderRowAndTheStreamingMemoryInAFreshProcess) {
   options.nyu_frames = 2;
   options.full_sens_frames = 2;
   options.sens_frames = 3;
+  options.tum_frames = 3;
   options.bbc = std::string(BBC_BINARY_DIR) + "/tools/bbc";
   options.scratch = testing_support::FreshDir("bench_data", false);
   const Json rows = RunDataBenchmark(options);
-  ASSERT_EQ(rows.size(), 5u);
+  ASSERT_EQ(rows.size(), 9u);  // + the TUM folder and its three bags
+  EXPECT_EQ(rows[5]["dataset"], "tum folder 640×480");
+  EXPECT_EQ(rows[8]["dataset"], "tum bag 640×480, bz2");
+  for (int i = 5; i < 9; ++i) {
+    EXPECT_EQ(rows[i]["frames"].get<int>(), 3) << i;
+    EXPECT_GT(rows[i]["frames_per_s"].get<double>(), 0.0) << i;
+  }
   EXPECT_EQ(rows[0]["dataset"], "nyu-h5 640×480");
   EXPECT_FALSE(rows[0]["fast_cache"].get<bool>());
   EXPECT_TRUE(rows[1]["fast_cache"].get<bool>());

@@ -33,7 +33,8 @@ Json RunSynthBenchmark(const SynthBenchmarkOptions& options);
 namespace bbc {
 
 // `bbc bench data`: read + augment + sample throughput on one core for the NYUv2 h5 layout
-// and ScanNet .sens, and the peak memory while streaming a long .sens.
+// and ScanNet .sens, the peak memory while streaming a long .sens, and a TUM sequence read as
+// a folder and as a ROS bag.
 
 struct DataBenchmarkOptions {
   // Samples timed per configuration.
@@ -43,6 +44,8 @@ struct DataBenchmarkOptions {
   // Frames of the 640×480 NYUv2 h5 tree and of the full-resolution .sens that are timed.
   int nyu_frames = 40;
   int full_sens_frames = 30;
+  // Frames of the 640×480 TUM sequence read as a folder and as bags (none, lz4, bz2).
+  int tum_frames = 60;
   // The `bbc` executable whose `data stats` measures the streaming memory in a fresh process
   // (empty: this process's own executable, i.e. when run as `bbc bench data`).
   std::string bbc;

@@ -10,6 +10,7 @@
 #include "common/process.h"
 #include "common/logging.h"
 #include "common/timer.h"
+#include "data/rosbag.h"
 #include "data/sample.h"
 #include "data/synth_dataset.h"
 
@@ -37,6 +38,24 @@ Json TimeSamples(const Dataset& dataset, const FastCache* cache, int samples, co
   return {{"dataset", name}, {"fast_cache", cache != nullptr}, {"samples", samples},
           {"rejected", rejected}, {"samples_per_s", samples / seconds},
           {"ms_per_sample", 1e3 * seconds / samples}};
+}
+
+// Reads every frame in order (what bbc slam does): frames/s of the reader alone.
+Json TimeSequence(const Dataset& dataset, const std::string& name, double file_mib) {
+  dataset.Get(0);  // warm-up (file cache)
+  Timer timer;
+  for (size_t i = 0; i < dataset.size(); ++i) BBC_CHECK(!dataset.Get(i).image.empty());
+  const double seconds = timer.ElapsedSeconds();
+  return {{"dataset", name}, {"frames", dataset.size()}, {"frames_per_s", dataset.size() / seconds},
+          {"ms_per_frame", 1e3 * seconds / dataset.size()}, {"file_mib", file_mib}};
+}
+
+double FolderMib(const std::string& folder) {
+  double bytes = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(folder)) {
+    if (e.is_regular_file()) bytes += static_cast<double>(e.file_size());
+  }
+  return bytes / 1048576.0;
 }
 
 }  // namespace
@@ -106,6 +125,31 @@ Json RunDataBenchmark(const DataBenchmarkOptions& options) {
                   {"frames_per_s", sens_set->size() / stream_seconds},
                   {"peak_rss_mib_streaming_process", peak}, {"peak_rss_mib_one_frame_process", before},
                   {"file_mib", fs::file_size(sens.path + "/scene0000_00.sens") / 1048576.0}});
+  // A TUM sequence at its real 640×480 as a folder and as a bag in each compression, read in
+  // order (the bag's open includes its one pass over the headers: timed here).
+  if (RosbagSupported()) {
+    LogInfo("bench data: a 640×480 TUM sequence as a folder and as bags");
+    synth::SynthOptions tum = synth;
+    tum.frames = options.tum_frames;
+    tum.format_scale = 1.0;
+    synth::WriteSynthFormat("tum", tum, options.scratch + "/tum", false);
+    DatasetOptions folder;
+    folder.kind = "tum";
+    folder.path = options.scratch + "/tum/rgbd_dataset_freiburg3_synth_0000";
+    rows.push_back(TimeSequence(*OpenDataset(folder), "tum folder 640×480", FolderMib(folder.path)));
+    for (const std::string compression : {"none", "lz4", "bz2"}) {
+      DatasetOptions bag;
+      bag.kind = "rosbag";
+      bag.path = options.scratch + "/tum_" + compression + ".bag";
+      WriteTumBag(folder.path, bag.path, compression);
+      Timer open;
+      const auto set = OpenDataset(bag);
+      const double open_s = open.ElapsedSeconds();
+      Json row = TimeSequence(*set, "tum bag 640×480, " + compression, fs::file_size(bag.path) / 1048576.0);
+      row["open_s"] = open_s;
+      rows.push_back(row);
+    }
+  }
   cv::setNumThreads(threads);
   fs::remove_all(options.scratch);
   const Json reference = ReferenceRecord(reference_before, ReferenceWorkloadMs());

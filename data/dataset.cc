@@ -27,6 +27,17 @@ void DatasetOptions::Visit(OptionsVisitor& v) {
   v.Field("pose_tolerance", pose_tolerance);
   v.Field("intrinsics", intrinsics);
   v.Field("depth_scale", depth_scale);
+  v.Section("bag", bag);
+}
+
+void BagTopics::Visit(OptionsVisitor& v) {
+  v.Field("image_topic", image_topic);
+  v.Field("depth_topic", depth_topic);
+  v.Field("camera_info_topic", camera_info_topic);
+  v.Field("tf_topic", tf_topic);
+  v.Field("world_frame", world_frame);
+  v.Field("camera_frame", camera_frame);
+  v.Field("pose_topic", pose_topic);
 }
 
 namespace {
@@ -69,6 +80,7 @@ std::string DatasetOptions::Validate() const {
       .Require(intrinsics_problem.empty(), "intrinsics", IntrinsicsText(intrinsics), intrinsics_problem)
       .Require(intrinsics.empty() || !(kind == "native" || kind == "euroc" || kind == "synth-stream"), "intrinsics",
                IntrinsicsText(intrinsics), "the " + kind + " reader carries its own camera; only tum, nyu and scannet take one")
+      .Require(!bag.image_topic.empty(), "bag.image_topic", "''", "the colour (or grey) image topic is required")
       .Require(path.empty() || kind != "synth-stream", "path", "'" + path + "'",
                "the synth-stream renders its rooms (it reads no files); leave data.path empty")
       .message();
@@ -228,6 +240,16 @@ std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options, const synth:
     return OpenSynthStream(options, *world);
   }
   if (options.path.empty()) BBC_THROW() << "data.path: no dataset path given";
+  {
+    // A .bag file given as TUM (the default of bbc slam's --format) is TUM's bag.
+    std::error_code ec;
+    namespace fs = std::filesystem;
+    if (options.kind == "tum" && fs::path(options.path).extension() == ".bag" && fs::is_regular_file(options.path, ec)) {
+      DatasetOptions bag = options;
+      bag.kind = "rosbag";
+      return OpenDataset(bag, world);
+    }
+  }
   const DatasetFormat& format = *FindDatasetFormat(options.kind);  // Validate() checked the kind
   const std::vector<std::string> scans =
       options.kind == "scannet-sens" || options.kind == "scannet-frames" ? ScanNetScans(options) : std::vector<std::string>();

@@ -11,6 +11,7 @@
 //   scannet-frames  exported folder (color/ depth/ pose/ intrinsic/), or a root of them
 //   tum             TUM RGB-D sequence folder              associated rgb/depth pairs
 //   euroc           EuRoC ASL sequence folder (mav0/)      cam0 images, undistorted
+//   rosbag          a ROS 1 bag (.bag; TUM's by default)   colour images with depth by stamp
 //   synth-stream    (none: the config's synth section)     rooms of the synthetic world rendered
 //                                                          on demand (data/synth_stream.h)
 //
@@ -26,6 +27,24 @@
 #include "data/frame.h"
 
 namespace bbc {
+
+// rosbag: where the frames are in a bag (data/rosbag.h; defaults: TUM RGB-D's bags).
+struct BagTopics {
+  // sensor_msgs/Image, rgb8 / bgr8 / mono8.
+  std::string image_topic = "/camera/rgb/image_color";
+  // sensor_msgs/Image, 32FC1 metres (NaN = no depth) or 16UC1 millimetres; "" = no depth.
+  std::string depth_topic = "/camera/depth/image";
+  // sensor_msgs/CameraInfo of the colour camera; "" = data.intrinsics.
+  std::string camera_info_topic = "/camera/rgb/camera_info";
+  // Ground truth: tf2_msgs/TFMessage transforms world_frame -> camera_frame on tf_topic, or
+  // geometry_msgs/PoseStamped / TransformStamped on pose_topic when that is set; "" = none.
+  std::string tf_topic = "/tf";
+  std::string world_frame = "/world";
+  std::string camera_frame = "/kinect";
+  std::string pose_topic;
+
+  void Visit(OptionsVisitor& v);
+};
 
 struct DatasetOptions {
   // One of the kinds above.
@@ -55,6 +74,8 @@ struct DatasetOptions {
   // TUM: depth PNG units per metre (0 = the format's 5000; e.g. 1000 for a sensor that writes
   // millimetres in the TUM layout). The other formats carry theirs and take 0 only.
   double depth_scale = 0;
+  // rosbag only.
+  BagTopics bag;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

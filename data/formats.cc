@@ -3,6 +3,7 @@
 #include "data/euroc.h"
 #include "data/native.h"
 #include "data/nyu.h"
+#include "data/rosbag.h"
 #include "data/scannet.h"
 #include "data/synth_dataset.h"
 #include "data/tum.h"
@@ -18,6 +19,7 @@ const std::vector<DatasetFormat>& DatasetFormats() {
       {"scannet-frames", OpenScanNetFrames, synth::WriteScanNetFrames},
       {"tum", OpenTum, synth::WriteTum},
       {"euroc", OpenEuroc, synth::WriteEuroc},
+      {"rosbag", OpenRosbag, synth::WriteRosbag},
       // Rendered on demand from the config's synth section (OpenDataset): no reader of a
       // path, nothing to write.
       {"synth-stream", nullptr, nullptr},

@@ -1,8 +1,5 @@
 #include "data/tum.h"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -13,6 +10,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
+#include "data/tum_common.h"
 #include "data/parse.h"
 #include "data/synth_dataset.h"
 #include "imageio/image_io.h"
@@ -25,89 +23,9 @@ namespace fs = std::filesystem;
 
 constexpr double kDepthScale = 5000.0;
 
-struct ListEntry {
-  double time = 0.0;
-  // The timestamp as written (the frame id).
-  std::string stamp;
-  std::string file;
-};
-
-// rgb.txt / depth.txt: "timestamp path" lines, '#' comments.
-std::vector<ListEntry> ReadList(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) BBC_THROW() << path << ": cannot open TUM list (lines 'timestamp path')";
-  std::vector<ListEntry> entries;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    std::istringstream s(line);
-    ListEntry e;
-    std::string rest;
-    if (!(s >> e.stamp) || e.stamp[0] == '#') continue;
-    if (!ParseFiniteDouble(e.stamp, &e.time) || !(s >> e.file) || (s >> rest)) {
-      BBC_THROW() << path << ":" << number << ": expected 'timestamp path', got '" << line << "'";
-    }
-    entries.push_back(e);
-  }
-  return entries;
-}
-
-// TUM's associate.py: all (rgb, depth) pairs within the tolerance, matched greedily by time
-// difference, one-to-one. Returns (rgb, depth) index pairs in rgb order.
-std::vector<std::pair<size_t, size_t>> Associate(const std::vector<ListEntry>& rgb,
-                                                 const std::vector<ListEntry>& depth,
-                                                 double tolerance) {
-  std::vector<size_t> by_time(depth.size());
-  for (size_t d = 0; d < depth.size(); ++d) by_time[d] = d;
-  std::sort(by_time.begin(), by_time.end(),
-            [&](size_t a, size_t b) { return depth[a].time < depth[b].time; });
-  std::vector<std::tuple<double, size_t, size_t>> candidates;
-  for (size_t r = 0; r < rgb.size(); ++r) {
-    auto it = std::lower_bound(by_time.begin(), by_time.end(), rgb[r].time - tolerance,
-                               [&](size_t d, double t) { return depth[d].time < t; });
-    for (; it != by_time.end() && depth[*it].time <= rgb[r].time + tolerance; ++it) {
-      candidates.emplace_back(std::abs(depth[*it].time - rgb[r].time), r, *it);
-    }
-  }
-  std::sort(candidates.begin(), candidates.end());
-  std::vector<bool> rgb_used(rgb.size()), depth_used(depth.size());
-  std::vector<std::pair<size_t, size_t>> matches;
-  for (const auto& [diff, r, d] : candidates) {
-    if (rgb_used[r] || depth_used[d]) continue;
-    rgb_used[r] = depth_used[d] = true;
-    matches.emplace_back(r, d);
-  }
-  std::sort(matches.begin(), matches.end());
-  return matches;
-}
-
 std::optional<Pose> CamFromWorld(const std::optional<Pose>& T_world_cam) {
   if (!T_world_cam) return std::nullopt;
   return T_world_cam->Inverse();
-}
-
-// The Freiburg camera named by the sequence folder (640×480) with its published
-// distortion (k1 k2 p1 p2 k3; fr3 images are already undistorted), nullopt for none.
-struct Freiburg {
-  PinholeCamera camera;
-  std::vector<double> distortion;
-};
-
-std::optional<Freiburg> FreiburgCamera(const std::string& folder) {
-  fs::path p = fs::absolute(fs::path(folder)).lexically_normal();
-  if (p.filename().empty()) p = p.parent_path();
-  const std::string name = p.filename().string();
-  if (name.find("freiburg1") != std::string::npos) {
-    return Freiburg{PinholeCamera(517.3, 516.5, 318.6, 255.3, 640, 480),
-                    {0.262383, -0.953104, -0.005358, 0.002628, 1.163314}};
-  }
-  if (name.find("freiburg2") != std::string::npos) {
-    return Freiburg{PinholeCamera(520.9, 521.0, 325.1, 249.7, 640, 480),
-                    {0.231222, -0.784899, -0.003257, -0.000105, 0.917205}};
-  }
-  if (name.find("freiburg3") != std::string::npos) {
-    return Freiburg{PinholeCamera(535.4, 539.2, 320.1, 247.6, 640, 480), {}};
-  }
-  return std::nullopt;
 }
 
 class TumDataset : public Dataset {
@@ -129,14 +47,14 @@ class TumDataset : public Dataset {
                   << (below.empty() ? std::string(" (a sequence folder holds rgb.txt, depth.txt, rgb/ and depth/)")
                                     : " (it holds sequences: give one, e.g. " + below + ")");
     }
-    freiburg_ = FreiburgCamera(root_);
+    freiburg_ = FreiburgCameraOf(root_);
     if (!options.intrinsics.empty()) {
       IntrinsicsOverride(options, 640, 480);  // fails early when malformed
     } else if (!freiburg_) {
       BBC_THROW() << root_ << ": no freiburg1/2/3 in the folder name, so the camera is unknown; "
                   << "give it: data.intrinsics = [fx, fy, cx, cy] (bbc train / eval / data), --camera camera.yaml (bbc slam)";
     }
-    const std::vector<ListEntry> rgb = ReadList(root_ + "/rgb.txt");
+    const std::vector<TumListEntry> rgb = ReadTumList(root_ + "/rgb.txt");
     // Frames are taken in rgb.txt's order: a list out of time order would run a sequence
     // backwards or back and forth.
     for (size_t i = 1; i < rgb.size(); ++i) {
@@ -145,7 +63,7 @@ class TumDataset : public Dataset {
                     << rgb[i - 1].stamp << " (TUM lists are in increasing time order)";
       }
     }
-    const std::vector<ListEntry> depth = ReadList(root_ + "/depth.txt");
+    const std::vector<TumListEntry> depth = ReadTumList(root_ + "/depth.txt");
     std::vector<TimedPose> gt;  // T_world_cam
     const std::string gt_path = root_ + "/groundtruth.txt";
     if (fs::exists(gt_path)) {
@@ -155,10 +73,13 @@ class TumDataset : public Dataset {
       std::stable_sort(gt.begin(), gt.end(),
                        [](const TimedPose& a, const TimedPose& b) { return a.time < b.time; });
     }
-    const auto matches = Associate(rgb, depth, options.association_tolerance);
+    std::vector<double> rgb_times, depth_times;
+    for (const TumListEntry& e : rgb) rgb_times.push_back(e.time);
+    for (const TumListEntry& e : depth) depth_times.push_back(e.time);
+    const auto matches = AssociateByTime(rgb_times, depth_times, options.association_tolerance);
     skipped_ = rgb.size() - matches.size();
     for (size_t i : SelectSplit(matches.size(), options)) {
-      const ListEntry& r = rgb[matches[i].first];
+      const TumListEntry& r = rgb[matches[i].first];
       items_.push_back(
           {r, depth[matches[i].second].file, CamFromWorld(InterpolatePose(gt, r.time, options.pose_tolerance))});
     }
@@ -186,21 +107,8 @@ class TumDataset : public Dataset {
       frame.camera = *camera;  // user intrinsics: the images are taken as undistorted
     } else {
       frame.camera = (w == 640 && h == 480) ? freiburg_->camera : freiburg_->camera.Resized(w, h);
-      if (!freiburg_->distortion.empty()) {
-        // fr1/fr2 images are raw: undistort the image (bilinear) and the registered depth
-        // (nearest, no mixing across edges) to the same pinhole camera.
-        const cv::Matx33d K(frame.camera.fx(), 0, frame.camera.cx(), 0, frame.camera.fy(),
-                            frame.camera.cy(), 0, 0, 1);
-        cv::Mat map_x, map_y, image, depth;
-        cv::initUndistortRectifyMap(K, freiburg_->distortion, cv::noArray(), K, frame.image.size(),
-                                    CV_32FC1, map_x, map_y);
-        cv::remap(frame.image, image, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-        if (frame.depth.size() == frame.image.size()) {
-          cv::remap(frame.depth, depth, map_x, map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
-          frame.depth = depth;
-        }
-        frame.image = image;
-      }
+      // fr1/fr2 images are raw: undistorted to the same pinhole camera.
+      UndistortRegistered(frame, freiburg_->distortion);
     }
     frame.T_cam_world = item.T_cam_world;
     frame.timestamp = item.rgb.time;
@@ -211,13 +119,13 @@ class TumDataset : public Dataset {
 
  private:
   struct Item {
-    ListEntry rgb;
+    TumListEntry rgb;
     std::string depth_file;
     std::optional<Pose> T_cam_world;
   };
   DatasetOptions options_;
   std::string root_;
-  std::optional<Freiburg> freiburg_;
+  std::optional<FreiburgCamera> freiburg_;
   std::vector<Item> items_;
   size_t skipped_ = 0;
 };

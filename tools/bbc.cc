@@ -112,7 +112,7 @@ void AddSynthCommand(CLI::App& app, std::function<void()>& run) {
   cmd->add_option("--height", o->flags[3].value, "Image height");
   cmd->add_option("--seed", o->flags[4].value, "Dataset seed");
   cmd->add_option("--out", o->out, "Output folder")->required();
-  cmd->add_option("--format", o->format, "native, nyu-mat, nyu-h5, tum, euroc, scannet-sens or scannet-frames")
+  cmd->add_option("--format", o->format, "native, nyu-mat, nyu-h5, tum, euroc, rosbag, scannet-sens or scannet-frames")
       ->capture_default_str();
   cmd->add_option("--world", o->world,
                   "training (the world bbc trains on) or unseen (an independently written world no training sees; "

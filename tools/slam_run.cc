@@ -9,6 +9,7 @@
 #include "common/config.h"
 #include "common/file_util.h"
 #include "data/dataset.h"
+#include "data/rosbag.h"
 #include "slam_app/pipeline.h"
 #include "slam_app/slam_setup.h"
 #include "tools/cli_support.h"
@@ -34,8 +35,11 @@ void RunSlamCommand(const SlamCommandOptions& given) {
   if (!o.camera.empty()) {
     if (!std::filesystem::exists(o.camera)) BBC_THROW() << "--camera " << o.camera << ": no such file";
     const CameraFile camera = ReadCameraFile(o.camera);
-    if (camera.depth_scale > 0 && o.format != "tum") {
-      BBC_THROW() << o.camera << ": depth_scale is for --format tum (" << o.format << " carries its own)";
+    if (camera.depth_scale > 0 && (o.format != "tum" || !std::filesystem::is_directory(o.sequence))) {
+      BBC_THROW() << o.camera << ": depth_scale is for TUM folders, --format tum ("
+                  << (o.format == "tum" || o.format == "rosbag" ? std::string("a bag's depth carries its unit")
+                                                                 : o.format + " carries its own")
+                  << ")";
     }
     data.depth_scale = camera.depth_scale;
     camera_size = cv::Size(camera.camera.width(), camera.camera.height());
@@ -53,8 +57,7 @@ void RunSlamCommand(const SlamCommandOptions& given) {
   }
   SlamRun run = NetworkRun(o.model, first.image.size(), o.engine);
   run.sequence = sequence.get();
-  const std::string mesh = o.sequence + "/mesh.ply";
-  if (std::filesystem::is_regular_file(mesh)) run.ground_truth_mesh = mesh;
+  run.ground_truth_mesh = GroundTruthMeshOf(o.sequence);
   run.out = o.out;
   run.overwrite = o.overwrite;
   const SlamSummary summary = RunSlam(run, options);
@@ -67,7 +70,7 @@ void AddSlamCommand(CLI::App& app, std::function<void()>& run) {
                                             "depths, TSDF mesh, metrics and report.html");
   auto options = std::make_shared<SlamCommandOptions>();
   cmd->add_option("--sequence", options->sequence, "Sequence folder or file")->required();
-  cmd->add_option("--format", options->format, "tum, euroc, scannet-sens, scannet-frames or native")
+  cmd->add_option("--format", options->format, "tum, euroc, rosbag, scannet-sens, scannet-frames or native (a .bag file given as tum is read as rosbag)")
       ->capture_default_str();
   cmd->add_option("--model", options->model,
                   std::string("Exported model (model.onnx or model.pt); default: the released model ") + kReleasedModel);
