@@ -7,7 +7,13 @@ add_executable(bbc_ros bbc_ros.cc)
 target_link_libraries(bbc_ros PRIVATE bbc_plugin bbc_fusion bbc_runtime bbc_common opencv_imgproc PkgConfig::BBC_ROSCPP)
 target_compile_options(bbc_ros PRIVATE -Wall -Wextra)
 install(TARGETS bbc_ros RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# roslaunch finds the node by package: share/bbcnet/package.xml, and the executable (a link to
+# bin/bbc_ros) beside the launch file. ROS_PACKAGE_PATH=<prefix>/share then makes
+# `roslaunch bbcnet bbc_ros.launch` work (docs/ros.md).
+install(FILES package.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/bbcnet)
 install(FILES bbc_ros.launch DESTINATION ${CMAKE_INSTALL_DATADIR}/bbcnet/ros)
+install(CODE "file(CREATE_LINK ../../../${CMAKE_INSTALL_BINDIR}/bbc_ros
+  \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/bbcnet/ros/bbc_ros SYMBOLIC)")
 
 if(BBC_BUILD_TESTS)
   # End to end against a rosmaster the test starts on the loopback (python3-rosmaster).
