@@ -38,10 +38,23 @@ class NativeDataset : public Dataset {
       const std::string dir = root_ + "/" + scene.name;
       scene.camera = PinholeCamera::FromString(ReadFile(dir + "/intrinsics.txt"), dir + "/intrinsics.txt");
       scene.poses = ReadTumTrajectory(dir + "/poses.txt");
-      // One pose per image: a shorter poses.txt would drop frames without a word.
+      // One image and one depth map per pose line: a missing file is named (not blamed on
+      // poses.txt), and a shorter poses.txt would drop frames without a word.
+      std::error_code ec;
+      for (size_t f = 0; f < scene.poses.size(); ++f) {
+        char file[16], last[16];
+        std::snprintf(file, sizeof(file), "%06zu.png", f);
+        std::snprintf(last, sizeof(last), "%06zu.png", scene.poses.size() - 1);
+        for (const char* sub : {"rgb", "depth"}) {
+          const std::string path = dir + "/" + sub + "/" + file;
+          if (!std::filesystem::is_regular_file(path, ec)) {
+            BBC_THROW() << path << ": missing (poses.txt has " << scene.poses.size() << " frames, so rgb/ and depth/ hold "
+                        << "000000.png to " << last << ")";
+          }
+        }
+      }
       for (const char* sub : {"rgb", "depth"}) {
         size_t images = 0;
-        std::error_code ec;
         for (const auto& e : std::filesystem::directory_iterator(dir + "/" + sub, ec)) images += e.path().extension() == ".png";
         if (images != scene.poses.size()) {
           BBC_THROW() << dir << "/poses.txt: " << scene.poses.size() << " poses for " << images << " images in " << sub

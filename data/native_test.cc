@@ -69,7 +69,8 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
   d.kind = "native";
   d.path = out;
   const std::string poses = out + "/scene_0001/poses.txt";
-  std::string text = ReadFile(poses);
+  const std::string original = ReadFile(poses);
+  std::string text = original;
   text.erase(text.find_last_of('\n', text.size() - 2) + 1);  // the last line
   WriteFileAtomic(poses, text);
   try {
@@ -77,6 +78,18 @@ TEST(NativeDataset, ReadsWhatBbcSynthWrote) {
     FAIL() << "no error for a short poses.txt";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("scene_0001/poses.txt: 4 poses for 5 images in rgb/"), std::string::npos)
+        << e.what();
+  }
+  // A depth map missing: named itself, not blamed on poses.txt (restored first).
+  WriteFileAtomic(poses, original);
+  std::filesystem::remove(out + "/scene_0001/depth/000002.png");
+  try {
+    OpenDataset(d);
+    FAIL() << "no error for a missing depth map";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scene_0001/depth/000002.png: missing (poses.txt has 5 frames, so rgb/ and depth/ hold "
+                                         "000000.png to 000004.png)"),
+              std::string::npos)
         << e.what();
   }
 }
