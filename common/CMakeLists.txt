@@ -1,7 +1,7 @@
 bbc_add_library(NAME bbc_common
-  SRCS benchmark.cc camera.cc network_input.cc check.cc depth_fill.cc depth_metrics.cc fit_rule.cc plot.cc process.cc config.cc file_util.cc json_io.cc logging.cc
+  SRCS benchmark.cc camera.cc image_encoding.cc network_input.cc check.cc depth_fill.cc depth_metrics.cc fit_rule.cc plot.cc process.cc config.cc file_util.cc json_io.cc logging.cc
        options.cc pose.cc progress.cc random.cc table.cc trajectory_metrics.cc zip_check.cc
-  HDRS benchmark.h camera.h network_input.h check.h depth_fill.h depth_metrics.h enum_names.h fit_rule.h plot.h process.h config.h file_util.h json_io.h logging.h options.h
+  HDRS benchmark.h camera.h image_encoding.h network_input.h check.h depth_fill.h depth_metrics.h enum_names.h fit_rule.h plot.h process.h config.h file_util.h json_io.h logging.h options.h
        pose.h prefetcher.h progress.h random.h table.h timer.h trajectory_metrics.h zip_check.h
   DEPS Eigen3::Eigen opencv_core nlohmann_json::nlohmann_json
   PRIVATE_DEPS opencv_imgproc spdlog::spdlog yaml-cpp ZLIB::ZLIB)

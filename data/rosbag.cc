@@ -15,6 +15,7 @@
 
 #include "common/check.h"
 #include "common/file_util.h"
+#include "common/image_encoding.h"
 #include "data/synth_dataset.h"
 #include "data/tum_common.h"
 #include "imageio/image_io.h"
@@ -349,48 +350,12 @@ class RosbagDataset : public Dataset {
     BBC_THROW() << path_ << ": " << topic << " at " << want.text << ": the message is gone (was the bag changed?)";
   }
 
-  // The layout of an image message: data holds height rows of `step` bytes.
-  static void CheckLayout(const sensor_msgs::Image& m, int bytes_per_pixel, const std::string& source) {
-    if (m.is_bigendian) BBC_THROW() << source << ": big-endian images are not read";
-    if (m.width == 0 || m.height == 0 || m.width > 16384 || m.height > 16384 ||
-        m.step < static_cast<uint64_t>(m.width) * bytes_per_pixel ||
-        m.data.size() < static_cast<uint64_t>(m.step) * m.height) {
-      BBC_THROW() << source << ": " << m.width << "x" << m.height << " " << m.encoding << " with step " << m.step << " needs "
-                  << static_cast<uint64_t>(m.step) * m.height << " bytes, the message has " << m.data.size();
-    }
+  static EncodedPixels PixelsOf(const sensor_msgs::Image& m) {
+    return {m.encoding, static_cast<int>(m.width), static_cast<int>(m.height), m.step, m.data.data(), m.data.size(),
+            m.is_bigendian != 0};
   }
-
-  static cv::Mat ImageOf(const sensor_msgs::Image& m, const std::string& source) {
-    const bool mono = m.encoding == "mono8";
-    CheckLayout(m, mono ? 1 : 3, source);
-    const cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), mono ? CV_8UC1 : CV_8UC3,
-                       const_cast<uint8_t*>(m.data.data()), m.step);
-    cv::Mat out;
-    if (m.encoding == "rgb8") {
-      cv::cvtColor(view, out, cv::COLOR_RGB2BGR);
-    } else {
-      out = view.clone();
-    }
-    return out;
-  }
-
-  static cv::Mat DepthOf(const sensor_msgs::Image& m, const std::string& source) {
-    const bool metres = m.encoding == "32FC1";
-    CheckLayout(m, metres ? 4 : 2, source);
-    const cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), metres ? CV_32FC1 : CV_16UC1,
-                       const_cast<uint8_t*>(m.data.data()), m.step);
-    cv::Mat out;
-    if (metres) {
-      out = view.clone();
-      // No depth: NaN (TUM's bags), infinities or non-positive values are 0, our "missing".
-      out.forEach<float>([](float& d, const int*) {
-        if (!(d > 0.0f && d < 1e30f)) d = 0.0f;
-      });
-    } else {
-      view.convertTo(out, CV_32F, 1.0 / 1000.0);
-    }
-    return out;
-  }
+  static cv::Mat ImageOf(const sensor_msgs::Image& m, const std::string& source) { return ImageFromEncoding(PixelsOf(m), source); }
+  static cv::Mat DepthOf(const sensor_msgs::Image& m, const std::string& source) { return DepthFromEncoding(PixelsOf(m), source); }
 
   DatasetOptions options_;
   std::string path_;

@@ -36,6 +36,7 @@
 #include <memory>
 #include <optional>
 
+#include "common/image_encoding.h"
 #include "fusion/fusion.h"
 #include "plugin/dense_mapper.h"
 #include "runtime/model.h"
@@ -56,22 +57,9 @@ double FieldValue(const uint8_t* point, const sensor_msgs::PointField& f) {
 }
 
 cv::Mat ImageOf(const sensor_msgs::Image& m) {
-  const bool mono = m.encoding == "mono8";
-  if (!mono && m.encoding != "rgb8" && m.encoding != "bgr8") {
-    throw std::runtime_error("keyframe/image: encoding '" + m.encoding + "' is not read (mono8, rgb8, bgr8)");
-  }
-  if (m.step < m.width * (mono ? 1u : 3u) || m.data.size() < static_cast<size_t>(m.step) * m.height) {
-    throw std::runtime_error("keyframe/image: data shorter than height x step");
-  }
-  const cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), mono ? CV_8UC1 : CV_8UC3,
-                     const_cast<uint8_t*>(m.data.data()), m.step);
-  cv::Mat out;
-  if (m.encoding == "rgb8") {
-    cv::cvtColor(view, out, cv::COLOR_RGB2BGR);
-  } else {
-    out = view.clone();
-  }
-  return out;
+  return bbc::ImageFromEncoding({m.encoding, static_cast<int>(m.width), static_cast<int>(m.height), m.step, m.data.data(),
+                                 m.data.size(), m.is_bigendian != 0},
+                                "keyframe/image");
 }
 
 sensor_msgs::Image FloatImage(const cv::Mat& m, const std_msgs::Header& header) {
