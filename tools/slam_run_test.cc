@@ -201,23 +201,28 @@ TEST(Cli, SlamRunsOnASequenceAndRejectsBadInput) {
             std::string::npos);
 }
 
-// --model omitted: the released model (models/README.md) when the repository has it, else one
-// line naming where it was looked for.
+// --model omitted: the released model (models/README.md) when the repository has it; and where
+// there is none (a copy of the executable in a folder without models/, nor share/bbcnet/
+// beside it), one line naming where it was looked for.
 TEST(Cli, SlamWithoutModelTakesTheReleasedOneOrSaysWhereItLooked) {
   const std::string dir = Fresh("released_model");
   const std::string seq = ClassicSequenceAndTinyModel(dir, 16);
   const bool released = fs::is_regular_file(std::string(BBC_SOURCE_DIR) + "/models/bbcnet_randomized.onnx");
-  const Result r = RunTool(BBC_SLAM_TOOL_PATH, "--quiet slam --sequence " + seq + " --out " + dir + "/out");
   if (released) {
+    const Result r = RunTool(BBC_SLAM_TOOL_PATH, "--quiet slam --sequence " + seq + " --out " + dir + "/out");
     EXPECT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(fs::is_regular_file(dir + "/out/report.html"));
-  } else {
-    EXPECT_NE(r.code, 0);
-    EXPECT_EQ(Lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find("--model not given, and the released model models/bbcnet_randomized.onnx is not here"), std::string::npos)
-        << r.err;
-    EXPECT_FALSE(fs::exists(dir + "/out"));
   }
+  // The copy finds its libraries by the build's absolute RPATH, and no model anywhere.
+  fs::create_directories(dir + "/elsewhere/bin");
+  fs::copy_file(BBC_SLAM_TOOL_PATH, dir + "/elsewhere/bin/bbc-slam");
+  const Result r = RunTool(dir + "/elsewhere/bin/bbc-slam", "--quiet slam --config " + std::string(BBC_SOURCE_DIR) +
+                                                                "/configs/slam.yaml --sequence " + seq + " --out " + dir + "/none");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--model not given, and the released model models/bbcnet_randomized.onnx is not here"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/none"));
   const Result infer = RunTool(BBC_SLAM_TOOL_PATH, "--quiet infer --image " + seq + "/rgb --sparse " + dir + "/none.txt --out " + dir + "/i");
   EXPECT_NE(infer.code, 0);
   EXPECT_EQ(Lines(infer.err), 1) << infer.err;
