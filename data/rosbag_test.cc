@@ -4,6 +4,7 @@
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <geometry_msgs/PoseStamped.h>
 
 #include <filesystem>
 #include <fstream>
@@ -214,6 +215,46 @@ TEST(Rosbag, ReadsTheOtherEncodings) {
   EXPECT_EQ(grey->Get(2).image.type(), CV_8UC1);
   EXPECT_TRUE(grey->Get(2).depth.empty());
   EXPECT_DOUBLE_EQ(grey->Get(2).camera.cx(), 4.0);
+}
+
+// EuRoC-like: grey images, no depth, no camera_info, the ground truth as PoseStamped on its
+// own topic at 100 Hz (between the images: interpolated).
+TEST(Rosbag, GroundTruthFromAPoseTopic) {
+  const std::string path = Fresh("pose_topic") + "/poses.bag";
+  {
+    rosbag::Bag bag;
+    bag.open(path, rosbag::bagmode::Write);
+    for (uint32_t k = 0; k < 3; ++k) {
+      sensor_msgs::Image image;
+      image.header.stamp = ros::Time(2000 + k, 0);
+      image.width = 4;
+      image.height = 3;
+      image.encoding = "mono8";
+      image.step = 4;
+      image.data.assign(12, 9);
+      bag.write("/cam0/image_raw", image.header.stamp, image);
+    }
+    for (int i = 0; i <= 300; ++i) {  // x = t - 2000 m, identity rotation
+      geometry_msgs::PoseStamped p;
+      p.header.stamp = ros::Time(2000, 0) + ros::Duration(i * 0.01);
+      p.pose.position.x = i * 0.01;
+      p.pose.orientation.w = 1;
+      bag.write("/vicon/pose", p.header.stamp, p);
+    }
+  }
+  BagTopics euroc;
+  euroc.image_topic = "/cam0/image_raw";
+  euroc.depth_topic = "";
+  euroc.camera_info_topic = "";
+  euroc.pose_topic = "/vicon/pose";
+  const auto set = Open("rosbag", path, {3, 3, 2, 1.5}, euroc);
+  ASSERT_EQ(set->size(), 3u);
+  const Frame f = set->Get(1);
+  EXPECT_EQ(f.id, "2001.000000");
+  ASSERT_TRUE(f.T_cam_world.has_value());
+  // T_cam_world is the inverse of the camera's pose in the world: the world's origin at -x.
+  EXPECT_NEAR(f.T_cam_world->translation().x(), -1.0, 1e-9);
+  EXPECT_NEAR(f.T_cam_world->translation().norm(), 1.0, 1e-9);
 }
 
 template <class Fn>

@@ -174,7 +174,7 @@ struct DatasetFlags {
   ConfigFlags config;
   std::vector<OverrideFlag> flags = {{"data.kind", ""}, {"data.path", ""}, {"sparse.protocol", ""}};
   void Add(CLI::App* cmd) {
-    cmd->add_option("--dataset", flags[0].value, "native, nyu-mat, nyu-h5, scannet-sens, scannet-frames, tum or euroc");
+    cmd->add_option("--dataset", flags[0].value, "native, nyu-mat, nyu-h5, scannet-sens, scannet-frames, tum, euroc or rosbag");
     cmd->add_option("--path", flags[1].value, "Dataset file or folder");
     config.Add(cmd);
   }
