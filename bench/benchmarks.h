@@ -122,7 +122,7 @@ struct OptimizerBenchmarkOptions {
 // of AddKeyframe (which marginalizes the leaving keyframe). W ∈ {8, 12}, S ∈ {500, 1000 (W = 8
 // only), 2000}, relative factors to every overlapping window keyframe; and W = 8, S = 1000 with
 // max_neighbours = 2. Each row once per LBA solver ("solver": "dense", the default, and
-// "ceres"). Target (issue 26) ≤ 10 ms per keyframe at W = 8, S = 1000.
+// "ceres"). Target ≤ 10 ms per keyframe at W = 8, S = 1000.
 //
 // GBA: N ∈ {10, 50, 200} keyframes (200 samples each, poses perturbed by 1 cm / 0.3°, points
 // by 1 cm) are added one by one, then one GlobalBundleAdjust(with_points = true) is timed.

@@ -54,7 +54,7 @@ Json RunSlamBenchmark(const SlamBenchmarkOptions& o) {
     SlamOptions options = base;
     options.max_frames = frames;
     // The paper model: keyframes queue for the network (up to 64) and the tracker goes on; the
-    // fit and LBA of a keyframe lag behind (issue 25's "tracker never waits").
+    // fit and LBA of a keyframe lag behind (the tracker never waits).
     if (name == "paper") options.inference_queue = 64;
     SlamRun run = NetworkRun(model_dir + "/model.onnx", size);
     run.sequence = sequence.get();

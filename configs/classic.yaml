@@ -1,4 +1,4 @@
-# The classic world's demo recipe (bbc demo before issue 23; RESULTS.md's first study,
+# The classic world's demo recipe (bbc demo before domain randomization; RESULTS.md's first study,
 # scripts/results.sh and scripts/recipe_path.sh): render the classic synthetic world (box rooms,
 # one camera, exact depth) in the sparse-to-dense NYUv2 h5 layout, train the tiny BBC-Net on
 # it, evaluate it on the held-out scenes. configs/demo.yaml is the randomized world's recipe.

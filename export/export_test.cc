@@ -135,7 +135,7 @@ TEST_P(ExportEquality, OnnxAndTorchScriptEqualEagerForward) {
       outputs[engine].push_back(got);
     }
   }
-  // The XNNPACK engine equals OpenCV DNN's output within 1e-4 relative (issue 25).
+  // The XNNPACK engine equals OpenCV DNN's output within 1e-4 relative.
   for (size_t k = 0; k < outputs["xnnpack"].size(); ++k) {
     const BasisDepth &x = outputs["xnnpack"][k], &o = outputs["opencv-dnn"][k];
     double diff = 0, ref = 0;

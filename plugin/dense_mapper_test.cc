@@ -228,7 +228,7 @@ TEST(DenseMapper, EveryKeyframeGetsItsDepthAndTheWindowImprovesOnTheFit) {
 
 // GBA with the mapper's defaults must take back most of a pose error injected into the
 // host's keyframe poses: the map points' reprojections (exact pixels of the true poses) hold
-// the poses against the relative factors of bases that are 8 % off (issue 26, item 1).
+// the poses against the relative factors of bases that are 8 % off.
 TEST(DenseMapper, GbaReducesAnInjectedPoseError) {
   const Host host = MakeHost(8, 3);
   std::map<int64_t, Pose> finals;
@@ -440,7 +440,7 @@ TEST(DenseMapper, FactorsInTheHostsProblemMoveTheWeightsAsOurLba) {
 // slam.fusion.weighting: with the left 60 % of every keyframe below the confidence threshold,
 // the thresholded fusion leaves that part of the room out; weighting by the confidence fuses
 // it (less surely): the ground truth's completion and recall improve, the accuracy of what
-// is added is lower (issue 26).
+// is added is lower.
 TEST(DenseMapper, WeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
   const Host host = MakeHost(8, 3);
   const auto network = [](int64_t id, const cv::Mat&, const cv::Mat&) {

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The transfer study of RESULTS.md ("Does it transfer?"): the demo's recipe (configs/demo.yaml:
 # the randomized world streamed into training) with 3 seeds, and the classic world's recipe
-# (configs/classic.yaml, the demo before issue 23) with one, each evaluated on data it never
+# (configs/classic.yaml, the demo before domain randomization) with one, each evaluated on data it never
 # saw — held-out rooms of its own world, the unseen world, the real frames — with the nearest
 # and linear fill of the same points (bbc eval --transfer). Writes OUT/table.md (mean [min, max]
 # over seeds of the network's RMSE as a multiple of the linear fill's, per set and setting;
-# the confident share) and OUT/checks.txt (the targets of issue 23).
+# the confident share) and OUT/checks.txt (the transfer targets for the demo's model).
 # Usage: bash scripts/transfer.sh [OUT=out/transfer]   (≈ 1 h on 2 cores; finished runs are
 # kept). REAL_FRAMES (default ../shared/real-frames) is the real-frame folder.
 set -euo pipefail
@@ -71,7 +71,7 @@ awk -F, '
 } > "$out/table.md"
 rm "$out/rows.md"
 
-# The targets of issue 23 for the demo's model (fast + noise unless said).
+# The transfer targets for the demo's model (fast + noise unless said).
 ratio() {  # ratio RECIPE SET PROTOCOL NOISE: the mean over its runs from table.md
   awk -F'|' -v r="$1" -v s="$2" -v p="$3" -v n="$4" '
     { gsub(/^ +| +$/, "", $2); gsub(/^ +| +$/, "", $3); gsub(/^ +| +$/, "", $4); gsub(/^ +| +$/, "", $5) }

@@ -1,6 +1,6 @@
 #pragma once
 
-// The depth-weight optimizer of docs/design.md, "The SLAM maths" (issue 7): local bundle adjustment (LBA, the basis
+// The depth-weight optimizer of docs/design.md, "The SLAM maths": local bundle adjustment (LBA, the basis
 // weights of a sliding window of keyframes, poses constant), global bundle adjustment (GBA,
 // poses and weights, optionally map points) and the marginalization of keyframes that leave
 // the window into one marginal prior.

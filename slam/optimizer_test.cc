@@ -1,4 +1,4 @@
-// The depth-weight optimizer (docs/design.md, "The SLAM maths", issue 7) on a rendered multi-view scene of one
+// The depth-weight optimizer (docs/design.md, "The SLAM maths") on a rendered multi-view scene of one
 // synthetic room whose bases are the exact depth with a per-keyframe low-frequency error:
 // LBA beats the single-frame fit, the dense and the Ceres LBA solvers reach the same minimum,
 // GBA lowers the pose error, marginalization changes the

@@ -215,7 +215,7 @@ class SlamSession {
   std::vector<double> confident_shares_, point_shares_, fused_shares_;
   // The map's depth scale per keyframe: the median of ground truth / map-point depth (1 in
   // rgbd; in mono the monocular map's scale, whose spread over the keyframes is its
-  // inconsistency: issue 26).
+  // inconsistency).
   std::vector<double> map_scales_;
   std::vector<ReportKeyframe> strip_;
   int64_t strip_step_ = 0, next_strip_frame_ = 0;
@@ -382,7 +382,7 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
     depth[Stage::kBestFit] = BestFitDepth(b, gt, has_gt);
     if (valid > 0) {
       confident_shares_.push_back(cv::countNonZero(has_gt & mask) / double(valid));
-      // How much of each view each stage covers (issue 26): the map points, the confident
+      // How much of each view each stage covers: the map points, the confident
       // pixels (above) and the pixels fused into the TSDF.
       point_shares_.push_back(cv::countNonZero(has_gt & (kf.sparse > 0)) / double(valid));
       fused_shares_.push_back(kf.fused.empty() ? 0.0 : cv::countNonZero(has_gt & kf.fused) / double(valid));
@@ -496,7 +496,7 @@ std::string SlamSession::TrajectoryAndMeshTables(Json* metrics, ReportData* repo
     trajectory_rows.push_back({"every frame (front end)", std::to_string(frames_ape.poses), Fixed(frames_ape.rmse, 4),
                                Fixed(frames_ape.max, 4), Fixed(frames_ape.path_length, 3)});
     // The same keyframes as the front end left them (after its local BA in mono), and final:
-    // what the dense back end's optimization did to the trajectory (issue 26).
+    // what the dense back end's optimization did to the trajectory.
     std::vector<Pose> kf_est, kf_front, kf_gt;
     for (const auto& [id, T_final] : finals_) {
       const KeyframeTruth& truth = truth_.at(id);
@@ -642,7 +642,7 @@ SlamSummary SlamSession::WriteOutputs(const SolveSummary& gba, bool run_gba, con
   table += TrajectoryAndMeshTables(&metrics, &report, std::move(mesh));
   if (metrics.contains("map_scale") && metrics.contains("ape") && metrics["ape"].contains("frames")) {
     // The map's depth scale against its translations' (the trajectory's alignment scale, 1
-    // in SE(3)): 1 when the monocular map is self-consistent (issue 26, item 3).
+    // in SE(3)): 1 when the monocular map is self-consistent.
     const double trajectory_scale = metrics["ape"]["frames"]["scale"].get<double>();
     if (trajectory_scale > 0) {
       metrics["map_scale"]["depth_vs_trajectory"] = metrics["map_scale"]["median"].get<double>() / trajectory_scale;

@@ -162,7 +162,7 @@ TEST(SlamPipeline, RgbdSequenceGivesEveryOutput) {
   EXPECT_LE(best, StageRmse(m, "after GBA") + 1e-6) << s.table;
   EXPECT_NE(s.table.find("| best fit of the bases |"), std::string::npos) << s.table;
   EXPECT_LT(m.at("ape").at("keyframes_final").at("rmse").get<double>(), 0.03) << s.table;
-  // GBA's effect on the keyframes' trajectory, reported (issue 26 wants it ≤ 1).
+  // GBA's effect on the keyframes' trajectory, reported (the target: ≤ 1).
   EXPECT_GT(m.at("ape").at("final_vs_front_end").get<double>(), 0.0);
   EXPECT_NE(s.table.find("keyframes, front end"), std::string::npos);
   EXPECT_GT(m.at("mesh").at("fscore").get<double>(), 0.35) << s.table;
@@ -253,7 +253,7 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply"));
   EXPECT_TRUE(m.at("mesh").contains("fscore"));
   // The map's scale per keyframe (ground truth / map-point depth) and its spread are reported
-  // (issue 26's target is a spread <= 3 %).
+  // (the target: a spread <= 3 %).
   const Json& scale = m.at("map_scale");
   EXPECT_EQ(scale.at("per_keyframe").size(), static_cast<size_t>(m.at("dense_keyframes").get<int>()));
   EXPECT_GT(scale.at("median").get<double>(), 0.0);
@@ -261,7 +261,7 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
   EXPECT_GE(scale.at("range").get<double>(), scale.at("spread").get<double>());
   std::printf("mono map scale: median %.3f, spread %.3f, range %.3f, depth vs trajectory %.3f\n", scale.at("median").get<double>(),
               scale.at("spread").get<double>(), scale.at("range").get<double>(), scale.at("depth_vs_trajectory").get<double>());
-  // Per keyframe the map's scale is consistent (issue 26's bound: 3 %; 0.03 % here); its
+  // Per keyframe the map's scale is consistent (the bound: 3 %; 0.03 % here); its
   // depths against its translations less so on this clip (measured 2026-12-22: 0.92, the map
   // points' scale 1.07 against the frames' Sim(3) scale 1.17; 1.00 on the 200-frame clip
   // below), so that ratio is only checked to be reported and sane.
@@ -281,7 +281,7 @@ TEST(SlamPipeline, MonoSequenceIsRightUpToScale) {
             sequence->size() - m.at("frames_before_tracking").get<size_t>());
 }
 
-// Issue 26's monocular bound on a longer clip: over 200 frames (several times the
+// The monocular bound on a longer clip: over 200 frames (several times the
 // local BA window, keyframes added and marginalized throughout) the map's scale per keyframe
 // stays within 3 % of its median.
 TEST(SlamPipeline, MonoScaleHoldsOverA200FrameClip) {

@@ -13,7 +13,7 @@
 namespace bbc {
 
 // configs/slam.yaml (one section, `slam`; kept apart from the training config so that an
-// exported model does not carry SLAM settings) with `overrides` ("slam.lba.window=6").
+// exported model does not carry SLAM settings) with `overrides` ("slam.optimizer.window=6").
 // Throws bbc::Error naming the file and key.
 SlamOptions LoadSlamOptions(const std::string& path, const std::vector<std::string>& overrides);
 

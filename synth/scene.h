@@ -1,6 +1,6 @@
 #pragma once
 
-// The synthetic indoor world (issue 2): a room with furniture-like primitives, procedural
+// The synthetic indoor world: a room with furniture-like primitives, procedural
 // materials and point lights. Everything is described in world coordinates with z up,
 // floor at z = 0; lengths in metres. A Scene is plain data: tests build exact scenes by
 // hand, GenerateScene() builds random ones from a seed.

@@ -84,7 +84,7 @@ TEST(Cli, UnwritableOutputFolder) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
 
-// No command deletes or rewrites what it did not write (issue 24): every writing command
+// No command deletes or rewrites what it did not write: every writing command
 // refuses an --out that is, holds or lies inside one of its inputs — with and without
 // --overwrite — before it reads anything, and the inputs stay byte for byte; --overwrite of a
 // folder bbc did not write is refused too. The inputs here need not be valid: the check comes
@@ -276,7 +276,7 @@ TEST(Cli, NonsenseValuesAreRefusedByName) {
   EXPECT_FALSE(fs::exists(dir + "/e"));
 }
 
-// The rest of issue 24's sweep: each case one line naming the file / field / value, a
+// The rest of the robustness sweep: each case one line naming the file / field / value, a
 // non-zero exit and nothing written (or exit 0 with a counted warning where frames drop).
 TEST(Cli, SweepCasesAreOneLineNamingWhatIsWrong) {
   const std::string dir = Fresh("sweep");
