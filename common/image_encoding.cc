@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+
 #include "common/check.h"
 
 namespace bbc {
@@ -21,31 +23,41 @@ cv::Mat View(const EncodedPixels& p, int type, const std::string& source) {
 
 }  // namespace
 
+void CheckImageEncoding(const std::string& e, const std::string& source) {
+  if (e != "rgb8" && e != "bgr8" && e != "mono8") {
+    BBC_THROW() << source << ": encoding '" << e << "' is not read (images: rgb8, bgr8, mono8)";
+  }
+}
+
+void CheckDepthEncoding(const std::string& e, const std::string& source) {
+  if (e != "32FC1" && e != "16UC1") {
+    BBC_THROW() << source << ": encoding '" << e << "' is not read (depth: 32FC1 (metres), 16UC1 (millimetres))";
+  }
+}
+
 cv::Mat ImageFromEncoding(const EncodedPixels& p, const std::string& source) {
+  CheckImageEncoding(p.encoding, source);
   cv::Mat out;
   if (p.encoding == "rgb8") {
     cv::cvtColor(View(p, CV_8UC3, source), out, cv::COLOR_RGB2BGR);
   } else if (p.encoding == "bgr8") {
     out = View(p, CV_8UC3, source).clone();
-  } else if (p.encoding == "mono8") {
+  } else {  // mono8
     out = View(p, CV_8UC1, source).clone();
-  } else {
-    BBC_THROW() << source << ": encoding '" << p.encoding << "' is not read (images: rgb8, bgr8, mono8)";
   }
   return out;
 }
 
 cv::Mat DepthFromEncoding(const EncodedPixels& p, const std::string& source) {
+  CheckDepthEncoding(p.encoding, source);
   cv::Mat out;
   if (p.encoding == "32FC1") {
     out = View(p, CV_32FC1, source).clone();
     out.forEach<float>([](float& d, const int*) {
       if (!(d > 0.0f && d < 1e30f)) d = 0.0f;
     });
-  } else if (p.encoding == "16UC1") {
+  } else {  // 16UC1 millimetres
     View(p, CV_16UC1, source).convertTo(out, CV_32F, 1.0 / 1000.0);
-  } else {
-    BBC_THROW() << source << ": encoding '" << p.encoding << "' is not read (depth: 32FC1 (metres), 16UC1 (millimetres))";
   }
   return out;
 }

@@ -22,6 +22,11 @@ struct EncodedPixels {
   bool big_endian = false;
 };
 
+// Throw bbc::Error naming `source` unless ImageFromEncoding / DepthFromEncoding read `encoding`
+// (for a check before any pixel is read, e.g. a bag's index).
+void CheckImageEncoding(const std::string& encoding, const std::string& source);
+void CheckDepthEncoding(const std::string& encoding, const std::string& source);
+
 // rgb8 (reordered to BGR), bgr8, mono8; a copy. Throws bbc::Error naming `source` for another
 // encoding or a block too short for its size.
 cv::Mat ImageFromEncoding(const EncodedPixels& pixels, const std::string& source);

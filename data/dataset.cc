@@ -232,6 +232,15 @@ std::unique_ptr<Dataset> ConcatDatasets(std::vector<std::unique_ptr<Dataset>> pa
   return std::make_unique<ConcatDataset>(std::move(parts));
 }
 
+std::string GroundTruthMeshOf(const std::string& sequence) {
+  std::error_code ec;
+  namespace fs = std::filesystem;
+  const std::string mesh = fs::is_directory(sequence, ec)
+                               ? sequence + "/mesh.ply"
+                               : (fs::path(sequence).parent_path() / (fs::path(sequence).stem().string() + ".mesh.ply")).string();
+  return fs::is_regular_file(mesh, ec) ? mesh : "";
+}
+
 std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options, const synth::SynthOptions* world) {
   const std::string invalid = options.Validate();
   if (!invalid.empty()) throw Error(InSection("data", invalid));

@@ -110,6 +110,10 @@ namespace synth {
 struct SynthOptions;
 }
 
+// The ground-truth surface of a sequence for the mesh metrics: folder/mesh.ply for a folder,
+// X.mesh.ply beside a file X.bag (data/rosbag.h); "" when there is none.
+std::string GroundTruthMeshOf(const std::string& sequence);
+
 // Opens the dataset of options.kind, one of the formats of data/formats.h. `world` is the
 // synthetic world that kind synth-stream renders (the project config's synth section); the
 // other kinds ignore it.

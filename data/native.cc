@@ -41,10 +41,11 @@ class NativeDataset : public Dataset {
       // One image and one depth map per pose line: a missing file is named (not blamed on
       // poses.txt), and a shorter poses.txt would drop frames without a word.
       std::error_code ec;
+      char last[32];
+      std::snprintf(last, sizeof(last), "%06zu.png", scene.poses.empty() ? 0 : scene.poses.size() - 1);
       for (size_t f = 0; f < scene.poses.size(); ++f) {
-        char file[16], last[16];
+        char file[32];
         std::snprintf(file, sizeof(file), "%06zu.png", f);
-        std::snprintf(last, sizeof(last), "%06zu.png", scene.poses.size() - 1);
         for (const char* sub : {"rgb", "depth"}) {
           const std::string path = dir + "/" + sub + "/" + file;
           if (!std::filesystem::is_regular_file(path, ec)) {

@@ -34,14 +34,6 @@ namespace bbc {
 
 namespace fs = std::filesystem;
 
-std::string GroundTruthMeshOf(const std::string& sequence) {
-  std::error_code ec;
-  const std::string mesh = fs::is_directory(sequence, ec)
-                               ? sequence + "/mesh.ply"
-                               : (fs::path(sequence).parent_path() / (fs::path(sequence).stem().string() + ".mesh.ply")).string();
-  return fs::is_regular_file(mesh, ec) ? mesh : "";
-}
-
 #ifdef BBC_HAVE_ROSBAG
 
 namespace {
@@ -87,9 +79,6 @@ std::string StripSlash(const std::string& frame) {
 // folder reader's arithmetic (groundtruth.txt -> T_cam_world -> T_world_cam), so that a bag
 // and its folder give the same poses to the last bit.
 Pose WorldFromCamera(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) { return Pose(q, t).Inverse().Inverse(); }
-
-const char* const kImageEncodings = "rgb8, bgr8, mono8";
-const char* const kDepthEncodings = "32FC1 (metres), 16UC1 (millimetres)";
 
 class RosbagDataset : public Dataset {
  public:
@@ -150,9 +139,9 @@ class RosbagDataset : public Dataset {
     if (auto camera = IntrinsicsOverride(options_, w, h)) {
       frame.camera = *camera;  // user intrinsics: the images are taken as undistorted
     } else {
-      if (info_.width != w || info_.height != h) {
+      if (info_.camera.width() != w || info_.camera.height() != h) {
         BBC_THROW() << source << ": the image is " << w << "x" << h << " but " << options_.bag.camera_info_topic
-                    << " describes " << info_.width << "x" << info_.height << " (give data.intrinsics for these images)";
+                    << " describes " << info_.camera.width() << "x" << info_.camera.height() << " (give data.intrinsics for these images)";
       }
       frame.camera = info_.camera;
       UndistortRegistered(frame, info_.distortion);
@@ -180,7 +169,6 @@ class RosbagDataset : public Dataset {
   struct CameraInfo {
     PinholeCamera camera;
     std::vector<double> distortion;
-    int width = 0, height = 0;
     bool found = false;
   };
 
@@ -248,11 +236,12 @@ class RosbagDataset : public Dataset {
         BBC_CHECK(image != nullptr) << topic << ": not a sensor_msgs/Image";
         Message msg{m.getTime(), image->header.stamp, image->header.seq, StampSeconds(image->header.stamp),
                     StampText(image->header.stamp)};
-        const std::string& e = image->encoding;
-        const bool known = depth ? (e == "32FC1" || e == "16UC1") : (e == "rgb8" || e == "bgr8" || e == "mono8");
-        if (!known) {
-          BBC_THROW() << path_ << ": " << topic << " at " << msg.text << ": encoding '" << e << "' is not read (" << (depth ? "depth: " : "images: ")
-                      << (depth ? kDepthEncodings : kImageEncodings) << ")";
+        // An encoding that Get could not convert is refused at open, before any frame is used.
+        const std::string source = path_ + ": " + topic + " at " + msg.text;
+        if (depth) {
+          CheckDepthEncoding(image->encoding, source);
+        } else {
+          CheckImageEncoding(image->encoding, source);
         }
         (depth ? depths : images).push_back(msg);
       } else if (want_info && topic == b.camera_info_topic) {
@@ -336,8 +325,6 @@ class RosbagDataset : public Dataset {
     }
     info_.camera = PinholeCamera(K[0], K[4], K[2], K[5], static_cast<int>(info.width), static_cast<int>(info.height));
     if (any) info_.distortion.assign(info.D.begin(), info.D.end());
-    info_.width = static_cast<int>(info.width);
-    info_.height = static_cast<int>(info.height);
     info_.found = true;
   }
 
@@ -413,6 +400,8 @@ void WriteTumBag(const std::string& folder, const std::string& bag_path, const s
   if (!freiburg) BBC_THROW() << folder << ": no freiburg1/2/3 in the folder name, so the camera for camera_info is unknown";
   const std::vector<TumListEntry> rgb = ReadTumList(folder + "/rgb.txt");
   const std::vector<TumListEntry> depth = ReadTumList(folder + "/depth.txt");
+  // groundtruth.txt as written (not ReadTumTrajectory, which inverts the pose and turns the
+  // stamp into a double): the bag carries the very stamp and numbers the folder reader parses.
   struct Sample {
     ros::Time stamp;
     Eigen::Vector3d t;
@@ -467,7 +456,7 @@ void WriteTumBag(const std::string& folder, const std::string& bag_path, const s
         info.P = {c.fx(), 0, c.cx(), 0, 0, c.fy(), c.cy(), 0, 0, 0, 1, 0};
         bag.write(topics.camera_info_topic, stamp, info);
       } else if (what == 1) {
-        const cv::Mat d = ReadDepthPng(folder + "/" + depth[i].file, 5000.0);
+        const cv::Mat d = ReadDepthPng(folder + "/" + depth[i].file, kTumDepthScale);
         bag.write(topics.depth_topic, stamp, ImageMessage(d, stamp, seq[1]++, "/openni_depth_optical_frame"));
       } else {
         tf2_msgs::TFMessage tf;

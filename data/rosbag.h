@@ -36,10 +36,6 @@ std::unique_ptr<Dataset> OpenRosbag(const DatasetOptions& options);
 // lz4. Writes `bag_path` atomically.
 void WriteTumBag(const std::string& tum_folder, const std::string& bag_path, const std::string& compression);
 
-// The ground-truth surface of a sequence for the mesh metrics: folder/mesh.ply for a folder,
-// X.mesh.ply beside a file X.bag; "" when there is none.
-std::string GroundTruthMeshOf(const std::string& sequence);
-
 }  // namespace bbc
 
 namespace bbc::synth {

@@ -4,14 +4,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <tuple>
 
 #include "common/check.h"
 #include "common/file_util.h"
 #include "data/tum_common.h"
-#include "data/parse.h"
 #include "data/synth_dataset.h"
 #include "imageio/image_io.h"
 #include "synth/mesh.h"
@@ -20,8 +16,6 @@ namespace bbc {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kDepthScale = 5000.0;
 
 std::optional<Pose> CamFromWorld(const std::optional<Pose>& T_world_cam) {
   if (!T_world_cam) return std::nullopt;
@@ -101,7 +95,7 @@ class TumDataset : public Dataset {
     const std::string rgb_path = root_ + "/" + item.rgb.file;
     Frame frame;
     frame.image = ReadImage(rgb_path, -1);
-    frame.depth = ReadDepthPng(root_ + "/" + item.depth_file, options_.depth_scale > 0 ? options_.depth_scale : kDepthScale);
+    frame.depth = ReadDepthPng(root_ + "/" + item.depth_file, options_.depth_scale > 0 ? options_.depth_scale : kTumDepthScale);
     const int w = frame.image.cols, h = frame.image.rows;
     if (auto camera = IntrinsicsOverride(options_, w, h)) {
       frame.camera = *camera;  // user intrinsics: the images are taken as undistorted
@@ -175,7 +169,7 @@ void WriteTum(const SynthOptions& options, const std::string& folder, ProgressBa
             rgb_us + rng.UniformInt(2000, 14000) * (rng.UniformInt(0, 1) == 0 ? -1 : 1);
         const std::string depth_stamp = TumStamp(depth_us);
         WriteDepthPng(dir + "/depth/" + depth_stamp + ".png",
-                      seq.Render(camera, seconds(depth_us), f).depth, kDepthScale);
+                      seq.Render(camera, seconds(depth_us), f).depth, kTumDepthScale);
         depth_list += depth_stamp + " depth/" + depth_stamp + ".png\n";
       }
       progress.Advance();

@@ -13,6 +13,9 @@
 
 namespace bbc {
 
+// TUM's depth PNGs: value = metres × 5000.
+inline constexpr double kTumDepthScale = 5000.0;
+
 // rgb.txt / depth.txt entries: "timestamp path" lines, '#' comments.
 struct TumListEntry {
   double time = 0.0;

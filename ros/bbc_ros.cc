@@ -152,9 +152,10 @@ class Node {
       const auto& t = p.pose->pose.position;
       kf.pose = bbc::Pose(Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized(), Eigen::Vector3d(t.x, t.y, t.z)).Inverse();
       kf.observations = Observations(*p.points);
-      headers_[kf.id] = p.image->header;
-      ++next_id_;
-      if (!mapper_->AddKeyframe(kf)) {
+      ++next_id_;  // ids increase also past a refused keyframe
+      if (mapper_->AddKeyframe(kf)) {
+        headers_[kf.id] = p.image->header;  // until its depth is published
+      } else {
         ROS_WARN("bbc_ros: keyframe at %u.%09u: too few usable map points (no dense depth)", stamp.sec, stamp.nsec);
       }
     } catch (const std::exception& e) {

@@ -19,9 +19,9 @@ std::string ShippedConfigPath(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.empty() || (path.rfind("configs/", 0) != 0 && path.rfind("models/", 0) != 0) || fs::exists(path, ec)) return path;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return path;
-  const fs::path bin = exe.parent_path();
+  const std::string exe = ExecutablePath();
+  if (exe.empty()) return path;
+  const fs::path bin = fs::path(exe).parent_path();
   for (const fs::path& candidate : {bin / ".." / "share" / "bbcnet" / path, bin / ".." / ".." / path}) {
     if (fs::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
   }

@@ -35,6 +35,9 @@ std::string ShippedConfigPath(const std::string& path);
 // The released model (models/README.md, its card): what `slam`, `infer` use when --model is
 // not given.
 inline constexpr const char* kReleasedModel = "models/bbcnet_randomized.onnx";
+// Its training checkpoint (train.init for fine-tuning; it carries the training config that
+// bbc eval --transfer needs for the held-out rooms).
+inline constexpr const char* kReleasedCheckpoint = "models/bbcnet_randomized_checkpoint.pt";
 // kReleasedModel found as ShippedConfigPath finds a config (the working directory, the
 // install's share/bbcnet/, the build's source tree); throws one bbc::Error naming where it
 // looked when it is nowhere.

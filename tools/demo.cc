@@ -66,7 +66,7 @@ void RunDemo(const ProjectConfig& input, const DemoOptions& options) {
   // Its checkpoint (it carries the training world that the held-out rooms come from) for the
   // evaluation, its export for SLAM.
   const std::string released = ShippedConfigPath(kReleasedModel);
-  const std::string released_checkpoint = ShippedConfigPath("models/bbcnet_randomized_checkpoint.pt");
+  const std::string released_checkpoint = ShippedConfigPath(kReleasedCheckpoint);
   const bool has_released = std::filesystem::is_regular_file(released, ec);
   if (has_released && std::filesystem::is_regular_file(released_checkpoint, ec)) {
     std::printf("demo: the released model %s on the same sets (beside the demo's own above):\n",

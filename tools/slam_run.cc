@@ -9,7 +9,6 @@
 #include "common/config.h"
 #include "common/file_util.h"
 #include "data/dataset.h"
-#include "data/rosbag.h"
 #include "slam_app/pipeline.h"
 #include "slam_app/slam_setup.h"
 #include "tools/cli_support.h"
