@@ -11,6 +11,8 @@ void LossOptions::Visit(OptionsVisitor& v) {
   v.Field("confidence_detach_error", confidence_detach_error);
   v.Field("balance_weight", balance_weight);
   v.Field("balance_eps", balance_eps);
+  v.Field("span_weight", span_weight);
+  v.Field("span_ridge", span_ridge);
 }
 
 std::string LossOptions::Validate() const {
@@ -22,6 +24,8 @@ std::string LossOptions::Validate() const {
       .OneOf("confidence_scale", confidence_scale, {"absolute", "depth", "batch"})
       .InRange("balance_weight", balance_weight, 0.0, 1e6)
       .InRange("balance_eps", balance_eps, 0.0, 1.0)
+      .InRange("span_weight", span_weight, 0.0, 1e6)
+      .InRange("span_ridge", span_ridge, 0.0, 1.0)
       .message();
 }
 

@@ -33,6 +33,11 @@ struct LossOptions {
   double balance_weight = 0.1;
   // λmin of BᵀB is clamped to max(λmin, balance_eps · λmax, 1e-12) before the log.
   double balance_eps = 1e-9;
+  // w_s, weight of the span loss L_s (losses.h; docs/design.md, "The span loss"): the L_d of
+  // the bases' best fit to the ground truth. 0 = the paper's three losses.
+  double span_weight = 0.0;
+  // The ridge of that fit, relative to trace(BᵀB) / N as fit.ridge.
+  double span_ridge = 1e-6;
 
   void Visit(OptionsVisitor& v);
   std::string Validate() const;

@@ -75,9 +75,29 @@ torch::Tensor LogCondition(const torch::Tensor& gram, const LossOptions& options
   return lmax.log() - lmin.log();
 }
 
+torch::Tensor SpanLoss(const torch::Tensor& bases, const torch::Tensor& gt, const LossOptions& options) {
+  CheckShape(bases, {-1, -1, -1, -1}, "SpanLoss bases");
+  CheckShape(gt, {bases.size(0), 1, bases.size(2), bases.size(3)}, "SpanLoss gt");
+  const int64_t n = bases.size(1);
+  const torch::Tensor valid = (gt > kMinValidDepth).to(torch::kFloat64).flatten(1);  // (B, P)
+  const torch::Tensor b = bases.to(torch::kFloat64).flatten(2);                      // (B, N, P)
+  const torch::Tensor g = gt.to(torch::kFloat64).flatten(1);                         // (B, P)
+  const torch::Tensor bv = b * valid.unsqueeze(1);
+  torch::Tensor gram = torch::matmul(bv, b.transpose(1, 2));                         // (B, N, N)
+  const torch::Tensor rhs = torch::matmul(bv, (g * valid).unsqueeze(2));             // (B, N, 1)
+  // λ relative to the trace, as the sparse fit's (common/fit_rule.h), so that flat bases stay
+  // solvable; the floor keeps an all-invalid sample finite.
+  const torch::Tensor trace = gram.diagonal(0, 1, 2).sum(1);
+  const torch::Tensor lambda = (trace * options.span_ridge / static_cast<double>(n) + 1e-9).view({-1, 1, 1});
+  gram = gram + lambda * torch::eye(n, gram.options()).unsqueeze(0);
+  const torch::Tensor w = torch::linalg_solve(gram, rhs);                            // (B, N, 1)
+  const torch::Tensor best = torch::matmul(w.transpose(1, 2), b).view_as(gt).to(bases.dtype());
+  return DepthLoss(best, gt, options);
+}
+
 LossTerms ComputeLosses(const torch::Tensor& pred, const torch::Tensor& gt,
                         const torch::Tensor& confidence, const torch::Tensor& gram,
-                        const LossOptions& options) {
+                        const LossOptions& options, const torch::Tensor& bases) {
   LossTerms t;
   t.depth = DepthLoss(pred, gt, options);
   const torch::Tensor zero = torch::zeros({}, pred.options());
@@ -85,7 +105,9 @@ LossTerms ComputeLosses(const torch::Tensor& pred, const torch::Tensor& gt,
                      ? ConfidenceLoss(pred, gt, confidence, options)
                      : zero;
   t.balance = options.balance_weight > 0 ? BalanceLoss(gram, options).to(pred.dtype()) : zero;
+  t.span = options.span_weight > 0 && bases.defined() ? SpanLoss(bases, gt, options) : zero;
   t.total = t.depth + options.confidence_weight * t.confidence + options.balance_weight * t.balance;
+  if (options.span_weight > 0) t.total = t.total + options.span_weight * t.span;
   return t;
 }
 

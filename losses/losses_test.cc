@@ -119,6 +119,33 @@ TEST(ComputeLosses, WeightedSumAndDetachedError) {
   EXPECT_FLOAT_EQ(baseline.total.item<float>(), baseline.depth.item<float>());
 }
 
+// L_s: 0 when the ground truth lies in the bases' span (invalid pixels ignored), positive
+// and with gradients into the bases when it does not, and added to the total by w_s only.
+TEST(SpanLoss, ZeroInTheSpanPositiveOutsideAndWeightedIntoTheTotal) {
+  torch::manual_seed(7);
+  const torch::Tensor bases = torch::rand({2, 3, 8, 8}) + 0.5;
+  torch::Tensor gt = 2.0 * bases.select(1, 0).unsqueeze(1) - 0.5 * bases.select(1, 2).unsqueeze(1);
+  gt.index_put_({0, 0, 0, 0}, 0.0);  // no ground truth there
+  LossOptions o;
+  EXPECT_LT(SpanLoss(bases, gt, o).item<float>(), 1e-4f);
+  const torch::Tensor off = (gt + 0.2 * torch::randn_like(gt)).clamp_min(0.1);
+  const torch::Tensor b = bases.clone().requires_grad_(true);
+  const torch::Tensor l = SpanLoss(b, off, o);
+  EXPECT_GT(l.item<float>(), 0.01f);
+  l.backward();
+  EXPECT_GT(b.grad().abs().sum().item<float>(), 0.0f);
+  const torch::Tensor pred = off + 0.1;
+  const torch::Tensor gram = Gram(torch::randn({2, 10, 3}, torch::kDouble));
+  o.confidence_weight = 0;
+  o.balance_weight = 0;
+  EXPECT_FLOAT_EQ(ComputeLosses(pred, off, torch::Tensor(), gram, o, bases).total.item<float>(),
+                  ComputeLosses(pred, off, torch::Tensor(), gram, o).total.item<float>());  // w_s = 0
+  o.span_weight = 0.5;
+  const LossTerms t = ComputeLosses(pred, off, torch::Tensor(), gram, o, bases);
+  EXPECT_NEAR(t.total.item<float>(), t.depth.item<float>() + 0.5f * t.span.item<float>(), 1e-6);
+  EXPECT_GT(t.span.item<float>(), 0.01f);
+}
+
 TEST(LogCondition, MatchesTheEigenvalueRatio) {
   const torch::Tensor gram = torch::diag(torch::tensor({1.0, 10.0, 100.0}, torch::kDouble)).unsqueeze(0);
   EXPECT_NEAR(LogCondition(gram, LossOptions())[0].item<double>(), std::log(100.0), 1e-9);

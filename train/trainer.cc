@@ -415,7 +415,7 @@ TrainSummary Train(const ProjectConfig& input, const TrainRun& run) {
       const FitPoints fit = {batch.fit.indices.to(device), batch.fit.depths.to(device), batch.fit.mask.to(device)};
       const FitResult result = FitWeights(GatherBases(out.bases, fit.indices), fit, config.fit);
       const torch::Tensor pred = CombineBases(out.bases, result.weights);
-      LossTerms terms = ComputeLosses(pred, batch.gt.to(device), out.confidence, result.gram, config.loss);
+      LossTerms terms = ComputeLosses(pred, batch.gt.to(device), out.confidence, result.gram, config.loss, out.bases);
       if (run.loss_hook) run.loss_hook(state.step, terms.total);
       optimizer->zero_grad();
       // Every rank takes the same decision: skip when any rank's loss is not finite.
