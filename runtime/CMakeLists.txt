@@ -5,8 +5,8 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS dnn)
 find_package(ONNX REQUIRED)
 bbc_add_library(NAME bbc_runtime
-  SRCS basis_depth.cc inference_worker.cc model.cc predictor.cc sparse_text.cc backends.h
-  HDRS basis_depth.h inference_worker.h model.h predictor.h sparse_text.h
+  SRCS basis_depth.cc basis_room.cc inference_worker.cc model.cc predictor.cc sparse_text.cc backends.h
+  HDRS basis_depth.h basis_room.h inference_worker.h model.h predictor.h sparse_text.h
   DEPS bbc_common
   PRIVATE_DEPS opencv_dnn opencv_imgproc onnx nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)
@@ -37,4 +37,5 @@ endif()
 # Tests, beside the code (x_test.cc tests x.h; tests/support holds what they share).
 if(BBC_BUILD_TESTS)
   bbc_add_test(NAME runtime/runtime_test SRCS runtime_test.cc DEPS bbc_runtime bbc_common bbc_test_support)
+  bbc_add_test(NAME runtime/basis_room_test SRCS basis_room_test.cc DEPS bbc_runtime bbc_common opencv_imgproc)
 endif()

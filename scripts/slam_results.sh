@@ -7,7 +7,8 @@
 # confident ones against the linear fill there), the bound on any weights (the bases'
 # least-squares fit to the ground truth) against the fit, keyframe APE after GBA against the front
 # end's, the share of the views fused into the mesh, the mesh's F-score and completion, the
-# monocular map's scale spread and its depth scale against its trajectory's. Runs that
+# monocular map's scale spread and its depth scale against its trajectory's, the share of the
+# bases' room GBA takes and the share of the in-span error co-visible keyframes share (metrics.json "room"). Runs that
 # finished are kept.
 # Usage: bash scripts/slam_results.sh [OUT=out/slam_results] [MODEL=out/demo/export/model.onnx]
 # (SLAM_ARGS="--set slam.optimizer.marginalize=false" adds options to every run; one OUT per
@@ -51,8 +52,8 @@ def get(m, *keys):
             return float('nan')
         m = m[k]
     return m
-print('| sequence | mode | nearest fill | linear fill | network fit | after LBA | after GBA | GBA / fit | best fit of the bases / fit | confident: linear fill / after GBA | confident share | fused share | keyframe APE, GBA / front end | mesh F-score | mesh completion (m) | map scale spread | depth vs trajectory scale |')
-print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+print('| sequence | mode | nearest fill | linear fill | network fit | after LBA | after GBA | GBA / fit | best fit of the bases / fit | confident: linear fill / after GBA | confident share | fused share | room taken (GBA) | in-span error shared | keyframe APE, GBA / front end | mesh F-score | mesh completion (m) | map scale spread | depth vs trajectory scale |')
+print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
 for path in sorted(glob.glob(out + '/runs/*/metrics.json')):
     name = os.path.basename(os.path.dirname(path))
     world, number, mode = name.rsplit('_', 2) if not name.endswith('gt-pose') else (*name[:-len('_gt-pose')].rsplit('_', 1), 'gt-pose')
@@ -64,6 +65,7 @@ for path in sorted(glob.glob(out + '/runs/*/metrics.json')):
              '%.4f' % rmse('nearest fill'), '%.4f' % rmse('linear fill'), '%.4f' % fit, '%.4f' % rmse('after LBA'), '%.4f' % gba,
              '%.3f' % (gba / fit), '%.3f' % (rmse('best fit of the bases') / fit), '%.4f / %.4f' % (rmse('linear fill', 'confident'), rmse('after GBA', 'confident')),
              '%.2f' % m.get('confident_share', float('nan')), '%.2f' % get(m, 'coverage', 'fused'),
+             '%.2f' % (get(m, 'room', 'room_taken') or float('nan')), '%.2f' % (get(m, 'room', 'shared_share') or float('nan')),
              '%.3f' % get(m, 'ape', 'final_vs_front_end'), '%.3f' % get(m, 'mesh', 'fscore'), '%.3f' % get(m, 'mesh', 'completion'),
              '%.3f' % get(m, 'map_scale', 'spread'), '%.3f' % get(m, 'map_scale', 'depth_vs_trajectory')]
     print('| ' + ' | '.join(c.replace('nan', '—') for c in cells) + ' |')

@@ -24,7 +24,9 @@
 #include "data/dataset.h"
 #include "imageio/image_io.h"
 #include "mesh/mesh.h"
+#include "runtime/basis_room.h"
 #include "slam_app/report.h"
+#include "slam_app/span_room.h"
 
 namespace bbc {
 
@@ -81,23 +83,6 @@ double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
   return ratios[ratios.size() / 2];
 }
 
-// Stage::kBestFit: the weights minimizing Σ (Σᵢ wᵢ Bᵢ(p) − gt(p))² over the pixels with
-// ground truth (normal equations, a 1e-9 ridge for bases that coincide there), and their depth.
-cv::Mat BestFitDepth(const BasisDepth& b, const cv::Mat& gt, const cv::Mat& has_gt) {
-  const int n = b.num_bases();
-  Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd Atb = Eigen::VectorXd::Zero(n), row(n);
-  for (int y = 0; y < gt.rows; ++y) {
-    for (int x = 0; x < gt.cols; ++x) {
-      if (!has_gt.at<uchar>(y, x)) continue;
-      for (int i = 0; i < n; ++i) row[i] = b.bases[i].at<float>(y, x);
-      AtA.noalias() += row * row.transpose();
-      Atb += row * static_cast<double>(gt.at<float>(y, x));
-    }
-  }
-  AtA.diagonal().array() += 1e-9 * std::max(1.0, AtA.diagonal().maxCoeff());
-  return b.Depth(AtA.ldlt().solve(Atb));
-}
 
 // |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
@@ -182,6 +167,8 @@ class SlamSession {
   SlamSummary WriteOutputs(const SolveSummary& gba, bool run_gba, const Timer& total);
   // The depth metrics per stage as Markdown; `rows` gets its cells (the report's main table).
   std::string DepthTable(Json* metrics, std::vector<std::vector<std::string>>* rows) const;
+  // The bases' room (metrics.json "room") as a paragraph of metrics.md.
+  std::string RoomText(Json* metrics) const;
   std::string TrajectoryAndMeshTables(Json* metrics, ReportData* report, Mesh mesh);
 
   const SlamRun& run_;
@@ -213,6 +200,9 @@ class SlamSession {
   std::map<Stage, std::vector<DepthMetrics>> all_, confident_;
   std::map<Stage, std::vector<float>> errors_;
   std::vector<double> confident_shares_, point_shares_, fused_shares_;
+  // The bases' room and what the views share of it (slam_app/span_room.h); made at the first
+  // keyframe with ground truth.
+  std::optional<SpanRoom> room_;
   // The map's depth scale per keyframe: the median of ground truth / map-point depth (1 in
   // rgbd; in mono the monocular map's scale, whose spread over the keyframes is its
   // inconsistency).
@@ -379,7 +369,9 @@ void SlamSession::OnFinal(const FinalKeyframe& kf) {
     const int valid = cv::countNonZero(has_gt);
     // Not median-scaled in mono: a scaled depth is still a choice of weights, so the
     // least-squares fit to the metric ground truth bounds the scaled stages too.
-    depth[Stage::kBestFit] = BestFitDepth(b, gt, has_gt);
+    depth[Stage::kBestFit] = b.Depth(BestFitWeights(b, gt, has_gt));
+    if (!room_) room_.emplace(mapper_->network_camera());
+    room_->Add(depth[Stage::kNetworkFit], depth[Stage::kBestFit], gt, truth.T_gt);
     if (valid > 0) {
       confident_shares_.push_back(cv::countNonZero(has_gt & mask) / double(valid));
       // How much of each view each stage covers: the map points, the confident
@@ -472,12 +464,47 @@ std::string SlamSession::DepthTable(Json* metrics, std::vector<std::vector<std::
   }
   std::string table = Table::FromRows(rows).Markdown() + "\nConfident pixels: " + Fixed(100 * confident_share, 1) +
                       " % of the pixels with ground truth (C ≥ " + Fixed(min_conf, 2) + ").\n";
+  if (room_) table += RoomText(metrics);
   if (mono_) {
     table += "Monocular: each stage's depth of a keyframe is scaled by its median ratio to the ground truth before it is "
              "compared (median scaling; the map's scale is free).\n";
   }
   (*metrics)["depth_scaling"] = mono_ ? "median ratio to the ground truth per keyframe and stage" : "none";
   return table;
+}
+
+// What the span leaves and what the optimizer takes of it (docs/design.md, "The bases'
+// room"): the room is fit − best fit (mean per-keyframe RMSE), the share taken is
+// (fit − after GBA) / room; the fit's pooled error split into its in-span and out-of-span
+// parts, and the share of the in-span error that co-visible keyframes share (which making
+// the views agree cannot remove).
+std::string SlamSession::RoomText(Json* metrics) const {
+  const SpanRoomSummary r = room_->Summary();
+  const double fit = AverageMetrics(all_.at(Stage::kNetworkFit)).rmse;
+  const double best = AverageMetrics(all_.at(Stage::kBestFit)).rmse;
+  const double lba = AverageMetrics(all_.at(Stage::kAfterLba)).rmse;
+  const double gba = AverageMetrics(all_.at(Stage::kAfterGba)).rmse;
+  const double room = fit - best;
+  const double taken_lba = room > 0 ? (fit - lba) / room : NAN, taken = room > 0 ? (fit - gba) / room : NAN;
+  const auto finite = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  (*metrics)["room"] = {{"best_fit_over_fit", finite(best / fit)},
+                        {"after_gba_over_fit", finite(gba / fit)},
+                        {"room_taken_lba", finite(taken_lba)},
+                        {"room_taken", finite(taken)},
+                        {"fit_rms", r.fit_rms},
+                        {"in_span_rms", r.in_span_rms},
+                        {"out_of_span_rms", r.out_of_span_rms},
+                        {"pairs", r.pairs},
+                        {"covisible_points", r.covisible_points},
+                        {"covisible_share", finite(r.covisible_share)},
+                        {"shared_share", finite(r.shared_share)}};
+  return "The bases' room: best fit / fit " + Fixed(best / fit, 3) + ", after GBA / fit " + Fixed(gba / fit, 3) +
+         "; share of the room taken " + Fixed(taken_lba, 2) + " after LBA, " + Fixed(taken, 2) +
+         " after GBA. The fit's error (pooled RMS " + Fixed(r.fit_rms, 4) + " m) is " + Fixed(r.in_span_rms, 4) +
+         " m in the bases' span and " + Fixed(r.out_of_span_rms, 4) + " m outside it; of the in-span error at the " +
+         std::to_string(r.covisible_points) + " points two neighbouring keyframes both see (" + std::to_string(r.pairs) +
+         " pairs, ground-truth poses), " + Fixed(100 * r.shared_share, 1) +
+         " % is shared by both views (which making them agree cannot remove).\n";
 }
 
 // APE (SE(3) alignment; Sim(3) in mono, where the scale is free) and the mesh metrics

@@ -106,11 +106,16 @@ TEST(EvalSuite, EverySetHasTheNetworkAndBothFills) {
     EXPECT_NEAR(net.calibration_linear_rmse.back(), r.rows[2].all.rmse, 1e-5);
     for (double v : net.calibration_rmse) EXPECT_GT(v, 0.0);
     EXPECT_TRUE(r.rows[2].calibration_rmse.empty());
+    // The bases' room: the best fit of the bases bounds the sparse fit; a locality per basis.
+    EXPECT_GT(net.best_fit.rmse, 0.0);
+    EXPECT_LE(net.best_fit.rmse, net.all.rmse * (1 + 1e-6));
+    EXPECT_EQ(net.locality.size(), static_cast<size_t>(config.net.num_bases));
+    EXPECT_TRUE(r.rows[2].locality.empty());
   }
   const std::string md = SuiteMarkdown(results);
   for (const char* part : {"| held-out rooms of the training world | 3 | fast | with |", "| unseen world | 6 | fast | with |",
                            "| real: tum-desk | 3 | fast | with |", "## real: tum-desk: real Kinect frames",
-                           "Confidence calibration"}) {
+                           "Confidence calibration", "| protocol | noise | network fit RMSE (m) | best fit of the bases (m) |"}) {
     EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
   }
   const std::string csv = SuiteCsv(results);

@@ -18,6 +18,7 @@
 #include "imageio/image_io.h"
 #include "losses/losses.h"
 #include "net/least_squares_fit.h"
+#include "runtime/basis_room.h"
 #include "runtime/predictor.h"
 #include "train/batch.h"
 #include "train/checkpoint.h"
@@ -125,7 +126,21 @@ void AddCalibration(const cv::Mat& pred, const cv::Mat& linear, const cv::Mat& g
 }
 
 struct RowAccumulator {
-  std::vector<DepthMetrics> all, confident, near, far;
+  std::vector<DepthMetrics> all, confident, near, far, best_fit;
+  // Per basis: the sum of the finite localities and their count.
+  std::vector<double> locality_sum;
+  std::vector<int> locality_count;
+  void AddBases(const BasisDepth& b, const cv::Mat& gt, const cv::Mat& near_points) {
+    best_fit.push_back(ComputeDepthMetrics(b.Depth(BestFitWeights(b, gt, gt > kMinValidDepth)), gt));
+    const std::vector<double> l = BasisLocality(b, near_points);
+    locality_sum.resize(l.size(), 0.0);
+    locality_count.resize(l.size(), 0);
+    for (size_t i = 0; i < l.size(); ++i) {
+      if (!std::isfinite(l[i])) continue;
+      locality_sum[i] += l[i];
+      ++locality_count[i];
+    }
+  }
   std::vector<double> calibration, calibration_linear;  // sums over images
   int calibrated_images = 0;
   // Adds one image's prediction; `near` marks the pixels close to an input point.
@@ -140,6 +155,10 @@ struct RowAccumulator {
     row.confident = AverageMetrics(confident);
     row.near_points = AverageMetrics(near);
     row.far_from_points = AverageMetrics(far);
+    if (!best_fit.empty()) row.best_fit = AverageMetrics(best_fit);
+    for (size_t i = 0; i < locality_sum.size(); ++i) {
+      row.locality.push_back(locality_count[i] > 0 ? locality_sum[i] / locality_count[i] : NAN);
+    }
     row.confident_share = valid_pixels > 0 ? confident_pixels / valid_pixels : 0.0;
     row.log_condition = row.images > 0 ? log_condition / row.images : 0.0;
     for (size_t q = 0; q < calibration.size() && calibrated_images > 0; ++q) {
@@ -205,6 +224,11 @@ std::vector<EvalRow> Evaluate(const ForwardFn& forward, const Dataset& dataset, 
       const cv::Mat input = ToMat(batch.sparse[0][0]);
       const cv::Mat near_mask = DistanceToPoints(input) <= kNearPointsPx;
       net.Add(pred, sample.frame.depth, near_mask);
+      {
+        BasisDepth b;
+        for (int64_t k = 0; k < out.bases.size(1); ++k) b.bases.push_back(ToMat(out.bases[0][k]));
+        net.AddBases(b, sample.frame.depth, DistanceToPoints(input) <= kLocalityPx);
+      }
       // The non-learned fills of the same rasterized points the network was given.
       cv::Mat linear;
       for (int f = 0; f < 2; ++f) {
@@ -275,6 +299,27 @@ std::string EvalMarkdown(const std::vector<EvalRow>& rows) {
                  network ? F::Format("%.3f", r.confident_share) : "–", network ? F::Format("%.3f", r.log_condition) : "–"});
   }
   std::string out = paper.Markdown() + "\n" + full.Markdown();
+  // The bases' room and locality (network rows; docs/design.md, "The bases' room").
+  size_t num_bases = 0;
+  for (const EvalRow& r : rows) num_bases = std::max(num_bases, r.locality.size());
+  if (num_bases > 0) {
+    std::vector<std::string> header = {"protocol", "noise", "network fit RMSE (m)", "best fit of the bases (m)", "best fit / fit"};
+    for (size_t i = 0; i < num_bases; ++i) header.push_back("locality B" + std::to_string(i + 1));
+    Table bases(header);
+    for (const EvalRow& r : rows) {
+      if (r.locality.empty()) continue;
+      std::vector<std::string> cells = {r.protocol, r.noise ? "with" : "without", F::Format("%.4f", r.all.rmse),
+                                        F::Format("%.4f", r.best_fit.rmse), F::Format("%.3f", r.best_fit.rmse / r.all.rmse)};
+      for (size_t i = 0; i < num_bases; ++i) {
+        cells.push_back(i < r.locality.size() && std::isfinite(r.locality[i]) ? F::Format("%.2f", r.locality[i]) : "–");
+      }
+      bases.AddRow(std::move(cells));
+    }
+    out += "\nThe bases: the best fit of the bases to the ground truth (the bound of any weights) and each basis's "
+           "locality, the share of its high-frequency energy (the basis minus its Gaussian blur, σ 4 px) within " +
+           F::Format("%.0f", kLocalityPx) + " px of an input point over the share of the image those pixels cover (1: "
+           "spread like the image; ≫ 1: spikes at the points)\n\n" + bases.Markdown();
+  }
   bool calibrated = false;
   for (const EvalRow& r : rows) calibrated |= !r.calibration_rmse.empty();
   if (calibrated) {

@@ -35,7 +35,15 @@ struct EvalRow {
   // each share q of kCalibrationShares, the RMSE over each image's q most confident valid
   // pixels, and the linear fill's RMSE on the very same pixels, averaged over the images.
   std::vector<double> calibration_rmse, calibration_linear_rmse;
+  // Network rows: the best fit of the bases to the ground truth (runtime/basis_room.h; the
+  // bound of any weights), and each basis's locality (BasisLocality within kLocalityPx of an
+  // input point, mean over the images; docs/design.md, "The bases' room").
+  DepthMetrics best_fit;
+  std::vector<double> locality;
 };
+
+// The radius of EvalRow::locality's `near` mask, px.
+inline constexpr double kLocalityPx = 2.0;
 
 // The shares of the calibration curve.
 inline const std::vector<double> kCalibrationShares = {0.1, 0.25, 0.5, 0.75, 1.0};
