@@ -38,8 +38,11 @@ slam:
     prior_information: 1.0  # prior on every solved weight block
     robust_loss: huber      # huber, cauchy or none
     huber_delta: 2.0        # robust loss scale, in sigmas
-    min_confidence: 0.5     # confidence masking of the outputs, the fit points and the factors (the paper's)
-    relative_gate: 0.3      # relative factors with larger residuals are not made, m
+    min_confidence: 0.5     # confidence masking of the outputs, the fit points, the sparse factors and the relative factors of GBA (the paper's)
+    lba_min_confidence: 0.0 # LBA's relative factors' pixels need this confidence (-1: min_confidence; 0.5 took 0-16 % of the bases' room in gt-pose, 0 took up to 60 %: docs/design.md, "The bases' room")
+    relative_gate: 0.3      # relative factors with larger residuals are not made, m (GBA, marginalization, a host's problem)
+    lba_relative_gate: 1.0  # the same for LBA's, whose poses are constant (0.3 dropped the views' real disagreements where the network is unsure: docs/design.md, "The bases' room")
+    gba_weight_pass: true   # after GBA, the window's weights solved again with LBA's rows and GBA's poses held (GBA's own rows stay confident)
     max_cell_depth_ratio: 1.05  # depth-edge test of a relative factor's bilinear cell
     min_overlap: 0.2        # least overlap of a keyframe pair for relative factors
     overlap_probes: 64      # samples that estimate the overlap
@@ -62,7 +65,7 @@ slam:
     pyramid_levels: 3
     level_threshold_factor: 0.75
     border: 4
-    min_confidence: 0.5     # samples need at least this confidence
+    min_confidence: 0.0     # samples need at least this confidence (0: the relative factors also where the network is unsure)
   # TSDF fusion of the final depths (mesh/tsdf_fusion.cc: 7 bytes a voxel; marching cubes on Open3D's tables).
   fusion:
     voxel_size: 0.02        # m

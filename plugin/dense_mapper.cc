@@ -24,8 +24,12 @@ DenseMapperOptions::DenseMapperOptions() {
   optimizer.max_neighbours = 2;
   optimizer.sensor_depth_sigma = 0.0015;
   optimizer.min_confidence = 0.5;
+  // The relative factors also where the network is unsure (docs/design.md, "The bases' room").
+  optimizer.lba_min_confidence = 0.0;
+  optimizer.lba_relative_gate = 1.0;
+  optimizer.gba_weight_pass = true;
   pixels.target_count = 500;
-  pixels.min_confidence = 0.5;
+  pixels.min_confidence = 0.0;
 }
 
 void DenseMapperOptions::Visit(OptionsVisitor& v) {

@@ -388,6 +388,10 @@ TEST(DenseMapper, FactorsInTheHostsProblemMoveTheWeightsAsOurLba) {
   o.local_ba = false;
   o.optimizer.max_iterations = 50;
   o.optimizer.function_tolerance = 1e-12;
+  // A host's problem has the rows of the factors that move poses (min_confidence,
+  // relative_gate); with LBA's rows the same, the two problems are one.
+  o.optimizer.lba_min_confidence = -1;
+  o.optimizer.lba_relative_gate = -1;
   const PinholeCamera camera = Sequence().Get(0).camera;
   DenseMapper ours(o, camera, Network()), hosted(o, camera, Network());
   for (const HostKeyframe& kf : host.keyframes) {
@@ -451,6 +455,9 @@ TEST(DenseMapper, WeightedFusionCoversMoreOfTheRoomThanTheThreshold) {
   const auto run = [&](const std::string& weighting) {
     DenseMapperOptions o = Options();
     o.optimizer.min_confidence = 0.5;
+    // LBA's relative rows gated like the outputs, so that the unconfident part stays what the
+    // fit extrapolates (with the shipped lba_min_confidence 0 LBA corrects it too).
+    o.optimizer.lba_min_confidence = -1;
     o.fusion.weighting = weighting;
     o.fusion.support_px = 16;  // the map points are 20 network pixels apart here
     DenseMapper mapper(o, Sequence().Get(0).camera, Network(network));

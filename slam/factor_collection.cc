@@ -18,11 +18,11 @@ ceres::LossFunction* MakeLoss(const OptimizerOptions& options) {
   return nullptr;
 }
 
-DepthFactorOptions DepthOptions(bool relative, const OptimizerOptions& options) {
+DepthFactorOptions DepthOptions(bool relative, const OptimizerOptions& options, bool lba) {
   DepthFactorOptions d;
   d.sigma = relative ? options.relative_sigma : options.sparse_sigma;
   d.max_cell_depth_ratio = relative ? options.max_cell_depth_ratio : 0.0;
-  d.min_confidence = options.min_confidence;
+  d.min_confidence = relative && lba ? options.LbaMinConfidence() : options.min_confidence;
   d.min_depth = kMinPointDepth;
   return d;
 }
@@ -65,9 +65,10 @@ bool EvaluateFactor(const Factor& f, Eigen::VectorXd* r, std::vector<RowMajorMat
   return c.Evaluate(params.data(), r->data(), J_ptrs.data()) && r->allFinite();
 }
 
-bool RowSelected(FixedPoseRelativeDepthFactor::RowStatus status, double residual, const OptimizerOptions& options) {
+bool RowSelected(FixedPoseRelativeDepthFactor::RowStatus status, double residual, const OptimizerOptions& options, bool lba) {
   if (status != FixedPoseRelativeDepthFactor::RowStatus::kValid) return false;
-  return !(options.relative_gate > 0 && std::abs(residual) * options.relative_sigma > options.relative_gate);
+  const double gate = lba ? options.LbaRelativeGate() : options.relative_gate;
+  return !(gate > 0 && std::abs(residual) * options.relative_sigma > gate);
 }
 
 }  // namespace bbc::optimizer_internal

@@ -79,7 +79,8 @@ bool PointInFront(double const* const* parameters);
 ceres::LossFunction* MakeLoss(const OptimizerOptions& options);
 
 // The factor options of the relative (`relative`) or the sparse depth factors.
-DepthFactorOptions DepthOptions(bool relative, const OptimizerOptions& options);
+// `lba`: for LBA's relative factors (lba_min_confidence instead of min_confidence).
+DepthFactorOptions DepthOptions(bool relative, const OptimizerOptions& options, bool lba = false);
 
 // Whether `sample` of a keyframe has a usable depth (confident, inside, positive), and its
 // point in the camera frame.
@@ -94,8 +95,8 @@ double Overlap(const Keyframe& i, const Keyframe& j, const OptimizerOptions& opt
 bool EvaluateFactor(const Factor& f, Eigen::VectorXd* r, std::vector<RowMajorMatrix>* J);
 
 // Whether a relative row gets a residual: valid at the current estimate, and not far off
-// there (occlusions and depth edges; relative_gate).
-bool RowSelected(FixedPoseRelativeDepthFactor::RowStatus status, double residual, const OptimizerOptions& options);
+// there (occlusions and depth edges; relative_gate, or with `lba` lba_relative_gate).
+bool RowSelected(FixedPoseRelativeDepthFactor::RowStatus status, double residual, const OptimizerOptions& options, bool lba = false);
 
 // The partners j of keyframe i among `solved`: overlapping enough (min_overlap), the
 // `max_neighbours` most overlapping ones.
@@ -141,7 +142,7 @@ void ForEachRelativePair(const std::vector<StatePtr>& solved, const StatePtr onl
 template <class StatePtr>
 void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr only, bool fixed_poses, const OptimizerOptions& options,
                             const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Factor>* out) {
-  const DepthFactorOptions relative = DepthOptions(true, options);
+  const DepthFactorOptions relative = DepthOptions(true, options, fixed_poses);
   ForEachRelativePair(solved, only, options, [&](const StatePtr& i, const StatePtr& j) {
     Factor f;
     const double* w_i = i->keyframe.weights.data();
@@ -154,7 +155,7 @@ void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr 
                                              i->keyframe.camera, relative, loss);
       for (int k = 0; k < all.num_residuals(); ++k) {
         const auto status = all.EvaluateRow(k, w_i, w_j, &r, nullptr, nullptr);
-        if (RowSelected(status, r, options)) rows.push_back(k);
+        if (RowSelected(status, r, options, /*lba=*/true)) rows.push_back(k);
       }
       if (rows.empty()) return;
       f.cost = all.Select(rows);
@@ -164,6 +165,7 @@ void CollectRelativeFactors(const std::vector<StatePtr>& solved, const StatePtr 
                                         relative, loss);
       const double* params[4] = {i->pose, j->pose, w_i, w_j};
       for (int k = 0; k < all.num_residuals(); ++k) {
+        if (!i->sample_strict[k]) continue;  // confident rows only where poses move
         const auto status = all.EvaluateRow(k, params, &r, nullptr);
         if (RowSelected(status, r, options)) rows.push_back(k);
       }

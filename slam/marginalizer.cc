@@ -171,6 +171,7 @@ void DepthWeightOptimizer::MarginalizeOldest() {
     double row_buffer[4][std::max(kPoseSize, kMaxFactorBases)];
     double* row_jacobians[4] = {row_buffer[0], row_buffer[1], row_buffer[2], row_buffer[3]};
     for (int k = 0; k < all.num_residuals(); ++k) {
+      if (!i->sample_strict[k]) continue;  // confident rows only where poses move (as GBA's)
       double residual = 0.0;
       const auto status = all.EvaluateRow(k, params, &residual, row_jacobians);  // before reading `residual`
       if (!RowSelected(status, residual, options_)) continue;

@@ -51,7 +51,10 @@ void OptimizerOptions::Visit(OptionsVisitor& v) {
   v.Field("robust_loss", robust_loss);
   v.Field("huber_delta", huber_delta);
   v.Field("min_confidence", min_confidence);
+  v.Field("lba_min_confidence", lba_min_confidence);
+  v.Field("gba_weight_pass", gba_weight_pass);
   v.Field("relative_gate", relative_gate);
+  v.Field("lba_relative_gate", lba_relative_gate);
   v.Field("max_cell_depth_ratio", max_cell_depth_ratio);
   v.Field("min_overlap", min_overlap);
   v.Field("overlap_probes", overlap_probes);
@@ -84,6 +87,8 @@ std::string OptimizerOptions::Validate() const {
                max_cell_depth_ratio, "must be 0 or in [1, 100]")
       .OneOf("robust_loss", robust_loss, {"huber", "cauchy", "none"})
       .InRange("min_confidence", min_confidence, 0.0, 1e6)
+      .InRange("lba_min_confidence", lba_min_confidence, -1.0, 1e6)
+      .InRange("lba_relative_gate", lba_relative_gate, -1.0, 1e3)
       .InRange("min_overlap", min_overlap, 0.0, 1.0)
       .InRange("relative_gate", relative_gate, 0.0, 1e3)
       .InRange("max_prior_points", max_prior_points, 0, 1000)
@@ -149,8 +154,11 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
     for (size_t k = 0; k < keyframe.samples.size(); ++k) {
       const Eigen::Vector2d& p = keyframe.samples[k];
       if (!bd.Sample(p.x(), p.y(), values.data()) || !values.allFinite()) continue;
-      if (options_.min_confidence > 0 && !(bd.SampleConfidence(p.x(), p.y()) >= options_.min_confidence)) continue;
+      const double min_confidence = options_.SampleMinConfidence();
+      const double confidence = bd.SampleConfidence(p.x(), p.y());
+      if (min_confidence > 0 && !(confidence >= min_confidence)) continue;
       usable.push_back(static_cast<int>(k));
+      state->sample_strict.push_back(options_.min_confidence <= 0 || confidence >= options_.min_confidence);
     }
     state->sample_bases.resize(static_cast<Eigen::Index>(usable.size()), bd.num_bases());
     state->sample_rays.resize(3, static_cast<Eigen::Index>(usable.size()));
@@ -170,6 +178,7 @@ void DepthWeightOptimizer::AddKeyframe(const Keyframe& keyframe) {
       State& left = *keyframes_[window_begin_];
       left.interleaved.reset();
       left.sample_bases.resize(0, left.sample_bases.cols());
+      left.sample_strict.clear();
       left.sample_rays.resize(3, 0);
     }
     ++window_begin_;
@@ -495,7 +504,13 @@ int DepthWeightOptimizer::AddFactorsToProblem(ceres::Problem* problem, const Hos
 SolveSummary DepthWeightOptimizer::LocalBundleAdjust() { return Solve(Mode::kLocal); }
 
 SolveSummary DepthWeightOptimizer::GlobalBundleAdjust(bool with_points) {
-  return Solve(with_points ? Mode::kGlobalWithPoints : Mode::kGlobal);
+  SolveSummary s = Solve(with_points ? Mode::kGlobalWithPoints : Mode::kGlobal);
+  if (!s.ok || !options_.gba_weight_pass) return s;
+  // LBA's rows on GBA's poses (docs/design.md, "The bases' room"); its failure leaves GBA's.
+  const SolveSummary pass = Solve(Mode::kLocal);
+  s.seconds += pass.seconds;
+  if (!pass.ok) s.message = "GBA's weight pass: " + pass.message;
+  return s;
 }
 
 SolveSummary DepthWeightOptimizer::Solve(Mode mode) {

@@ -124,6 +124,23 @@ struct OptimizerOptions {
   double huber_delta = 2.0;
   // Pixels whose confidence is below this give no factor (0: every pixel).
   double min_confidence = 0.0;
+  // LBA's relative depth factors (poses constant) take pixels of this confidence, in i and in j
+  // (negative: min_confidence), and rows with residuals up to lba_relative_gate (negative:
+  // relative_gate). Where the network is unsure its views disagree most, which is the room LBA
+  // can take (docs/design.md, "The bases' room"); GBA, the marginalization and a host's problem,
+  // which move poses, keep min_confidence and relative_gate, so that those depths do not pull
+  // the trajectory.
+  double lba_min_confidence = -1.0;
+  double lba_relative_gate = -1.0;
+  double LbaMinConfidence() const { return lba_min_confidence < 0 ? min_confidence : lba_min_confidence; }
+  double LbaRelativeGate() const { return lba_relative_gate < 0 ? relative_gate : lba_relative_gate; }
+  // After GBA, the window's weights solved again as LBA solves them (lba_min_confidence,
+  // lba_relative_gate) with GBA's poses held: GBA keeps its rows confident so that the
+  // network's unsure depths do not pull the poses, and this pass gives the weights back the
+  // room LBA's rows take (docs/design.md, "The bases' room").
+  bool gba_weight_pass = false;
+  // The lower of the two confidence thresholds: the samples a keyframe keeps.
+  double SampleMinConfidence() const { return std::min(min_confidence, LbaMinConfidence()); }
   // A relative factor whose depth residual at the current estimate exceeds this (metres) is
   // not created: occlusions and depth edges (0: keep all). Decided anew at every solve.
   double relative_gate = 0.3;

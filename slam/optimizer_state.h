@@ -25,6 +25,9 @@ struct DepthWeightOptimizer::State {
   std::shared_ptr<const InterleavedBases> interleaved;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> sample_bases;
   Eigen::Matrix3Xd sample_rays;
+  // Per sample row: confident enough (min_confidence) for the factors that move poses; LBA
+  // takes every row (OptimizerOptions::lba_min_confidence).
+  std::vector<uint8_t> sample_strict;
 };
 
 }  // namespace bbc

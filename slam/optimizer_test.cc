@@ -241,6 +241,85 @@ TEST(DepthWeightOptimizer, LbaBeatsTheSingleFrameFit) {
   }
 }
 
+// The multi-view room (docs/design.md, "The bases' room"): with exact bases (the true depth
+// lies in their span) and the shipped factor weights (configs/slam.yaml), two overlapping
+// keyframes whose weights carry opposite in-span errors (depth × 1.06 and × 0.94) disagree
+// wherever they overlap, and LBA must remove most of the error; when both carry the same
+// error (× 1.06 both: what no agreement between the views can see) LBA must leave it.
+OptimizerOptions ShippedOptions() {
+  OptimizerOptions options = TestOptions(8, true);
+  options.prior_information = 1.0;
+  options.huber_delta = 2.0;
+  options.max_neighbours = 2;
+  options.max_iterations = 10;
+  options.lba_min_confidence = 0.0;
+  options.lba_relative_gate = 1.0;
+  return options;
+}
+
+double InSpanLba(double scale_0, double scale_1, double* weight_change) {
+  const World world = MakeWorld(2, 0.0);
+  DepthWeightOptimizer optimizer(ShippedOptions());
+  for (int k = 0; k < 2; ++k) {
+    Keyframe kf = MakeKeyframe(world, k, world.views[k].T_cam_world_gt);
+    kf.weights = Eigen::Vector4d(k == 0 ? scale_0 : scale_1, 0, 0, 0);
+    optimizer.AddKeyframe(kf);
+  }
+  const double before = DepthRmse(world, optimizer);
+  const SolveSummary s = optimizer.LocalBundleAdjust();
+  EXPECT_TRUE(s.ok) << s.message;
+  EXPECT_GT(s.residuals, 200);
+  *weight_change = 0;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector4d start(k == 0 ? scale_0 : scale_1, 0, 0, 0);
+    *weight_change = std::max(*weight_change, (optimizer.keyframe(k).weights - start).lpNorm<Eigen::Infinity>());
+  }
+  const double after = DepthRmse(world, optimizer);
+  std::printf("in-span error x %.2f / x %.2f: depth RMSE %.4f -> %.4f m, largest weight change %.4f\n", scale_0, scale_1,
+              before, after, *weight_change);
+  return after / before;
+}
+
+TEST(DepthWeightOptimizer, LbaRemovesOppositeInSpanErrorsOfTwoViews) {
+  double change = 0;
+  EXPECT_LT(InSpanLba(1.06, 0.94, &change), 0.3);
+  EXPECT_GT(change, 0.04);
+}
+
+// A shared error: both keyframes' bases are [D, D' − D, x̄D, ȳD], D the true depth and D' the
+// depth of the same room with its walls 0.25 m further along x, and both start at weights
+// (1, 1, 0, 0) — the wrong room, which both views see alike. The truth (1, 0, 0, 0) is in
+// the span, but no disagreement between the views points at it: LBA must leave the weights.
+TEST(DepthWeightOptimizer, LbaLeavesAnInSpanErrorBothViewsShare) {
+  World world = MakeWorld(2, 0.0);
+  synth::Scene moved = world.scene;
+  ASSERT_EQ(moved.shapes[0].kind, synth::ShapeKind::kRoom);
+  moved.shapes[0].T_world_shape.translation().x() += 0.25;
+  DepthWeightOptimizer optimizer(ShippedOptions());
+  for (int k = 0; k < 2; ++k) {
+    View& view = world.views[k];
+    const cv::Mat wrong = synth::Render(moved, world.camera, view.T_cam_world_gt).depth;
+    std::vector<cv::Mat>& bases = view.basis_depth->bases;
+    bases[1] = wrong - view.depth_gt;
+    bases[1].setTo(0, (wrong <= 0) | (view.depth_gt <= 0));
+    Keyframe kf = MakeKeyframe(world, k, view.T_cam_world_gt);
+    kf.weights = Eigen::Vector4d(1, 1, 0, 0);
+    optimizer.AddKeyframe(kf);
+  }
+  const double before = DepthRmse(world, optimizer);
+  ASSERT_GT(before, 0.05);  // the moved walls are in view
+  const SolveSummary s = optimizer.LocalBundleAdjust();
+  ASSERT_TRUE(s.ok) << s.message;
+  EXPECT_GT(s.residuals, 200);
+  double change = 0;
+  for (int k = 0; k < 2; ++k) {
+    change = std::max(change, (optimizer.keyframe(k).weights - Eigen::Vector4d(1, 1, 0, 0)).lpNorm<Eigen::Infinity>());
+  }
+  std::printf("shared in-span error: depth RMSE %.4f -> %.4f m, largest weight change %.4f\n", before,
+              DepthRmse(world, optimizer), change);
+  EXPECT_LT(change, 0.02);
+}
+
 // The dense LBA solver and Ceres get the same problem (the same factors, rows and initial
 // cost) and reach the same minimum: one LBA over a full window of single-frame fits.
 TEST(DepthWeightOptimizer, DenseAndCeresLbaReachTheSameMinimum) {
