@@ -349,8 +349,18 @@ void StagingDir::Commit() {
                   << (added.empty() ? std::string("its ") + kOutputMarker + " is gone" : "'" + added + "' appeared")
                   << "); it is left as it is and this run's output is not written";
     }
-    old_path = final_path_ + ".old-" + UniqueSuffix();
+    // One atomic swap where the file system has it (renameat2 RENAME_EXCHANGE): there is no
+    // moment without the output folder, so a kill leaves the old output or the new one in
+    // place, and the old one, now at the staging name, is a leftover the next run removes.
     old_held = HeldPath::Existing(final_path_);
+    if (::renameat2(AT_FDCWD, staging_path_.c_str(), AT_FDCWD, final_path_.c_str(), RENAME_EXCHANGE) == 0) {
+      committed_ = true;
+      fs::remove_all(staging_path_, ec);
+      return;
+    }
+    // Else (EINVAL: not supported there) moved aside, then into place: a kill in between
+    // leaves the old output at .old-…, which the next run puts back (the constructor).
+    old_path = final_path_ + ".old-" + UniqueSuffix();
     fs::rename(final_path_, old_path, ec);
     if (ec) BBC_THROW() << final_path_ << ": cannot move the old output aside: " << ec.message();
   }
