@@ -102,7 +102,11 @@ struct DenseMapperOptions {
   // - sensor depth σ = 1.5 mm at 1 m (× depth²), a Kinect's axial noise, for the views an
   //   RGB-D host gives a depth (HostObservation::depth, HostMapPoint::depths);
   // - the paper's confidence masking at C ≥ 0.5 (optimizer.min_confidence: the outputs, the
-  //   fit points and the factors; pixels.min_confidence: the samples), 500 samples a keyframe.
+  //   fit points, the sparse factors and the relative factors of GBA and the marginalization),
+  //   500 samples a keyframe drawn at any confidence (pixels.min_confidence 0);
+  // - LBA's relative factors at any confidence and up to 1 m (optimizer.lba_min_confidence 0,
+  //   lba_relative_gate 1), and after GBA the window's weights solved again with those rows
+  //   (gba_weight_pass): the room the views' disagreement gives (docs/design.md, "The bases' room").
   DenseMapperOptions();
   OptimizerOptions optimizer;
   // Samples of the relative depth factors per keyframe (slam/pixel_selection.h).
