@@ -3,6 +3,7 @@
 #include "common/check.h"
 #include "common/depth_metrics.h"
 #include "net/bbcnet.h"
+#include "net/least_squares_fit.h"
 #include "net/tensor_check.h"
 
 namespace bbc {
@@ -78,21 +79,13 @@ torch::Tensor LogCondition(const torch::Tensor& gram, const LossOptions& options
 torch::Tensor SpanLoss(const torch::Tensor& bases, const torch::Tensor& gt, const LossOptions& options) {
   CheckShape(bases, {-1, -1, -1, -1}, "SpanLoss bases");
   CheckShape(gt, {bases.size(0), 1, bases.size(2), bases.size(3)}, "SpanLoss gt");
-  const int64_t n = bases.size(1);
-  const torch::Tensor valid = (gt > kMinValidDepth).to(torch::kFloat64).flatten(1);  // (B, P)
-  const torch::Tensor b = bases.to(torch::kFloat64).flatten(2);                      // (B, N, P)
-  const torch::Tensor g = gt.to(torch::kFloat64).flatten(1);                         // (B, P)
-  const torch::Tensor bv = b * valid.unsqueeze(1);
-  torch::Tensor gram = torch::matmul(bv, b.transpose(1, 2));                         // (B, N, N)
-  const torch::Tensor rhs = torch::matmul(bv, (g * valid).unsqueeze(2));             // (B, N, 1)
-  // λ relative to the trace, as the sparse fit's (common/fit_rule.h), so that flat bases stay
-  // solvable; the floor keeps an all-invalid sample finite.
-  const torch::Tensor trace = gram.diagonal(0, 1, 2).sum(1);
-  const torch::Tensor lambda = (trace * options.span_ridge / static_cast<double>(n) + 1e-9).view({-1, 1, 1});
-  gram = gram + lambda * torch::eye(n, gram.options()).unsqueeze(0);
-  const torch::Tensor w = torch::linalg_solve(gram, rhs);                            // (B, N, 1)
-  const torch::Tensor best = torch::matmul(w.transpose(1, 2), b).view_as(gt).to(bases.dtype());
-  return DepthLoss(best, gt, options);
+  // Every pixel a fit point, the valid ones unmasked: the sparse fit's own layer and rule
+  // (common/fit_rule.h: the relative ridge, its floor, the fallback of a singular sample).
+  const FitPoints all = {torch::Tensor(), gt.flatten(1), (gt > kMinValidDepth).to(gt.dtype()).flatten(1)};
+  FitOptions rule;
+  rule.ridge = options.span_ridge;
+  const FitResult best = FitWeights(bases.flatten(2).transpose(1, 2), all, rule);  // (B, P, N) at the points
+  return DepthLoss(CombineBases(bases, best.weights), gt, options);
 }
 
 LossTerms ComputeLosses(const torch::Tensor& pred, const torch::Tensor& gt,

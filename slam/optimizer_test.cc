@@ -241,11 +241,8 @@ TEST(DepthWeightOptimizer, LbaBeatsTheSingleFrameFit) {
   }
 }
 
-// The multi-view room (docs/design.md, "The bases' room"): with exact bases (the true depth
-// lies in their span) and the shipped factor weights (configs/slam.yaml), two overlapping
-// keyframes whose weights carry opposite in-span errors (depth × 1.06 and × 0.94) disagree
-// wherever they overlap, and LBA must remove most of the error; when both carry the same
-// error (× 1.06 both: what no agreement between the views can see) LBA must leave it.
+// The multi-view room (docs/design.md, "The bases' room"), with the shipped factor weights
+// and LBA rows (configs/slam.yaml).
 OptimizerOptions ShippedOptions() {
   OptimizerOptions options = TestOptions(8, true);
   options.prior_information = 1.0;
@@ -257,32 +254,32 @@ OptimizerOptions ShippedOptions() {
   return options;
 }
 
-double InSpanLba(double scale_0, double scale_1, double* weight_change) {
+// The largest change of any keyframe's weights from `start` (by keyframe id).
+double LargestWeightChange(const DepthWeightOptimizer& optimizer, const std::map<int64_t, Eigen::VectorXd>& start) {
+  double change = 0;
+  for (const auto& [id, w] : start) change = std::max(change, (optimizer.keyframe(id).weights - w).lpNorm<Eigen::Infinity>());
+  return change;
+}
+
+// Exact bases (the true depth lies in their span); two overlapping keyframes whose weights
+// carry opposite in-span errors (depth × 1.06 and × 0.94) disagree wherever they overlap,
+// and LBA must remove most of the error.
+TEST(DepthWeightOptimizer, LbaRemovesOppositeInSpanErrorsOfTwoViews) {
   const World world = MakeWorld(2, 0.0);
   DepthWeightOptimizer optimizer(ShippedOptions());
-  for (int k = 0; k < 2; ++k) {
-    Keyframe kf = MakeKeyframe(world, k, world.views[k].T_cam_world_gt);
-    kf.weights = Eigen::Vector4d(k == 0 ? scale_0 : scale_1, 0, 0, 0);
+  const std::map<int64_t, Eigen::VectorXd> start = {{0, Eigen::Vector4d(1.06, 0, 0, 0)}, {1, Eigen::Vector4d(0.94, 0, 0, 0)}};
+  for (const auto& [id, w] : start) {
+    Keyframe kf = MakeKeyframe(world, static_cast<int>(id), world.views[id].T_cam_world_gt);
+    kf.weights = w;
     optimizer.AddKeyframe(kf);
   }
   const double before = DepthRmse(world, optimizer);
   const SolveSummary s = optimizer.LocalBundleAdjust();
-  EXPECT_TRUE(s.ok) << s.message;
+  ASSERT_TRUE(s.ok) << s.message;
   EXPECT_GT(s.residuals, 200);
-  *weight_change = 0;
-  for (int k = 0; k < 2; ++k) {
-    const Eigen::Vector4d start(k == 0 ? scale_0 : scale_1, 0, 0, 0);
-    *weight_change = std::max(*weight_change, (optimizer.keyframe(k).weights - start).lpNorm<Eigen::Infinity>());
-  }
-  const double after = DepthRmse(world, optimizer);
-  std::printf("in-span error x %.2f / x %.2f: depth RMSE %.4f -> %.4f m, largest weight change %.4f\n", scale_0, scale_1,
-              before, after, *weight_change);
-  return after / before;
-}
-
-TEST(DepthWeightOptimizer, LbaRemovesOppositeInSpanErrorsOfTwoViews) {
-  double change = 0;
-  EXPECT_LT(InSpanLba(1.06, 0.94, &change), 0.3);
+  const double after = DepthRmse(world, optimizer), change = LargestWeightChange(optimizer, start);
+  std::printf("opposite in-span errors: depth RMSE %.4f -> %.4f m, largest weight change %.4f\n", before, after, change);
+  EXPECT_LT(after, 0.3 * before);
   EXPECT_GT(change, 0.04);
 }
 
@@ -296,6 +293,7 @@ TEST(DepthWeightOptimizer, LbaLeavesAnInSpanErrorBothViewsShare) {
   ASSERT_EQ(moved.shapes[0].kind, synth::ShapeKind::kRoom);
   moved.shapes[0].T_world_shape.translation().x() += 0.25;
   DepthWeightOptimizer optimizer(ShippedOptions());
+  std::map<int64_t, Eigen::VectorXd> start;
   for (int k = 0; k < 2; ++k) {
     View& view = world.views[k];
     const cv::Mat wrong = synth::Render(moved, world.camera, view.T_cam_world_gt).depth;
@@ -303,7 +301,7 @@ TEST(DepthWeightOptimizer, LbaLeavesAnInSpanErrorBothViewsShare) {
     bases[1] = wrong - view.depth_gt;
     bases[1].setTo(0, (wrong <= 0) | (view.depth_gt <= 0));
     Keyframe kf = MakeKeyframe(world, k, view.T_cam_world_gt);
-    kf.weights = Eigen::Vector4d(1, 1, 0, 0);
+    kf.weights = start[k] = Eigen::Vector4d(1, 1, 0, 0);
     optimizer.AddKeyframe(kf);
   }
   const double before = DepthRmse(world, optimizer);
@@ -311,10 +309,7 @@ TEST(DepthWeightOptimizer, LbaLeavesAnInSpanErrorBothViewsShare) {
   const SolveSummary s = optimizer.LocalBundleAdjust();
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_GT(s.residuals, 200);
-  double change = 0;
-  for (int k = 0; k < 2; ++k) {
-    change = std::max(change, (optimizer.keyframe(k).weights - Eigen::Vector4d(1, 1, 0, 0)).lpNorm<Eigen::Infinity>());
-  }
+  const double change = LargestWeightChange(optimizer, start);
   std::printf("shared in-span error: depth RMSE %.4f -> %.4f m, largest weight change %.4f\n", before,
               DepthRmse(world, optimizer), change);
   EXPECT_LT(change, 0.02);

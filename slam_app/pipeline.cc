@@ -1,6 +1,5 @@
 #include "slam_app/pipeline.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
