@@ -400,6 +400,43 @@ TEST(DepthWeightOptimizer, GbaLowersThePoseError) {
   EXPECT_TRUE(optimizer.keyframe(0).T_cam_world.IsApprox(world.views[0].T_cam_world_gt, 1e-9));
 }
 
+// LBA's rows (lba_min_confidence, lba_relative_gate) reach only LBA and the weight pass: with
+// the left half of every keyframe unsure (C 0.3), GBA's poses are the same whatever LBA
+// takes; LBA itself has more rows; and gba_weight_pass is exactly GBA, then LBA.
+TEST(DepthWeightOptimizer, LbaRowsReachOnlyLbaAndTheWeightPass) {
+  World world = MakeWorld(6, 0.02);
+  for (View& view : world.views) view.basis_depth->confidence.colRange(0, kWidth / 2) *= 0.3;
+  const std::vector<MapPoint> points = MakePoints(world, 8, 0.02, true, 0.3, 2);
+  const auto run = [&](double lba_min_confidence, bool pass, bool lba_after) {
+    OptimizerOptions options = TestOptions(6, true);
+    options.lba_min_confidence = lba_min_confidence;
+    options.gba_weight_pass = pass;
+    auto optimizer = std::make_unique<DepthWeightOptimizer>(options);
+    optimizer->SetMapPoints(points);
+    std::mt19937_64 rng(3);
+    for (int k = 0; k < 6; ++k) {
+      const Pose T = k == 0 ? world.views[k].T_cam_world_gt : Perturb(world.views[k].T_cam_world_gt, rng, 0.01, 0.04);
+      optimizer->AddKeyframe(MakeKeyframe(world, k, T));
+      EXPECT_TRUE(optimizer->FitWeightsToPoints(k).ok);
+    }
+    EXPECT_TRUE(optimizer->GlobalBundleAdjust(true).ok);
+    if (lba_after) EXPECT_TRUE(optimizer->LocalBundleAdjust().ok);
+    return optimizer;
+  };
+  const auto strict = run(-1, false, false), relaxed = run(0.0, false, false);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_TRUE(strict->keyframe(k).T_cam_world.IsApprox(relaxed->keyframe(k).T_cam_world, 1e-9)) << "keyframe " << k;
+    EXPECT_LT((strict->keyframe(k).weights - relaxed->keyframe(k).weights).norm(), 1e-9) << "keyframe " << k;
+  }
+  const auto passed = run(0.0, true, false), then_lba = run(0.0, false, true);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_TRUE(passed->keyframe(k).T_cam_world.IsApprox(then_lba->keyframe(k).T_cam_world, 1e-12)) << "keyframe " << k;
+    EXPECT_LT((passed->keyframe(k).weights - then_lba->keyframe(k).weights).norm(), 1e-12) << "keyframe " << k;
+    EXPECT_GT((passed->keyframe(k).weights - relaxed->keyframe(k).weights).norm(), 1e-6) << "keyframe " << k;
+  }
+  EXPECT_GT(relaxed->LocalBundleAdjust().residuals, strict->LocalBundleAdjust().residuals);
+}
+
 // The point priors sit where SetMapPoints put the points, for every solve: a second GBA from
 // the first one's result starts at the first one's final cost. (A prior re-anchored at the
 // pre-solve positions would start the second solve with those residuals at zero, lower.)
