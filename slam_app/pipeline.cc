@@ -82,7 +82,6 @@ double MedianScale(const cv::Mat& depth, const cv::Mat& ground_truth) {
   return ratios[ratios.size() / 2];
 }
 
-
 // |pred − gt| over the valid ground truth (and `mask`, when given), every second pixel and row.
 void CollectErrors(const cv::Mat& pred, const cv::Mat& gt, const cv::Mat& mask, std::vector<float>* out) {
   for (int y = 0; y < gt.rows; y += 2) {
